@@ -1,0 +1,1 @@
+"""Lumped-parameter vehicle impact models (Pawlus et al.): Kelvin, Maxwell, identification, fits, occupant."""
