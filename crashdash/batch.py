@@ -1,0 +1,685 @@
+"""Batch processing: run the ``analyze`` pipeline over many crash tests, one results row per test.
+
+INPUTS are files or folders. A folder holding an NHTSA EV5 metadata file (``*.EV5``) is one test; any other folder
+contributes every crash-test file in it (and in its sub-folders, sorted by name). Test mass and impact speed come from
+each file's metadata or from a manifest CSV (``file, mass_kg, v0_mps`` or ``v0_kmh``, optional ``channel``).
+
+A test that fails gets a row whose ``error`` column holds the one-line reason; the batch goes on. Tests run in
+parallel on local processes (:class:`concurrent.futures.ProcessPoolExecutor`) or, given a scheduler address, on an
+existing Dask distributed cluster (Dask is imported only then). Rows come back in input order whatever the schedule, so
+``jobs=1`` and ``jobs=2`` give identical results.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import math
+import os
+import re
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from crashdash.errors import CrashDataError
+from crashdash.units import KMH_PER_MPS
+
+DATA_SUFFIXES: frozenset[str] = frozenset({".csv", ".tsv", ".txt", ".dat", ".tab", ".asc", ".zip"})
+"""File name endings a folder scan treats as crash-test files (case-insensitive); a file named explicitly is always
+taken, whatever its ending."""
+
+LEADING_COLUMNS: tuple[str, ...] = ("file", "error", "mass_kg_given", "v0_mps_given", "channel_given")
+"""The first columns of every results table, in this order; the analysis columns follow."""
+
+DASK_CONNECT_TIMEOUT_S: float = 10.0
+"""How long to wait for a Dask scheduler to answer [s]."""
+
+ProgressCallback = Callable[[int, int, str], None]
+"""``progress(done, total, name)``: called in the parent process after each finished test."""
+
+AnalyzeOne = Callable[[str, "float | None", "float | None", "str | None"], Mapping[str, Any]]
+"""``analyze_one(path, mass_kg, v0_mps, channel) -> dict``: a replacement for the built-in per-test analysis."""
+
+
+@dataclass(frozen=True)
+class BatchTest:
+    """One test of a batch, as discovered and paired with its manifest entry.
+
+    Attributes
+    ----------
+    name : how the test is named in the results (the path as reached from the INPUTS)
+    path : file or EV5 folder to read
+    mass_kg : test mass from the manifest [kg]; None = take the file's metadata
+    v0_mps : impact speed from the manifest [m/s]; None = take the file's metadata
+    channel : channel from the manifest; None = the record's default channel
+    """
+
+    name: str
+    path: str
+    mass_kg: float | None = None
+    v0_mps: float | None = None
+    channel: str | None = None
+
+
+@dataclass(frozen=True)
+class ManifestEntry:
+    """One manifest row (values already in SI).
+
+    Attributes
+    ----------
+    file : the ``file`` cell as written
+    path : that file resolved against the manifest's folder
+    line : line number in the manifest (1 = header)
+    mass_kg : test mass [kg] or None when blank
+    v0_mps : impact speed [m/s] or None when blank (``v0_kmh`` is converted)
+    channel : channel name or None when blank
+    """
+
+    file: str
+    path: Path
+    line: int
+    mass_kg: float | None
+    v0_mps: float | None
+    channel: str | None
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """The results of a batch: one row per test, in input order.
+
+    Attributes
+    ----------
+    columns : every column, leading columns first, then in first-seen order over the rows
+    rows : one dict per test (missing values None); ``error`` is None for a test that ran
+    reports : path of each test's HTML report (None when none was written), aligned with ``rows``
+    warnings : batch-level warnings (unmatched manifest rows, empty folders), one line each
+    """
+
+    columns: tuple[str, ...]
+    rows: tuple[dict[str, Any], ...]
+    reports: tuple[str | None, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def n_failed(self) -> int:
+        """Number of tests whose row carries an error."""
+        return sum(1 for r in self.rows if r.get("error"))
+
+    @property
+    def n_ok(self) -> int:
+        """Number of tests that ran."""
+        return len(self.rows) - self.n_failed
+
+    def to_csv(self) -> str:
+        """The results as CSV text (header row, floats at full precision, missing values empty)."""
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(self.columns)
+        for row in self.rows:
+            writer.writerow([_csv_cell(row.get(c)) for c in self.columns])
+        return buf.getvalue()
+
+    def write_csv(self, path: str | os.PathLike[str]) -> None:
+        """Write :meth:`to_csv` to ``path`` (UTF-8)."""
+        Path(path).write_text(self.to_csv(), encoding="utf-8")
+
+    def to_frame(self):
+        """The results as a :class:`pandas.DataFrame` with :attr:`columns` in order."""
+        import pandas as pd
+
+        return pd.DataFrame([[r.get(c) for c in self.columns] for r in self.rows], columns=list(self.columns))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able summary: counts, columns, rows, report paths and warnings."""
+        return {
+            "n_tests": len(self.rows),
+            "n_ok": self.n_ok,
+            "n_failed": self.n_failed,
+            "columns": list(self.columns),
+            "rows": [dict(r) for r in self.rows],
+            "reports": list(self.reports),
+            "warnings": list(self.warnings),
+        }
+
+
+def _csv_cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return "" if not math.isfinite(value) else repr(value)
+    return str(value)
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Discovering the tests
+
+
+def _is_ev5_folder(folder: Path) -> bool:
+    try:
+        return any(p.is_file() and p.suffix.lower() == ".ev5" for p in folder.iterdir())
+    except OSError:
+        return False
+
+
+def _scan_folder(folder: Path, shown: str, exclude: set[Path], found: list[tuple[str, Path]],
+                 warnings: list[str]) -> None:
+    if _is_ev5_folder(folder):
+        found.append((shown, folder))
+        return
+    before = len(found)
+    for child in sorted(folder.iterdir(), key=lambda p: p.name):
+        if child.name.startswith("."):
+            continue
+        child_shown = f"{shown.rstrip('/')}/{child.name}"
+        if child.is_dir():
+            _scan_folder(child, child_shown, exclude, found, warnings)
+        elif child.is_file() and child.suffix.lower() in DATA_SUFFIXES and child.resolve() not in exclude:
+            found.append((child_shown, child))
+    if len(found) == before:
+        warnings.append(f"Folder {shown} holds no crash-test files (looked for {', '.join(sorted(DATA_SUFFIXES))}).")
+
+
+def discover_tests(inputs: Iterable[str | os.PathLike[str]], *, exclude: Iterable[str | os.PathLike[str]] = ()
+                   ) -> tuple[list[tuple[str, Path]], list[str]]:
+    """The tests named by INPUTS, in order, each once.
+
+    Parameters
+    ----------
+    inputs : files and folders (an EV5 folder is one test, any other folder is scanned recursively)
+    exclude : files never taken from a folder scan (the manifest, the results file)
+
+    Returns
+    -------
+    (tests, warnings) : ``(name, path)`` per test in input order, and one line per folder with nothing in it.
+        An input that does not exist is kept as a test: it becomes an error row.
+    """
+    excluded = {Path(p).resolve() for p in exclude}
+    found: list[tuple[str, Path]] = []
+    warnings: list[str] = []
+    for item in inputs:
+        path = Path(item)
+        shown = os.fspath(item)
+        if path.is_dir():
+            _scan_folder(path, shown, excluded, found, warnings)
+        else:
+            found.append((shown, path))
+    seen: set[Path] = set()
+    unique: list[tuple[str, Path]] = []
+    for shown, path in found:
+        key = path.resolve()
+        if key not in seen:
+            seen.add(key)
+            unique.append((shown, path))
+    return unique, warnings
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# The manifest
+
+_MANIFEST_COLUMNS = ("file", "mass_kg", "v0_mps", "v0_kmh", "channel")
+
+
+def _manifest_number(text: str, column: str, where: str) -> float | None:
+    text = text.strip()
+    if not text:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise CrashDataError(f"{where}: {column} {text!r} is not a number; write it in plain digits "
+                             f"(e.g. 1200.5) or leave it blank to use the file's metadata.") from None
+    if not math.isfinite(value) or value <= 0:
+        raise CrashDataError(f"{where}: {column} must be a finite number > 0, got {text!r}.")
+    return value
+
+
+def read_manifest(path: str | os.PathLike[str]) -> list[ManifestEntry]:
+    """Read and validate a manifest CSV.
+
+    Columns (header names case-insensitive, any order): ``file`` (required; relative paths are taken from the
+    manifest's folder), ``mass_kg`` [kg], one of ``v0_mps`` [m/s] or ``v0_kmh`` [km/h], and optionally ``channel``.
+    Blank cells mean "take it from the file's metadata". Comma, semicolon and tab separators are accepted.
+
+    Parameters
+    ----------
+    path : the manifest file
+
+    Raises
+    ------
+    CrashDataError
+        One line naming the manifest line and the fix: unknown or missing columns, both v0 columns, a number that is
+        not one or is ≤ 0, a blank or repeated file.
+    """
+    mpath = Path(path)
+    try:
+        text = mpath.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError:
+        raise CrashDataError(f"Manifest {mpath} is not UTF-8 text; save it as CSV (UTF-8).") from None
+    except FileNotFoundError:
+        raise CrashDataError(f"Manifest {mpath} not found; check the --manifest path.") from None
+    lines = text.splitlines()
+    first = next((ln for ln in lines if ln.strip()), "")
+    if not first:
+        raise CrashDataError(f"Manifest {mpath} is empty; it needs a header line 'file,mass_kg,v0_mps'.")
+    delimiter = max((",", ";", "\t"), key=first.count)
+    reader = csv.reader(io.StringIO(text), delimiter=delimiter)
+    header: list[str] | None = None
+    entries: list[ManifestEntry] = []
+    seen: dict[Path, int] = {}
+    for line_no, cells in enumerate(reader, start=1):
+        if not any(c.strip() for c in cells):
+            continue
+        if header is None:
+            header = [c.strip().lower() for c in cells]
+            unknown = [c for c in header if c not in _MANIFEST_COLUMNS]
+            if unknown:
+                raise CrashDataError(f"Manifest {mpath}: unknown column {unknown[0]!r}; the columns are file, mass_kg, "
+                                     f"v0_mps or v0_kmh, and optionally channel.")
+            if "file" not in header:
+                raise CrashDataError(f"Manifest {mpath} has no 'file' column; its header must start like "
+                                     f"'file,mass_kg,v0_mps'.")
+            if "v0_mps" in header and "v0_kmh" in header:
+                raise CrashDataError(f"Manifest {mpath} has both v0_mps and v0_kmh columns; keep one of them.")
+            dupes = sorted({c for c in header if header.count(c) > 1})
+            if dupes:
+                raise CrashDataError(f"Manifest {mpath}: column {dupes[0]!r} appears twice; keep one.")
+            continue
+        where = f"Manifest {mpath} line {line_no}"
+        if len(cells) > len(header):
+            raise CrashDataError(f"{where} has {len(cells)} cells but the header has {len(header)}; "
+                                 f"quote cells that contain '{delimiter}'.")
+        values = dict(zip(header, cells + [""] * (len(header) - len(cells))))
+        name = values["file"].strip()
+        if not name:
+            raise CrashDataError(f"{where}: the file cell is blank; name the test file or delete the line.")
+        resolved = (mpath.parent / name).resolve()
+        if resolved in seen:
+            raise CrashDataError(f"{where}: {name!r} is already listed on line {seen[resolved]}; keep one line per "
+                                 f"test.")
+        seen[resolved] = line_no
+        mass = _manifest_number(values.get("mass_kg", ""), "mass_kg", where)
+        v0 = _manifest_number(values.get("v0_mps", ""), "v0_mps", where)
+        v0_kmh = _manifest_number(values.get("v0_kmh", ""), "v0_kmh", where)
+        if v0_kmh is not None:
+            v0 = v0_kmh / KMH_PER_MPS
+        channel = values.get("channel", "").strip() or None
+        entries.append(ManifestEntry(file=name, path=resolved, line=line_no, mass_kg=mass, v0_mps=v0,
+                                     channel=channel))
+    if header is None:
+        raise CrashDataError(f"Manifest {mpath} is empty; it needs a header line 'file,mass_kg,v0_mps'.")
+    return entries
+
+
+def _match_manifest(tests: list[tuple[str, Path]], entries: list[ManifestEntry]
+                    ) -> tuple[dict[int, ManifestEntry], list[str]]:
+    """Pair manifest rows with tests: same resolved path, else a unique test whose path ends with the manifest's."""
+    by_path = {path.resolve(): i for i, (_, path) in enumerate(tests)}
+    matched: dict[int, ManifestEntry] = {}
+    warnings: list[str] = []
+    for entry in entries:
+        index = by_path.get(entry.path)
+        if index is None:
+            tail = Path(entry.file).parts
+            hits = [i for i, (_, path) in enumerate(tests) if path.resolve().parts[-len(tail):] == tail]
+            if len(hits) > 1:
+                names = ", ".join(tests[i][0] for i in hits[:3])
+                raise CrashDataError(f"Manifest line {entry.line}: {entry.file!r} matches several tests ({names}); "
+                                     f"write its path relative to the manifest's folder.")
+            index = hits[0] if hits else None
+        if index is None:
+            warnings.append(f"Manifest line {entry.line}: {entry.file!r} is not among the inputs; ignored.")
+            continue
+        if index in matched:
+            raise CrashDataError(f"Manifest lines {matched[index].line} and {entry.line} both describe "
+                                 f"{tests[index][0]}; keep one.")
+        matched[index] = entry
+    return matched, warnings
+
+
+def plan_batch(inputs: Sequence[str | os.PathLike[str]], *, manifest: str | os.PathLike[str] | None = None,
+               exclude: Iterable[str | os.PathLike[str]] = ()) -> tuple[list[BatchTest], list[str]]:
+    """The batch's tests with their manifest values, in order.
+
+    Parameters
+    ----------
+    inputs : files and folders; empty = every file the manifest lists, in manifest order
+    manifest : manifest CSV (see :func:`read_manifest`), or None to take mass and v0 from each file's metadata
+    exclude : files never taken from a folder scan (the manifest itself is always excluded)
+
+    Raises
+    ------
+    CrashDataError
+        For an invalid manifest, or when there is no test at all.
+    """
+    entries = read_manifest(manifest) if manifest is not None else []
+    skip = list(exclude) + ([manifest] if manifest is not None else [])
+    if inputs:
+        found, warnings = discover_tests(inputs, exclude=skip)
+        matched, more = _match_manifest(found, entries)
+        warnings += more
+    elif entries:
+        found = [(e.file, e.path) for e in entries]
+        matched = dict(enumerate(entries))
+        warnings = []
+    else:
+        raise CrashDataError("No tests given: name files or folders, or a --manifest that lists them.")
+    if not found:
+        raise CrashDataError("No crash-test files found in the inputs; give files, EV5 folders or folders of "
+                             "CSV files.")
+    tests = []
+    for i, (name, path) in enumerate(found):
+        entry = matched.get(i)
+        tests.append(BatchTest(name=name, path=os.fspath(path),
+                               mass_kg=entry.mass_kg if entry else None,
+                               v0_mps=entry.v0_mps if entry else None,
+                               channel=entry.channel if entry else None))
+    return tests, warnings
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Running one test (this part runs in the worker processes)
+
+
+def flatten(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Flatten nested dicts into ``parent.child`` keys; lists of scalars become one ``' | '``-joined string.
+
+    Parameters
+    ----------
+    data : a JSON-able mapping such as :meth:`crashdash.analysis.Analysis.to_dict`
+    prefix : prepended to every key (used in the recursion)
+    """
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(flatten(value, f"{name}."))
+        elif isinstance(value, (list, tuple)):
+            if all(not isinstance(v, (Mapping, list, tuple)) for v in value):
+                out[name] = " | ".join("" if v is None else str(v) for v in value)
+        else:
+            out[name] = _scalar(value)
+    return out
+
+
+def _scalar(value: Any) -> Any:
+    if hasattr(value, "item") and callable(value.item):  # numpy scalar
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as the one line a results row carries."""
+    if isinstance(exc, CrashDataError):
+        return str(exc)
+    if isinstance(exc, OSError):
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        return f"{exc.strerror or exc}{where}"
+    text = " ".join(str(exc).split())
+    return f"internal error ({type(exc).__name__}){': ' + text if text else ''}"
+
+
+def read_test_files(path: str | os.PathLike[str]) -> dict[str, bytes]:
+    """The bytes of a test: ``{file name: bytes}`` for a file, or for every file of an EV5 folder (sorted).
+
+    Parameters
+    ----------
+    path : file or EV5 folder
+    """
+    p = Path(path)
+    if p.is_dir():
+        return {c.name: c.read_bytes() for c in sorted(p.iterdir(), key=lambda c: c.name)
+                if c.is_file() and not c.name.startswith(".")}
+    return {p.name: p.read_bytes()}
+
+
+def sha256_of(files: Mapping[str, bytes]) -> dict[str, str]:
+    """SHA-256 (hex) of each file's bytes, by file name."""
+    return {name: hashlib.sha256(data).hexdigest() for name, data in sorted(files.items())}
+
+
+@dataclass(frozen=True)
+class _Job:
+    index: int
+    test: BatchTest
+    analyze_one: AnalyzeOne | None
+    settings: Any
+    report: bool
+    diagnose: bool
+    files: Mapping[str, bytes] | None = None  # shipped to remote (Dask) workers, who may not see the paths
+
+
+@dataclass(frozen=True)
+class _Outcome:
+    index: int
+    row: dict[str, Any]
+    report_html: str | None = None
+
+
+def _load_record(job: _Job):
+    from crashdash.readers import read_crash_bytes, read_crash_file
+
+    if job.files is not None:
+        return read_crash_bytes(job.files), job.files
+    path = Path(job.test.path)
+    if not path.exists():
+        raise CrashDataError(f"No such file or folder: {job.test.name}.")
+    return read_crash_file(path), None
+
+
+def _run_job(job: _Job) -> _Outcome:
+    """Analyse one test; never raises (a failure becomes the row's ``error``)."""
+    test = job.test
+    row: dict[str, Any] = {"file": test.name, "error": None, "mass_kg_given": test.mass_kg,
+                           "v0_mps_given": test.v0_mps, "channel_given": test.channel}
+    html = None
+    try:
+        if job.analyze_one is not None:
+            result = job.analyze_one(test.path, test.mass_kg, test.v0_mps, test.channel)
+            row.update(flatten(dict(result)))
+        else:
+            from crashdash.analysis import analyze_record
+
+            record, files = _load_record(job)
+            analysis = analyze_record(record, channel=test.channel, mass_kg=test.mass_kg, v0_mps=test.v0_mps,
+                                      settings=job.settings)
+            data = analysis.to_dict()
+            data["source"] = test.name
+            row.update(flatten(data))
+            if job.diagnose:
+                row.update(flatten({"diagnosis": _diagnosis_dict(analysis)}))
+            if job.report:
+                from crashdash.report import build_report
+
+                if files is None:
+                    files = read_test_files(test.path)
+                html = build_report(analysis, files=files, title=test.name)
+    except Exception as exc:  # noqa: BLE001 - one bad test must not stop the batch
+        row["error"] = one_line(exc)
+    return _Outcome(index=job.index, row=row, report_html=html)
+
+
+def _diagnosis_dict(analysis) -> dict[str, Any]:
+    from crashdash.lab import diagnose
+
+    result = diagnose(analysis.pulse)
+    return result.to_dict() if hasattr(result, "to_dict") else dict(result)
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Scheduling
+
+
+def _run_local(jobs_list: list[_Job], n_jobs: int, progress: ProgressCallback | None) -> list[_Outcome]:
+    total = len(jobs_list)
+    outcomes: list[_Outcome | None] = [None] * total
+    if n_jobs <= 1 or total <= 1:
+        for done, job in enumerate(jobs_list, start=1):
+            outcomes[job.index] = _run_job(job)
+            if progress is not None:
+                progress(done, total, job.test.name)
+        return [o for o in outcomes if o is not None]
+    import multiprocessing
+
+    # spawn: safe when the caller has threads (the Streamlit app does), and the same on every platform.
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(n_jobs, total), mp_context=ctx) as pool:
+        futures = {pool.submit(_run_job, job): job for job in jobs_list}
+        done = 0
+        for future in as_completed(futures):
+            job = futures[future]
+            try:
+                outcome = future.result()
+            except BrokenProcessPool:
+                outcome = _Outcome(job.index, _error_row(job, "the worker process died (out of memory?); "
+                                                             "rerun this test alone"))
+            outcomes[job.index] = outcome
+            done += 1
+            if progress is not None:
+                progress(done, total, job.test.name)
+    return [o for o in outcomes if o is not None]
+
+
+def _error_row(job: _Job, message: str) -> dict[str, Any]:
+    t = job.test
+    return {"file": t.name, "error": message, "mass_kg_given": t.mass_kg, "v0_mps_given": t.v0_mps,
+            "channel_given": t.channel}
+
+
+def _run_dask(jobs_list: list[_Job], scheduler: Any, progress: ProgressCallback | None) -> list[_Outcome]:
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_as_completed
+    except ImportError:
+        raise CrashDataError("--scheduler needs Dask distributed: pip install 'dask[distributed]' "
+                             "(or crashdash[dask]), or leave --scheduler out to use local processes.") from None
+    own_client = isinstance(scheduler, str)
+    if own_client:
+        try:
+            client = Client(scheduler, timeout=f"{DASK_CONNECT_TIMEOUT_S}s", set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            raise CrashDataError(f"Cannot reach the Dask scheduler at {scheduler} ({one_line(exc)}); check the "
+                                 f"address (tcp://HOST:8786) and that the scheduler runs.") from None
+    else:
+        client = scheduler
+    try:
+        shipped = []
+        for job in jobs_list:
+            try:
+                files = read_test_files(job.test.path) if job.analyze_one is None else None
+            except OSError:
+                files = None  # the worker reports the missing file as the row's error
+            shipped.append(_Job(job.index, job.test, job.analyze_one, job.settings, job.report, job.diagnose,
+                                files))
+        outcomes: list[_Outcome | None] = [None] * len(shipped)
+        with client.as_current():
+            futures = client.map(_run_job, shipped, pure=False)
+            index_of = {f.key: job.index for f, job in zip(futures, shipped)}
+            done = 0
+            for future in dask_as_completed(futures):
+                i = index_of[future.key]
+                try:
+                    outcomes[i] = future.result()
+                except Exception as exc:  # noqa: BLE001 - a lost worker fails one row, not the batch
+                    outcomes[i] = _Outcome(i, _error_row(shipped[i], f"Dask task failed: {one_line(exc)}"))
+                done += 1
+                if progress is not None:
+                    progress(done, len(shipped), shipped[i].test.name)
+        return [o for o in outcomes if o is not None]
+    finally:
+        if own_client:
+            client.close()
+
+
+def report_filename(name: str) -> str:
+    """File name of a test's report in the reports folder: the test name with every unsafe character as ``_``."""
+    safe = re.sub(r"[^A-Za-z0-9._-]+", "_", name.strip("./")).strip("_") or "test"
+    return f"{safe}.html"
+
+
+def run_batch(
+    inputs: Sequence[str | os.PathLike[str]],
+    *,
+    manifest: str | os.PathLike[str] | None = None,
+    jobs: int = 1,
+    scheduler: Any = None,
+    reports_dir: str | os.PathLike[str] | None = None,
+    diagnose: bool = False,
+    progress: ProgressCallback | None = None,
+    settings: Any = None,
+    analyze_one: AnalyzeOne | None = None,
+    exclude: Iterable[str | os.PathLike[str]] = (),
+) -> BatchResult:
+    """Analyse every test named by INPUTS; one row per test, in input order.
+
+    Parameters
+    ----------
+    inputs : files and folders (an EV5 folder is one test); empty = the files the manifest lists
+    manifest : CSV with ``file, mass_kg, v0_mps`` (or ``v0_kmh``) and optionally ``channel`` [kg, m/s, km/h]
+    jobs : number of local worker processes (1 = run in this process)
+    scheduler : Dask scheduler address (``tcp://host:8786``) or a ``distributed.Client``; None = local processes
+    reports_dir : folder for one HTML report per test (created if needed); None = no reports
+    diagnose : add the model lab's diagnosis columns (``diagnosis.*``)
+    progress : ``progress(done, total, name)`` after each finished test
+    settings : :class:`crashdash.pulse.PulseSettings` for every test (default: the defaults)
+    analyze_one : replace the built-in per-test analysis by ``analyze_one(path, mass_kg, v0_mps, channel) -> dict``
+        (must be picklable for ``jobs > 1``); reports and diagnosis need the built-in one
+    exclude : files a folder scan must skip (e.g. the results CSV being written)
+
+    Raises
+    ------
+    CrashDataError
+        For an invalid manifest, ``jobs < 1``, no tests, or an unreachable scheduler. A failing test does not raise:
+        its row carries the error.
+    """
+    if not isinstance(jobs, int) or jobs < 1:
+        raise CrashDataError(f"jobs must be a whole number >= 1, got {jobs!r}.")
+    if analyze_one is not None and (reports_dir is not None or diagnose):
+        raise CrashDataError("Reports and diagnosis need the built-in analysis; drop analyze_one.")
+    if diagnose:
+        try:
+            import crashdash.lab as lab
+        except ImportError:
+            lab = None
+        if lab is None or not hasattr(lab, "diagnose"):
+            raise CrashDataError("--diagnose needs the model lab (crashdash.lab.diagnose), which this installation "
+                                 "lacks; leave --diagnose out.")
+    tests, warnings = plan_batch(inputs, manifest=manifest, exclude=exclude)
+    if settings is None and analyze_one is None:
+        from crashdash.pulse import PulseSettings
+
+        settings = PulseSettings()
+    report = reports_dir is not None
+    jobs_list = [_Job(i, t, analyze_one, settings, report, diagnose) for i, t in enumerate(tests)]
+    if scheduler is not None:
+        outcomes = _run_dask(jobs_list, scheduler, progress)
+    else:
+        outcomes = _run_local(jobs_list, jobs, progress)
+    outcomes.sort(key=lambda o: o.index)
+    report_paths: list[str | None] = []
+    if report:
+        out_dir = Path(reports_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+    for outcome in outcomes:
+        if report and outcome.report_html is not None:
+            target = out_dir / report_filename(outcome.row["file"])
+            target.write_text(outcome.report_html, encoding="utf-8")
+            outcome.row["report"] = os.fspath(target)
+            report_paths.append(os.fspath(target))
+        else:
+            report_paths.append(None)
+    columns: dict[str, None] = dict.fromkeys(LEADING_COLUMNS)
+    for outcome in outcomes:
+        columns.update(dict.fromkeys(outcome.row))
+    rows = tuple({c: o.row.get(c) for c in columns} for o in outcomes)
+    return BatchResult(columns=tuple(columns), rows=rows, reports=tuple(report_paths), warnings=tuple(warnings))
+
+
+__all__ = ["BatchResult", "BatchTest", "ManifestEntry", "DATA_SUFFIXES", "LEADING_COLUMNS", "discover_tests",
+           "flatten", "plan_batch", "read_manifest", "read_test_files", "report_filename", "run_batch",
+           "sha256_of"]

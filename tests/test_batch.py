@@ -1,0 +1,235 @@
+"""Batch engine: discovery, manifest handling, error rows, deterministic order, local processes and Dask."""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+import pytest
+
+from crashdash.batch import (
+    LEADING_COLUMNS,
+    discover_tests,
+    flatten,
+    plan_batch,
+    read_manifest,
+    report_filename,
+    run_batch,
+)
+from crashdash.errors import CrashDataError
+
+
+# A stand-in analysis for the scheduling tests: reads "t,a" lines and reports the peak |a| and the inputs it was given.
+# Module-level so worker processes (spawn) and Dask can pickle it by reference.
+def fake_analyze(path: str, mass_kg: float | None, v0_mps: float | None, channel: str | None) -> dict:
+    text = Path(path).read_text()
+    if "BAD" in text:
+        raise CrashDataError(f"{Path(path).name} is not a crash-test file; give a CSV with time and acceleration.")
+    if "CRASH" in text:
+        raise ZeroDivisionError("division by zero")
+    values = [float(line.split(",")[1]) for line in text.splitlines()[1:] if line.strip()]
+    return {"peak": max(abs(v) for v in values), "n": len(values), "mass_kg": mass_kg, "v0_mps": v0_mps,
+            "channel": channel, "kelvin_fit": {"k_n_per_m": 1000.0 * len(values), "zeta": 0.25},
+            "warnings": ["w1", "w2"]}
+
+
+def _write_test(path: Path, peak: float, n: int = 5) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    lines = ["t,a"] + [f"{i * 0.001},{-peak if i == 2 else -1.0}" for i in range(n)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture()
+def series(tmp_path: Path) -> Path:
+    """A folder of five CSV tests, one of them bad, one crashing, plus a README that is no test."""
+    folder = tmp_path / "series"
+    _write_test(folder / "t01.csv", 30.0)
+    _write_test(folder / "t02.csv", 40.0, n=7)
+    (folder / "t03.csv").write_text("BAD\n")
+    _write_test(folder / "t04.csv", 25.0)
+    (folder / "t05.csv").write_text("CRASH\n")
+    (folder / "README.md").write_text("notes\n")
+    return folder
+
+
+def test_flatten_nests_with_dots_and_joins_scalar_lists():
+    assert flatten({"a": 1, "b": {"c": 2.5, "d": {"e": None}}, "w": ["x", "y"], "s": [{"no": 1}]}) == {
+        "a": 1, "b.c": 2.5, "b.d.e": None, "w": "x | y"}
+    assert flatten({"nan": float("nan")}) == {"nan": None}
+
+
+def test_discovery_folder_of_csvs_is_many_tests_ev5_folder_is_one(tmp_path: Path, series: Path):
+    ev5 = tmp_path / "v07292"
+    ev5.mkdir()
+    (ev5 / "v07292.EV5").write_text("meta")
+    for i in range(3):
+        (ev5 / f"v07292.{i:03d}").write_text("x")
+    single = _write_test(tmp_path / "single.txt", 10.0)
+    tests, warnings = discover_tests([series, ev5, single, series / "t01.csv"])
+    names = [name for name, _ in tests]
+    assert names == [f"{series}/t0{i}.csv" for i in range(1, 6)] + [str(ev5), str(single)]  # t01 not twice
+    assert warnings == []
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert discover_tests([empty])[1][0].startswith(f"Folder {empty} holds no crash-test files")
+
+
+def test_discovery_finds_ev5_folders_inside_a_folder(tmp_path: Path):
+    for name in ("b_test", "a_test"):
+        (tmp_path / "lab" / name).mkdir(parents=True)
+        (tmp_path / "lab" / name / f"{name}.ev5").write_text("meta")
+        (tmp_path / "lab" / name / f"{name}.001").write_text("x")
+    tests, _ = discover_tests([tmp_path / "lab"])
+    assert [Path(p).name for _, p in tests] == ["a_test", "b_test"]
+
+
+def test_mixed_good_and_bad_files_give_one_row_each_and_the_batch_goes_on(series: Path):
+    result = run_batch([series], analyze_one=fake_analyze)
+    assert [r["file"] for r in result.rows] == [f"{series}/t0{i}.csv" for i in range(1, 6)]
+    assert result.columns[:len(LEADING_COLUMNS)] == LEADING_COLUMNS
+    errors = [r["error"] for r in result.rows]
+    assert errors[0] is None and errors[1] is None and errors[3] is None
+    assert errors[2] == "t03.csv is not a crash-test file; give a CSV with time and acceleration."
+    assert errors[4] == "internal error (ZeroDivisionError): division by zero"
+    assert (result.n_ok, result.n_failed) == (3, 2)
+    assert [r["peak"] for r in result.rows] == [30.0, 40.0, None, 25.0, None]
+    assert result.rows[1]["kelvin_fit.k_n_per_m"] == 7000.0
+    assert result.rows[0]["warnings"] == "w1 | w2"
+
+
+def test_missing_input_becomes_an_error_row(tmp_path: Path):
+    good = _write_test(tmp_path / "good.csv", 12.0)
+    result = run_batch([good, tmp_path / "nope.csv"], analyze_one=fake_analyze)
+    assert result.rows[0]["error"] is None
+    assert "No such file" in result.rows[1]["error"] and "nope.csv" in result.rows[1]["error"]
+
+
+def test_csv_output_round_trips(series: Path):
+    result = run_batch([series], analyze_one=fake_analyze)
+    rows = list(csv.DictReader(io.StringIO(result.to_csv())))
+    assert list(rows[0]) == list(result.columns)
+    assert float(rows[1]["peak"]) == 40.0 and rows[2]["peak"] == "" and rows[2]["error"].startswith("t03.csv")
+    frame = result.to_frame()
+    assert list(frame.columns) == list(result.columns) and len(frame) == 5
+
+
+def test_jobs_1_and_2_give_identical_results(series: Path):
+    calls: list[tuple[int, int, str]] = []
+    one = run_batch([series], analyze_one=fake_analyze, jobs=1)
+    two = run_batch([series], analyze_one=fake_analyze, jobs=2, progress=lambda d, t, n: calls.append((d, t, n)))
+    assert one == two
+    assert one.to_csv() == two.to_csv()
+    assert [d for d, _, _ in calls] == [1, 2, 3, 4, 5] and {t for _, t, _ in calls} == {5}
+    assert sorted(n for _, _, n in calls) == [r["file"] for r in one.rows]
+
+
+# --- manifest -----------------------------------------------------------------------------------------------------
+
+
+def test_manifest_values_reach_the_analysis_and_kmh_is_converted(series: Path):
+    manifest = series / "tests.csv"  # inside the scanned folder: must not be taken as a test
+    manifest.write_text("file,mass_kg,v0_kmh,channel\nt01.csv,1200,36,Accel X\nt02.csv,,72,\n")
+    result = run_batch([series], manifest=manifest, analyze_one=fake_analyze)
+    assert len(result.rows) == 5
+    r1, r2, r4 = result.rows[0], result.rows[1], result.rows[3]
+    assert (r1["mass_kg"], r1["v0_mps"], r1["channel"]) == (1200.0, pytest.approx(10.0), "Accel X")  # 36 km/h = 10 m/s
+    assert (r1["mass_kg_given"], r1["v0_mps_given"], r1["channel_given"]) == (1200.0, pytest.approx(10.0), "Accel X")
+    assert (r2["mass_kg"], r2["v0_mps"], r2["channel"]) == (None, pytest.approx(20.0), None)
+    assert (r4["mass_kg"], r4["v0_mps"]) == (None, None)  # not in the manifest: metadata decides
+
+
+def test_manifest_alone_lists_the_tests_in_its_order(tmp_path: Path):
+    _write_test(tmp_path / "data" / "a.csv", 5.0)
+    _write_test(tmp_path / "data" / "b.csv", 6.0)
+    manifest = tmp_path / "tests.csv"
+    manifest.write_text("File ; Mass_kg ; V0_mps\ndata/b.csv;900;11\ndata/a.csv;800;10\ndata/missing.csv;1;1\n")
+    result = run_batch([], manifest=manifest, analyze_one=fake_analyze)
+    assert [r["file"] for r in result.rows] == ["data/b.csv", "data/a.csv", "data/missing.csv"]
+    assert [r["peak"] for r in result.rows[:2]] == [6.0, 5.0]
+    assert result.rows[1]["mass_kg"] == 800.0 and result.rows[1]["v0_mps"] == 10.0
+    assert result.rows[2]["error"] is not None and "missing.csv" in result.rows[2]["error"]
+
+
+def test_manifest_matches_by_path_tail_and_warns_about_unknown_rows(tmp_path: Path):
+    _write_test(tmp_path / "runs" / "x1.csv", 5.0)
+    manifest = tmp_path / "elsewhere" / "m.csv"
+    manifest.parent.mkdir()
+    manifest.write_text("file,v0_mps\nx1.csv,8.5\nghost.csv,9\n")
+    result = run_batch([tmp_path / "runs"], manifest=manifest, analyze_one=fake_analyze)
+    assert result.rows[0]["v0_mps"] == 8.5
+    assert result.warnings == ("Manifest line 3: 'ghost.csv' is not among the inputs; ignored.",)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", "is empty"),
+        ("name,mass_kg\na.csv,1\n", "unknown column 'name'"),
+        ("mass_kg,v0_mps\n1,2\n", "has no 'file' column"),
+        ("file,v0_mps,v0_kmh\na.csv,1,2\n", "both v0_mps and v0_kmh"),
+        ("file,mass_kg\na.csv,heavy\n", "line 2: mass_kg 'heavy' is not a number"),
+        ("file,mass_kg\na.csv,-5\n", "line 2: mass_kg must be a finite number > 0"),
+        ("file,v0_kmh\na.csv,nan\n", "v0_kmh must be a finite number > 0"),
+        ("file,mass_kg\na.csv,1\n\na.csv,2\n", "line 4: 'a.csv' is already listed on line 2"),
+        ("file,mass_kg\n,1\n", "line 2: the file cell is blank"),
+        ("file,mass_kg\na.csv,1,2\n", "line 2 has 3 cells but the header has 2"),
+        ("file,file\na.csv,b.csv\n", "column 'file' appears twice"),
+    ],
+)
+def test_manifest_errors_are_one_line(tmp_path: Path, text: str, message: str):
+    manifest = tmp_path / "m.csv"
+    manifest.write_text(text)
+    with pytest.raises(CrashDataError, match=message) as info:
+        read_manifest(manifest)
+    assert "\n" not in str(info.value)
+
+
+def test_manifest_file_missing_and_ambiguous_match(tmp_path: Path):
+    with pytest.raises(CrashDataError, match="not found; check the --manifest path"):
+        read_manifest(tmp_path / "none.csv")
+    _write_test(tmp_path / "a" / "t.csv", 1.0)
+    _write_test(tmp_path / "b" / "t.csv", 1.0)
+    manifest = tmp_path / "m" / "m.csv"
+    manifest.parent.mkdir()
+    manifest.write_text("file,mass_kg\nt.csv,1000\n")
+    with pytest.raises(CrashDataError, match="matches several tests"):
+        plan_batch([tmp_path / "a", tmp_path / "b"], manifest=manifest)
+
+
+def test_no_tests_and_bad_jobs_are_refused(tmp_path: Path):
+    with pytest.raises(CrashDataError, match="No tests given"):
+        run_batch([])
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(CrashDataError, match="No crash-test files found"):
+        run_batch([tmp_path / "empty"])
+    with pytest.raises(CrashDataError, match="jobs must be"):
+        run_batch([tmp_path], jobs=0)
+
+
+def test_report_filenames_are_safe_and_distinct():
+    assert report_filename("data/run 1/t01.csv") == "data_run_1_t01.csv.html"
+    assert report_filename("../x.csv") == "x.csv.html"
+    assert report_filename("a/t.csv") != report_filename("b/t.csv")
+
+
+# --- Dask ---------------------------------------------------------------------------------------------------------
+
+
+def test_dask_local_cluster_gives_the_same_rows(series: Path):
+    distributed = pytest.importorskip("distributed")
+    local = run_batch([series], analyze_one=fake_analyze)
+    with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as cluster:
+        seen: list[int] = []
+        remote = run_batch([series], analyze_one=fake_analyze, scheduler=cluster.scheduler_address,
+                           progress=lambda d, t, n: seen.append(d))
+    assert remote == local
+    assert seen == [1, 2, 3, 4, 5]
+
+
+def test_unreachable_scheduler_is_one_line(series: Path, monkeypatch: pytest.MonkeyPatch):
+    pytest.importorskip("distributed")
+    monkeypatch.setattr("crashdash.batch.DASK_CONNECT_TIMEOUT_S", 1.0)
+    with pytest.raises(CrashDataError, match="Cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
+        run_batch([series], analyze_one=fake_analyze, scheduler="tcp://127.0.0.1:9")
