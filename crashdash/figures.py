@@ -1,0 +1,566 @@
+"""All Plotly figures of crashdash: one function per figure, each returning a ``plotly.graph_objects.Figure``.
+
+Presentation only: every function takes arrays in SI units (and already-computed results) and draws them; nothing here
+integrates, filters or fits. Accelerations are shown in g (SAE sign: a frontal impact reads negative), speeds in m/s with
+km/h where engineers expect them, crush in m, forces in kN.
+
+Long measured traces are WebGL (``go.Scattergl``) and decimated with min–max (:mod:`crashdash.downsample`) to at most
+``max_points`` points each, so a 20 kHz record stays light in the browser; every figure has at most four WebGL traces.
+Closed-form model curves are smooth, so they are decimated harder (``model_points``) and drawn as ordinary SVG traces.
+Stacked panels share one x axis (no ``make_subplots``: building the layout directly keeps a redraw fast).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import plotly.graph_objects as go
+from numpy.typing import ArrayLike
+
+from crashdash.downsample import DEFAULT_MAX_POINTS, minmax_downsample, minmax_indices
+from crashdash.errors import CrashDataError, require_positive
+from crashdash.models.response import Response
+from crashdash.units import G_MPS2, KMH_PER_MPS
+
+MEASURED_COLOR = "#1f4e79"
+RAW_COLOR = "#b4b4b4"
+MODEL_COLORS = ("#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
+MARK_COLOR = "#555555"
+LIVE_MAX_POINTS: int = 2000
+"""Points per measured trace in the figures redrawn by a live slider (a screen is ~1,000 px wide)."""
+MODEL_POINTS: int = 800
+"""Points per closed-form model curve."""
+
+_FONT = dict(family="Inter, Segoe UI, Helvetica, Arial, sans-serif", size=13)
+
+
+def _arr(values: ArrayLike, name: str) -> np.ndarray:
+    out = np.asarray(values, dtype=np.float64)
+    if out.ndim != 1:
+        raise CrashDataError(f"{name} must be a one-dimensional array, got shape {out.shape}.")
+    return out
+
+
+def _same_length(**arrays: np.ndarray) -> None:
+    lengths = {name: a.size for name, a in arrays.items()}
+    if len(set(lengths.values())) > 1:
+        raise CrashDataError(f"Figure arrays must have the same length, got {lengths}.")
+
+
+def _gl(x, y, *, name: str, color: str, max_points: int, yaxis: str = "y", width: float = 1.6,
+        dash: str | None = None, showlegend: bool = True, legendgroup: str | None = None,
+        hover: str = "%{y:.3g}") -> go.Scattergl:
+    xs, ys = minmax_downsample(x, y, max_points=max_points)
+    return go.Scattergl(x=xs, y=ys, name=name, mode="lines", yaxis=yaxis, legendgroup=legendgroup or name,
+                        showlegend=showlegend, line=dict(color=color, width=width, dash=dash),
+                        hovertemplate=f"{name}: {hover}<extra></extra>")
+
+
+def _svg(x, y, *, name: str, color: str, max_points: int, yaxis: str = "y", width: float = 2.0,
+         dash: str | None = None, showlegend: bool = True, legendgroup: str | None = None,
+         hover: str = "%{y:.3g}") -> go.Scatter:
+    xs, ys = minmax_downsample(x, y, max_points=max_points)
+    return go.Scatter(x=xs, y=ys, name=name, mode="lines", yaxis=yaxis, legendgroup=legendgroup or name,
+                      showlegend=showlegend, line=dict(color=color, width=width, dash=dash),
+                      hovertemplate=f"{name}: {hover}<extra></extra>")
+
+
+def _base_layout(*, height: int, title: str | None = None) -> dict:
+    return dict(
+        height=height,
+        title=dict(text=title, x=0.0, xanchor="left", font=dict(size=15)) if title else None,
+        font=_FONT,
+        template="plotly_white",
+        margin=dict(l=70, r=20, t=50 if title else 25, b=50),
+        legend=dict(orientation="h", yanchor="bottom", y=1.01, xanchor="right", x=1.0),
+        hovermode="x unified",
+        uirevision="keep",
+    )
+
+
+def _stacked_layout(y_titles: Sequence[str], *, x_title: str, height: int, title: str | None = None,
+                    gap: float = 0.05) -> dict:
+    """One shared x axis at the bottom, ``len(y_titles)`` stacked y axes from top to bottom."""
+    n = len(y_titles)
+    span = (1.0 - gap * (n - 1)) / n
+    layout = _base_layout(height=height, title=title)
+    layout["xaxis"] = dict(title=dict(text=x_title), anchor=f"y{n}" if n > 1 else "y", zeroline=False,
+                           showspikes=True, spikemode="across", spikethickness=1)
+    for i, y_title in enumerate(y_titles):
+        top = 1.0 - i * (span + gap)
+        key = "yaxis" if i == 0 else f"yaxis{i + 1}"
+        layout[key] = dict(title=dict(text=y_title), domain=[max(top - span, 0.0), top], anchor="x",
+                           zeroline=True, zerolinecolor="#cccccc")
+    return layout
+
+
+def _axis_ref(i: int) -> str:
+    return "y" if i == 0 else f"y{i + 1}"
+
+
+def _vline(fig: go.Figure, x: float, *, label: str, color: str = MARK_COLOR, dash: str = "dash") -> None:
+    fig.add_shape(type="line", xref="x", yref="paper", x0=x, x1=x, y0=0.0, y1=1.0,
+                  line=dict(color=color, width=1.2, dash=dash))
+    fig.add_annotation(x=x, y=1.0, xref="x", yref="paper", text=label, showarrow=False, yanchor="bottom",
+                       font=dict(color=color, size=12))
+
+
+def _hline(fig: go.Figure, y: float, *, yref: str, label: str, color: str = MARK_COLOR, dash: str = "dot") -> None:
+    fig.add_shape(type="line", xref="paper", yref=yref, x0=0.0, x1=1.0, y0=y, y1=y,
+                  line=dict(color=color, width=1.2, dash=dash))
+    fig.add_annotation(x=0.0, y=y, xref="paper", yref=yref, text=label, showarrow=False, xanchor="left",
+                       yanchor="bottom", font=dict(color=color, size=12))
+
+
+def pulse_figure(
+    time_s: ArrayLike,
+    raw_accel_mps2: ArrayLike,
+    accel_mps2: ArrayLike,
+    velocity_mps: ArrayLike,
+    crush_m: ArrayLike,
+    *,
+    time_of_max_crush_s: float | None = None,
+    max_crush_m: float | None = None,
+    separation_time_s: float | None = None,
+    filter_label: str = "filtered",
+    max_points: int = DEFAULT_MAX_POINTS,
+    height: int = 720,
+) -> go.Figure:
+    """Raw and filtered acceleration, velocity and crush against time, with t_m, C and t_f marked.
+
+    Parameters
+    ----------
+    time_s : time since contact [s]
+    raw_accel_mps2 : unfiltered acceleration, SAE sign, offset removed [m/s²]
+    accel_mps2 : processed (filtered) acceleration [m/s²]
+    velocity_mps : vehicle velocity [m/s]
+    crush_m : crush [m]
+    time_of_max_crush_s : t_m [s], marked when given
+    max_crush_m : C [m], marked on the crush panel when given
+    separation_time_s : t_f [s], marked when given
+    filter_label : legend name of the processed trace (e.g. ``"CFC 60"``)
+    max_points : points per trace sent to the browser [-]
+    height : figure height [px]
+    """
+    t = _arr(time_s, "time_s")
+    raw, acc = _arr(raw_accel_mps2, "raw_accel_mps2"), _arr(accel_mps2, "accel_mps2")
+    vel, crush = _arr(velocity_mps, "velocity_mps"), _arr(crush_m, "crush_m")
+    _same_length(time_s=t, raw_accel_mps2=raw, accel_mps2=acc, velocity_mps=vel, crush_m=crush)
+    fig = go.Figure(layout=_stacked_layout(["a [g]", "v [m/s]", "x [m]"], x_title="time since contact [s]",
+                                           height=height))
+    fig.add_trace(_gl(t, raw / G_MPS2, name="raw", color=RAW_COLOR, width=1.0, max_points=max_points))
+    fig.add_trace(_gl(t, acc / G_MPS2, name=filter_label, color=MEASURED_COLOR, max_points=max_points))
+    fig.add_trace(_gl(t, vel, name="velocity", color=MEASURED_COLOR, yaxis="y2", max_points=max_points,
+                      showlegend=False))
+    fig.add_trace(_gl(t, crush, name="crush", color=MEASURED_COLOR, yaxis="y3", max_points=max_points,
+                      showlegend=False))
+    if time_of_max_crush_s is not None:
+        _vline(fig, time_of_max_crush_s, label=f"t_m = {time_of_max_crush_s * 1000:.1f} ms")
+    if separation_time_s is not None:
+        _vline(fig, separation_time_s, label=f"t_f = {separation_time_s * 1000:.1f} ms", dash="dot")
+    if max_crush_m is not None:
+        _hline(fig, max_crush_m, yref="y3", label=f"C = {max_crush_m:.3f} m")
+    return fig
+
+
+def force_deflection_figure(
+    crush_m: ArrayLike,
+    accel_mps2: ArrayLike,
+    *,
+    mass_kg: float,
+    max_crush_m: float | None = None,
+    max_points: int = DEFAULT_MAX_POINTS,
+    height: int = 420,
+) -> go.Figure:
+    """Force–deflection curve: barrier force F = −m·a against crush x.
+
+    Parameters
+    ----------
+    crush_m : crush from contact on [m]
+    accel_mps2 : vehicle acceleration at the same samples, SAE sign [m/s²]
+    mass_kg : test mass [kg], > 0
+    max_crush_m : C [m], marked when given
+    max_points : points sent to the browser [-]
+    height : figure height [px]
+    """
+    require_positive(mass_kg=mass_kg)
+    x, a = _arr(crush_m, "crush_m"), _arr(accel_mps2, "accel_mps2")
+    _same_length(crush_m=x, accel_mps2=a)
+    force_kn = -mass_kg * a / 1000.0
+    layout = _base_layout(height=height)
+    layout.update(xaxis=dict(title=dict(text="crush x [m]")), yaxis=dict(title=dict(text="force −m·a [kN]")),
+                  hovermode="closest")
+    fig = go.Figure(layout=layout)
+    # Keep the path order (loading then unloading): decimate along the sample index, not along x.
+    keep = minmax_indices(force_kn, max_points=max_points)
+    fig.add_trace(go.Scattergl(x=x[keep], y=force_kn[keep], mode="lines", name="m·a",
+                               line=dict(color=MEASURED_COLOR, width=1.6),
+                               hovertemplate="x = %{x:.3f} m<br>F = %{y:.1f} kN<extra></extra>"))
+    if max_crush_m is not None:
+        fig.add_shape(type="line", xref="x", yref="paper", x0=max_crush_m, x1=max_crush_m, y0=0, y1=1,
+                      line=dict(color=MARK_COLOR, width=1.2, dash="dash"))
+        fig.add_annotation(x=max_crush_m, y=1.0, xref="x", yref="paper", text=f"C = {max_crush_m:.3f} m",
+                           showarrow=False, yanchor="bottom", font=dict(color=MARK_COLOR, size=12))
+    return fig
+
+
+def model_comparison_figure(
+    time_s: ArrayLike,
+    accel_mps2: ArrayLike,
+    velocity_mps: ArrayLike,
+    crush_m: ArrayLike,
+    *,
+    models: Mapping[str, Response],
+    time_of_max_crush_s: float | None = None,
+    max_points: int = LIVE_MAX_POINTS,
+    model_points: int = MODEL_POINTS,
+    height: int = 640,
+) -> go.Figure:
+    """Models against the measurement: acceleration, velocity and crush against time.
+
+    Parameters
+    ----------
+    time_s : time since contact of the measured samples [s]
+    accel_mps2 : measured (processed) acceleration, SAE sign [m/s²]
+    velocity_mps : measured velocity [m/s]
+    crush_m : measured crush [m]
+    models : legend name → model :class:`~crashdash.models.response.Response` (up to four), in the crush coordinate
+        whose ẍ equals the SAE vehicle acceleration, so both compare directly
+    time_of_max_crush_s : measured t_m [s], marked when given
+    max_points : points per measured trace [-]
+    model_points : points per model curve [-]
+    height : figure height [px]
+    """
+    t = _arr(time_s, "time_s")
+    acc, vel, crush = _arr(accel_mps2, "accel_mps2"), _arr(velocity_mps, "velocity_mps"), _arr(crush_m, "crush_m")
+    _same_length(time_s=t, accel_mps2=acc, velocity_mps=vel, crush_m=crush)
+    if len(models) > len(MODEL_COLORS):
+        raise CrashDataError(f"At most {len(MODEL_COLORS)} models fit in one comparison figure, got {len(models)}.")
+    fig = go.Figure(layout=_stacked_layout(["a [g]", "v [m/s]", "x [m]"], x_title="time since contact [s]",
+                                           height=height))
+    for i, (values, scale) in enumerate(((acc, 1.0 / G_MPS2), (vel, 1.0), (crush, 1.0))):
+        fig.add_trace(_gl(t, values * scale, name="measured", color=MEASURED_COLOR, yaxis=_axis_ref(i),
+                          max_points=max_points, showlegend=i == 0, legendgroup="measured"))
+    for (name, response), color in zip(models.items(), MODEL_COLORS):
+        mt = _arr(response.t_s, f"{name} t_s")
+        curves = (response.accel_mps2 / G_MPS2, response.velocity_mps, response.crush_m)
+        for i, values in enumerate(curves):
+            fig.add_trace(_svg(mt, values, name=name, color=color, yaxis=_axis_ref(i), dash="dash",
+                               max_points=model_points, showlegend=i == 0, legendgroup=name))
+    if time_of_max_crush_s is not None:
+        _vline(fig, time_of_max_crush_s, label=f"measured t_m = {time_of_max_crush_s * 1000:.1f} ms")
+    return fig
+
+
+def _chart_layout(*, x_title: str, y_title: str, height: int, title: str | None = None) -> dict:
+    layout = _base_layout(height=height, title=title)
+    layout.update(xaxis=dict(title=dict(text=x_title)), yaxis=dict(title=dict(text=y_title)), hovermode="closest",
+                  showlegend=True)
+    return layout
+
+
+def _point(x: float, y: float, *, name: str, color: str, symbol: str = "circle") -> go.Scatter:
+    return go.Scatter(x=[x], y=[y], mode="markers", name=name,
+                      marker=dict(color=color, size=11, symbol=symbol, line=dict(color="white", width=1)),
+                      hovertemplate=f"{name}: (%{{x:.3g}}, %{{y:.3g}})<extra></extra>")
+
+
+def centroid_chart_figure(
+    zeta: ArrayLike,
+    tc_over_tm: ArrayLike,
+    *,
+    measured_tc_over_tm: float | None = None,
+    zeta_marked: float | None = None,
+    height: int = 380,
+) -> go.Figure:
+    """The paper's Fig. 10: damping ratio ζ against the relative centroid location t_c/t_m of a Kelvin response.
+
+    Parameters
+    ----------
+    zeta : damping ratios of the curve [-]
+    tc_over_tm : t_c/t_m of the Kelvin response at each ζ [-]
+    measured_tc_over_tm : this test's t_c/t_m [-]; drawn as a vertical line (it may lie outside the curve's range,
+        which means no Kelvin model reproduces it)
+    zeta_marked : the current ζ [-], marked on the curve
+    height : figure height [px]
+    """
+    z, r = _arr(zeta, "zeta"), _arr(tc_over_tm, "tc_over_tm")
+    _same_length(zeta=z, tc_over_tm=r)
+    fig = go.Figure(layout=_chart_layout(x_title="relative centroid location t_c/t_m [-]", y_title="damping ratio ζ [-]",
+                                         height=height, title="Fig. 10 — ζ against t_c/t_m"))
+    fig.add_trace(go.Scatter(x=r, y=z, mode="lines", name="Kelvin", line=dict(color=MODEL_COLORS[0], width=2),
+                             hovertemplate="t_c/t_m = %{x:.4f}<br>ζ = %{y:.3f}<extra></extra>"))
+    if measured_tc_over_tm is not None:
+        _vline(fig, measured_tc_over_tm, label=f"this test: {measured_tc_over_tm:.3f}", color=MEASURED_COLOR)
+    if zeta_marked is not None and z.size > 1:
+        order = np.argsort(z)
+        fig.add_trace(_point(float(np.interp(zeta_marked, z[order], r[order])), zeta_marked, name="current ζ",
+                             color=MEASURED_COLOR))
+    return fig
+
+
+def frequency_chart_figure(
+    zeta: ArrayLike,
+    f_tm: ArrayLike,
+    *,
+    zeta_marked: float | None = None,
+    f_tm_marked: float | None = None,
+    height: int = 380,
+) -> go.Figure:
+    """The paper's Fig. 11: natural frequency times time of dynamic crush, f·t_m, against damping ratio ζ.
+
+    Parameters
+    ----------
+    zeta : damping ratios of the curve [-]
+    f_tm : f·t_m of the Kelvin response at each ζ [-] (Hz·s)
+    zeta_marked : the current ζ [-]
+    f_tm_marked : the current f·t_m [-]; together with ``zeta_marked`` drawn as this test's point
+    height : figure height [px]
+    """
+    z, ft = _arr(zeta, "zeta"), _arr(f_tm, "f_tm")
+    _same_length(zeta=z, f_tm=ft)
+    fig = go.Figure(layout=_chart_layout(x_title="damping ratio ζ [-]", y_title="f·t_m [Hz·s]", height=height,
+                                         title="Fig. 11 — f·t_m against ζ"))
+    fig.add_trace(go.Scatter(x=z, y=ft, mode="lines", name="Kelvin", line=dict(color=MODEL_COLORS[0], width=2),
+                             hovertemplate="ζ = %{x:.3f}<br>f·t_m = %{y:.4f}<extra></extra>"))
+    if zeta_marked is not None and f_tm_marked is not None:
+        fig.add_trace(_point(zeta_marked, f_tm_marked, name="this test", color=MEASURED_COLOR))
+    return fig
+
+
+def restitution_chart_figure(
+    zeta: ArrayLike,
+    restitution: ArrayLike,
+    *,
+    zeta_marked: float | None = None,
+    measured_restitution: float | None = None,
+    height: int = 380,
+) -> go.Figure:
+    """The paper's Fig. 4: coefficient of restitution of the Kelvin model against damping ratio ζ.
+
+    Parameters
+    ----------
+    zeta : damping ratios of the curve [-]
+    restitution : COR at each ζ [-]
+    zeta_marked : the current ζ [-], marked on the curve
+    measured_restitution : this test's measured COR [-], drawn as a horizontal line
+    height : figure height [px]
+    """
+    z, e = _arr(zeta, "zeta"), _arr(restitution, "restitution")
+    _same_length(zeta=z, restitution=e)
+    fig = go.Figure(layout=_chart_layout(x_title="damping ratio ζ [-]", y_title="coefficient of restitution [-]",
+                                         height=height, title="Fig. 4 — COR against ζ"))
+    fig.add_trace(go.Scatter(x=z, y=e, mode="lines", name="Kelvin COR", line=dict(color=MODEL_COLORS[0], width=2),
+                             hovertemplate="ζ = %{x:.3f}<br>COR = %{y:.3f}<extra></extra>"))
+    if measured_restitution is not None:
+        _hline(fig, measured_restitution, yref="y", label=f"measured COR = {measured_restitution:.3f}",
+               color=MEASURED_COLOR)
+    if zeta_marked is not None and z.size > 1:
+        order = np.argsort(z)
+        fig.add_trace(_point(zeta_marked, float(np.interp(zeta_marked, z[order], e[order])), name="current ζ",
+                             color=MEASURED_COLOR))
+    return fig
+
+
+def kelvin_principle_figure(
+    tau: ArrayLike,
+    accel_norm: ArrayLike,
+    velocity_norm: ArrayLike,
+    crush_norm: ArrayLike,
+    *,
+    tau_m: float,
+    tau_f: float,
+    zeta: float,
+    height: int = 380,
+) -> go.Figure:
+    """The paper's Fig. 2: normalised acceleration, velocity and displacement of a Kelvin impact, t_m and t_f marked.
+
+    Parameters
+    ----------
+    tau : normalised time ω·t [-]
+    accel_norm : ẍ / max|ẍ| (negative while decelerating) [-]
+    velocity_norm : ẋ / v0 [-]
+    crush_norm : x / max|x| [-]
+    tau_m : ω·t_m [-]
+    tau_f : ω·t_f [-]
+    zeta : damping ratio the curves are for [-] (title only)
+    height : figure height [px]
+    """
+    t = _arr(tau, "tau")
+    a, v, x = _arr(accel_norm, "accel_norm"), _arr(velocity_norm, "velocity_norm"), _arr(crush_norm, "crush_norm")
+    _same_length(tau=t, accel_norm=a, velocity_norm=v, crush_norm=x)
+    fig = go.Figure(layout=_chart_layout(x_title="normalised time ω·t [-]", y_title="normalised [-]", height=height,
+                                         title=f"Fig. 2 — t_m, t_f and the Kelvin response (ζ = {zeta:.3g})"))
+    for values, name, color in ((a, "acceleration / peak", MODEL_COLORS[0]), (v, "velocity / v0", MEASURED_COLOR),
+                                (x, "displacement / max", MODEL_COLORS[1])):
+        fig.add_trace(_svg(t, values, name=name, color=color, max_points=MODEL_POINTS))
+    _vline(fig, tau_m, label="ω·t_m")
+    _vline(fig, tau_f, label="ω·t_f", dash="dot")
+    return fig
+
+
+def a0_surface_figure(
+    esw_mps2: ArrayLike,
+    v_star_mps: ArrayLike,
+    a0_mps2: ArrayLike,
+    *,
+    restraint_hz: float,
+    test_esw_mps2: float | None = None,
+    test_v_star_mps: float | None = None,
+    allowable_a0_mps2: float | None = None,
+    kind: str = "contour",
+    height: int = 520,
+) -> go.Figure:
+    """The paper's Fig. 8: occupant deceleration a0 over (ESW, v*), with this test's point and an allowable-a0 line.
+
+    Parameters
+    ----------
+    esw_mps2 : ESW grid [m/s²], ``n_esw`` values
+    v_star_mps : occupant contact velocity grid v* [m/s], ``n_v`` values
+    a0_mps2 : a0 on the grid [m/s²], shape ``(n_v, n_esw)``
+    restraint_hz : restraint natural frequency the surface is drawn for [Hz], > 0 (title only)
+    test_esw_mps2 : this test's ESW [m/s²]
+    test_v_star_mps : this test's v* [m/s]
+    allowable_a0_mps2 : allowable occupant deceleration [m/s²]; its contour is drawn in bold
+    kind : ``"contour"`` (filled map) or ``"surface"`` (3-D, like the paper)
+    height : figure height [px]
+    """
+    require_positive(restraint_hz=restraint_hz)
+    esw, vs = _arr(esw_mps2, "esw_mps2"), _arr(v_star_mps, "v_star_mps")
+    a0 = np.asarray(a0_mps2, dtype=np.float64)
+    if a0.shape != (vs.size, esw.size):
+        raise CrashDataError(f"a0_mps2 must have shape (len(v_star), len(esw)) = {(vs.size, esw.size)}, "
+                             f"got {a0.shape}.")
+    if kind not in ("contour", "surface"):
+        raise CrashDataError(f"kind must be 'contour' or 'surface', got {kind!r}.")
+    x_g, y_kmh, z_g = esw / G_MPS2, vs * KMH_PER_MPS, a0 / G_MPS2
+    title = f"Fig. 8 — occupant deceleration a0 over ESW and v* (restraint {restraint_hz:.1f} Hz)"
+    allow_g = None if allowable_a0_mps2 is None else allowable_a0_mps2 / G_MPS2
+    point = (test_esw_mps2 is not None and test_v_star_mps is not None)
+    if kind == "contour":
+        layout = _chart_layout(x_title="ESW [g]", y_title="occupant contact velocity v* [km/h]", height=height,
+                               title=title)
+        fig = go.Figure(layout=layout)
+        fig.add_trace(go.Contour(x=x_g, y=y_kmh, z=z_g, colorscale="YlOrRd", name="a0",
+                                 colorbar=dict(title=dict(text="a0 [g]")), contours=dict(showlabels=True),
+                                 hovertemplate="ESW = %{x:.1f} g<br>v* = %{y:.1f} km/h<br>a0 = %{z:.1f} g"
+                                               "<extra></extra>"))
+        if allow_g is not None:
+            fig.add_trace(go.Contour(x=x_g, y=y_kmh, z=z_g, showscale=False, name=f"allowable a0 = {allow_g:.0f} g",
+                                     contours=dict(coloring="none", start=allow_g, end=allow_g, size=1.0,
+                                                   showlabels=True),
+                                     line=dict(color="#000000", width=3, dash="dash"), showlegend=True,
+                                     hoverinfo="skip"))
+        if point:
+            fig.add_trace(_point(test_esw_mps2 / G_MPS2, test_v_star_mps * KMH_PER_MPS, name="this test",
+                                 color=MEASURED_COLOR, symbol="x"))
+        return fig
+    layout = _base_layout(height=height, title=title)
+    layout.update(scene=dict(xaxis=dict(title=dict(text="ESW [g]")), yaxis=dict(title=dict(text="v* [km/h]")),
+                             zaxis=dict(title=dict(text="a0 [g]"))), hovermode="closest")
+    fig = go.Figure(layout=layout)
+    contours = {}
+    if allow_g is not None:
+        contours = dict(z=dict(show=True, start=allow_g, end=allow_g, size=1.0, color="#000000", width=6))
+    fig.add_trace(go.Surface(x=x_g, y=y_kmh, z=z_g, colorscale="YlOrRd", contours=contours, name="a0",
+                             colorbar=dict(title=dict(text="a0 [g]"))))
+    if point:
+        from_point = float(np.nan)
+        if esw.size > 1 and vs.size > 1:
+            from scipy.interpolate import RegularGridInterpolator
+
+            interp = RegularGridInterpolator((vs, esw), a0, bounds_error=False, fill_value=None)
+            from_point = float(interp([[test_v_star_mps, test_esw_mps2]])[0]) / G_MPS2
+        fig.add_trace(go.Scatter3d(x=[test_esw_mps2 / G_MPS2], y=[test_v_star_mps * KMH_PER_MPS], z=[from_point],
+                                   mode="markers", name="this test",
+                                   marker=dict(color=MEASURED_COLOR, size=6, symbol="x")))
+    return fig
+
+
+def occupant_response_figure(
+    time_s: ArrayLike,
+    vehicle_accel_mps2: ArrayLike,
+    occupant_accel_mps2: ArrayLike,
+    *,
+    esw_mps2: float | None = None,
+    a0_mps2: float | None = None,
+    occupant_contact_time_s: float | None = None,
+    max_points: int = DEFAULT_MAX_POINTS,
+    height: int = 440,
+) -> go.Figure:
+    """Time-domain occupant response to the measured pulse, next to the ESW estimate (ESW level and a0 = DAF·ESW).
+
+    Parameters
+    ----------
+    time_s : time since contact [s]
+    vehicle_accel_mps2 : measured vehicle acceleration, SAE sign [m/s²]
+    occupant_accel_mps2 : simulated occupant acceleration, SAE sign [m/s²]
+    esw_mps2 : equivalent square wave deceleration [m/s²], > 0; drawn at −ESW
+    a0_mps2 : ESW-method occupant deceleration estimate [m/s²], > 0; drawn at −a0
+    occupant_contact_time_s : when the slack is taken up (occupant meets the restraint) [s]
+    max_points : points per trace [-]
+    height : figure height [px]
+    """
+    t = _arr(time_s, "time_s")
+    veh, occ = _arr(vehicle_accel_mps2, "vehicle_accel_mps2"), _arr(occupant_accel_mps2, "occupant_accel_mps2")
+    _same_length(time_s=t, vehicle_accel_mps2=veh, occupant_accel_mps2=occ)
+    layout = _chart_layout(x_title="time since contact [s]", y_title="acceleration [g]", height=height)
+    layout["hovermode"] = "x unified"
+    fig = go.Figure(layout=layout)
+    fig.add_trace(_gl(t, veh / G_MPS2, name="vehicle (measured)", color=MEASURED_COLOR, max_points=max_points))
+    fig.add_trace(_gl(t, occ / G_MPS2, name="occupant (simulated)", color=MODEL_COLORS[0], max_points=max_points,
+                      width=2.0))
+    if esw_mps2 is not None:
+        _hline(fig, -esw_mps2 / G_MPS2, yref="y", label=f"−ESW = {-esw_mps2 / G_MPS2:.1f} g")
+    if a0_mps2 is not None:
+        _hline(fig, -a0_mps2 / G_MPS2, yref="y", label=f"−a0 (ESW estimate) = {-a0_mps2 / G_MPS2:.1f} g",
+               color=MODEL_COLORS[0])
+    if occupant_contact_time_s is not None:
+        _vline(fig, occupant_contact_time_s, label=f"t* = {occupant_contact_time_s * 1000:.0f} ms")
+    return fig
+
+
+def transition_damping_figure(
+    c_ns_per_m: ArrayLike,
+    time_of_max_crush_s: ArrayLike,
+    *,
+    transition_c_ns_per_m: float,
+    current_c_ns_per_m: float | None = None,
+    measured_time_of_max_crush_s: float | None = None,
+    height: int = 360,
+) -> go.Figure:
+    """Maxwell model: time of dynamic crush t_m against damping c, with the transition damping marked.
+
+    Parameters
+    ----------
+    c_ns_per_m : damping coefficients of the curve [N·s/m]
+    time_of_max_crush_s : Maxwell t_m at each c [s] (NaN/inf where the crush never peaks)
+    transition_c_ns_per_m : transition damping, beyond which t_m is infinite [N·s/m], > 0
+    current_c_ns_per_m : the slider's c [N·s/m], marked
+    measured_time_of_max_crush_s : this test's t_m [s], drawn as a horizontal line
+    height : figure height [px]
+    """
+    require_positive(transition_c_ns_per_m=transition_c_ns_per_m)
+    c, tm = _arr(c_ns_per_m, "c_ns_per_m"), _arr(time_of_max_crush_s, "time_of_max_crush_s")
+    _same_length(c_ns_per_m=c, time_of_max_crush_s=tm)
+    tm = np.where(np.isfinite(tm), tm, np.nan)
+    layout = _chart_layout(x_title="damping c [N·s/m]", y_title="t_m [s]", height=height,
+                           title="Maxwell: t_m against damping (transition damping marked)")
+    layout["xaxis"]["type"] = "log"
+    fig = go.Figure(layout=layout)
+    fig.add_trace(go.Scatter(x=c, y=tm, mode="lines", name="Maxwell t_m", line=dict(color=MODEL_COLORS[1], width=2),
+                             hovertemplate="c = %{x:.4g} N·s/m<br>t_m = %{y:.4f} s<extra></extra>"))
+    fig.add_shape(type="line", xref="x", yref="paper", x0=transition_c_ns_per_m, x1=transition_c_ns_per_m, y0=0,
+                  y1=1, line=dict(color=MARK_COLOR, width=1.5, dash="dash"))
+    fig.add_annotation(x=np.log10(transition_c_ns_per_m), y=1.0, xref="x", yref="paper", showarrow=False,
+                       yanchor="bottom", text=f"transition c = {transition_c_ns_per_m:.4g} N·s/m",
+                       font=dict(color=MARK_COLOR, size=12))
+    if measured_time_of_max_crush_s is not None:
+        _hline(fig, measured_time_of_max_crush_s, yref="y",
+               label=f"measured t_m = {measured_time_of_max_crush_s * 1000:.1f} ms", color=MEASURED_COLOR)
+    if current_c_ns_per_m is not None and c.size > 1:
+        order = np.argsort(c)
+        current_tm = float(np.interp(current_c_ns_per_m, c[order], tm[order]))
+        fig.add_trace(_point(current_c_ns_per_m, current_tm, name="current c", color=MODEL_COLORS[1]))
+    return fig
