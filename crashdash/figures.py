@@ -408,7 +408,9 @@ def a0_surface_figure(
     restraint_hz: float,
     test_esw_mps2: float | None = None,
     test_v_star_mps: float | None = None,
+    test_a0_mps2: float | None = None,
     allowable_a0_mps2: float | None = None,
+    allowable_v_star_mps: ArrayLike | None = None,
     kind: str = "contour",
     height: int = 520,
 ) -> go.Figure:
@@ -422,7 +424,10 @@ def a0_surface_figure(
     restraint_hz : restraint natural frequency the surface is drawn for [Hz], > 0 (title only)
     test_esw_mps2 : this test's ESW [m/s²]
     test_v_star_mps : this test's v* [m/s]
-    allowable_a0_mps2 : allowable occupant deceleration [m/s²]; its contour is drawn in bold
+    test_a0_mps2 : this test's a0 [m/s²] (height of the point on the 3-D surface)
+    allowable_a0_mps2 : allowable occupant deceleration [m/s²] (legend label)
+    allowable_v_star_mps : the allowable-a0 contour, v* at each ESW of the grid [m/s] (NaN where it does not exist,
+        from :func:`crashdash.models.occupant.a0_surface`); drawn in bold: below it a0 ≤ allowable
     kind : ``"contour"`` (filled map) or ``"surface"`` (3-D, like the paper)
     height : figure height [px]
     """
@@ -436,7 +441,11 @@ def a0_surface_figure(
         raise CrashDataError(f"kind must be 'contour' or 'surface', got {kind!r}.")
     x_g, y_kmh, z_g = esw / G_MPS2, vs * KMH_PER_MPS, a0 / G_MPS2
     title = f"Fig. 8 — occupant deceleration a0 over ESW and v* (restraint {restraint_hz:.1f} Hz)"
-    allow_g = None if allowable_a0_mps2 is None else allowable_a0_mps2 / G_MPS2
+    contour = None if allowable_v_star_mps is None else _arr(allowable_v_star_mps, "allowable_v_star_mps")
+    if contour is not None:
+        _same_length(esw_mps2=esw, allowable_v_star_mps=contour)
+    contour_name = ("allowable a0" if allowable_a0_mps2 is None
+                    else f"allowable a0 = {allowable_a0_mps2 / G_MPS2:.1f} g")
     point = (test_esw_mps2 is not None and test_v_star_mps is not None)
     if kind == "contour":
         layout = _chart_layout(x_title="ESW [g]", y_title="occupant contact velocity v* [km/h]", height=height,
@@ -446,12 +455,10 @@ def a0_surface_figure(
                                  colorbar=dict(title=dict(text="a0 [g]")), contours=dict(showlabels=True),
                                  hovertemplate="ESW = %{x:.1f} g<br>v* = %{y:.1f} km/h<br>a0 = %{z:.1f} g"
                                                "<extra></extra>"))
-        if allow_g is not None:
-            fig.add_trace(go.Contour(x=x_g, y=y_kmh, z=z_g, showscale=False, name=f"allowable a0 = {allow_g:.0f} g",
-                                     contours=dict(coloring="none", start=allow_g, end=allow_g, size=1.0,
-                                                   showlabels=True),
-                                     line=dict(color="#000000", width=3, dash="dash"), showlegend=True,
-                                     hoverinfo="skip"))
+        if contour is not None:
+            fig.add_trace(go.Scatter(x=x_g, y=contour * KMH_PER_MPS, mode="lines", name=contour_name,
+                                     line=dict(color="#000000", width=3, dash="dash"),
+                                     hovertemplate="ESW = %{x:.1f} g<br>v* = %{y:.1f} km/h<extra>allowable</extra>"))
         if point:
             fig.add_trace(_point(test_esw_mps2 / G_MPS2, test_v_star_mps * KMH_PER_MPS, name="this test",
                                  color=MEASURED_COLOR, symbol="x"))
@@ -460,20 +467,14 @@ def a0_surface_figure(
     layout.update(scene=dict(xaxis=dict(title=dict(text="ESW [g]")), yaxis=dict(title=dict(text="v* [km/h]")),
                              zaxis=dict(title=dict(text="a0 [g]"))), hovermode="closest")
     fig = go.Figure(layout=layout)
-    contours = {}
-    if allow_g is not None:
-        contours = dict(z=dict(show=True, start=allow_g, end=allow_g, size=1.0, color="#000000", width=6))
-    fig.add_trace(go.Surface(x=x_g, y=y_kmh, z=z_g, colorscale="YlOrRd", contours=contours, name="a0",
+    fig.add_trace(go.Surface(x=x_g, y=y_kmh, z=z_g, colorscale="YlOrRd", name="a0",
                              colorbar=dict(title=dict(text="a0 [g]"))))
-    if point:
-        from_point = float(np.nan)
-        if esw.size > 1 and vs.size > 1:
-            from scipy.interpolate import RegularGridInterpolator
-
-            interp = RegularGridInterpolator((vs, esw), a0, bounds_error=False, fill_value=None)
-            from_point = float(interp([[test_v_star_mps, test_esw_mps2]])[0]) / G_MPS2
-        fig.add_trace(go.Scatter3d(x=[test_esw_mps2 / G_MPS2], y=[test_v_star_mps * KMH_PER_MPS], z=[from_point],
-                                   mode="markers", name="this test",
+    if contour is not None and allowable_a0_mps2 is not None:
+        fig.add_trace(go.Scatter3d(x=x_g, y=contour * KMH_PER_MPS, z=np.full(x_g.size, allowable_a0_mps2 / G_MPS2),
+                                   mode="lines", name=contour_name, line=dict(color="#000000", width=6)))
+    if point and test_a0_mps2 is not None:
+        fig.add_trace(go.Scatter3d(x=[test_esw_mps2 / G_MPS2], y=[test_v_star_mps * KMH_PER_MPS],
+                                   z=[test_a0_mps2 / G_MPS2], mode="markers", name="this test",
                                    marker=dict(color=MEASURED_COLOR, size=6, symbol="x")))
     return fig
 

@@ -15,6 +15,7 @@ from crashdash import figures
 from crashdash.downsample import minmax_downsample, minmax_indices
 from crashdash.errors import CrashDataError
 from crashdash.models.kelvin import kelvin_design_chart, kelvin_response, kelvin_timing_chart
+from crashdash.models.occupant import a0_surface
 from crashdash.units import G_MPS2
 
 # Pawlus et al. section 6.3: Fiesta, m = 873 kg, v0 = 11 m/s, k = 166,809 N/m, c = 1,207 N·s/m.
@@ -173,22 +174,23 @@ def test_kelvin_principle_figure():
 
 
 def test_a0_surface_contour_and_surface():
-    esw = np.linspace(50.0, 300.0, 30)
-    vs = np.linspace(1.0, 10.0, 20)
-    a0 = esw[None, :] + np.sqrt(esw[None, :] ** 2 + (2 * math.pi * 7.0 * vs[:, None]) ** 2)
-    fig = figures.a0_surface_figure(esw, vs, a0, restraint_hz=7.0, test_esw_mps2=72.0, test_v_star_mps=5.0,
-                                    allowable_a0_mps2=40 * G_MPS2)
-    kinds = [type(tr).__name__ for tr in fig.data]
-    assert kinds == ["Contour", "Contour", "Scatter"]
-    assert fig.data[1].contours.start == pytest.approx(40.0)
+    surface = a0_surface(np.linspace(50.0, 300.0, 30), np.linspace(1.0, 10.0, 20), restraint_hz=7.0,
+                         allowable_a0_mps2=40 * G_MPS2)
+    args = (surface.esw_mps2, surface.v_star_mps, surface.a0_mps2)
+    kw = dict(restraint_hz=7.0, test_esw_mps2=72.0, test_v_star_mps=5.0, test_a0_mps2=300.0,
+              allowable_a0_mps2=40 * G_MPS2, allowable_v_star_mps=surface.contour_v_star_mps)
+    fig = figures.a0_surface_figure(*args, **kw)
+    assert [type(tr).__name__ for tr in fig.data] == ["Contour", "Scatter", "Scatter"]
+    assert fig.data[1].name == "allowable a0 = 40.0 g"
     assert fig.data[2].y[0] == pytest.approx(18.0)  # 5 m/s = 18 km/h
-    surf = figures.a0_surface_figure(esw, vs, a0, restraint_hz=7.0, test_esw_mps2=72.0, test_v_star_mps=5.0,
-                                     allowable_a0_mps2=40 * G_MPS2, kind="surface")
-    assert [type(tr).__name__ for tr in surf.data] == ["Surface", "Scatter3d"]
+    assert fig.data[2].x[0] == pytest.approx(72.0 / G_MPS2)
+    surf = figures.a0_surface_figure(*args, kind="surface", **kw)
+    assert [type(tr).__name__ for tr in surf.data] == ["Surface", "Scatter3d", "Scatter3d"]
+    assert surf.data[2].z[0] == pytest.approx(300.0 / G_MPS2)
     with pytest.raises(CrashDataError, match="shape"):
-        figures.a0_surface_figure(esw, vs, a0.T, restraint_hz=7.0)
+        figures.a0_surface_figure(surface.esw_mps2, surface.v_star_mps, surface.a0_mps2.T, restraint_hz=7.0)
     with pytest.raises(CrashDataError, match="kind"):
-        figures.a0_surface_figure(esw, vs, a0, restraint_hz=7.0, kind="pie")
+        figures.a0_surface_figure(*args, restraint_hz=7.0, kind="pie")
 
 
 def test_occupant_and_transition_figures():
