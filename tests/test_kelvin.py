@@ -242,3 +242,14 @@ def test_response_pre_contact_and_free_flight():
     r = kelvin_response(np.array([-0.01, t_f + 0.1]), v0_mps=V0, k_n_per_m=k, c_ns_per_m=c, mass_kg=M)
     assert r.crush_m[0] == pytest.approx(-0.11) and r.accel_mps2[0] == 0.0
     assert r.accel_mps2[1] == 0.0 and r.velocity_mps[1] == pytest.approx(-V0 * kelvin_restitution(0.2))
+
+
+def test_method1_with_paper_rounded_f():
+    # Pawlus et al. 6.3 with both chart readings (zeta = 0.05, f = 2.2 Hz): k = 166,809 N/m, c = 1,207 N s/m,
+    # model t_m = 0.11 s, C = 0.74 m
+    r = kelvin_method1(v0_mps=11.0, tm_s=0.11, crush_m=0.84, mass_kg=873.0, zeta=0.05, f_hz=2.2)
+    assert r.k_n_per_m == pytest.approx(166809, abs=1)
+    assert r.c_ns_per_m == pytest.approx(1207, abs=0.5)
+    assert r.model_tm_s == pytest.approx(0.110, abs=5e-4)
+    assert r.model_crush_m == pytest.approx(0.737, abs=5e-4)
+    assert "f given" in r.message

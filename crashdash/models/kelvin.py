@@ -454,7 +454,7 @@ class KelvinMethod1:
     f_hz : structure natural frequency f = τ_m/(2π t_m) [Hz]
     k_n_per_m : spring stiffness 4π²f²m [N/m]
     c_ns_per_m : damping coefficient 4πfζm [N·s/m]
-    model_tm_s : t_m of the resulting model [s] (equals the measured t_m by construction)
+    model_tm_s : t_m of the resulting model [s] (equals the measured t_m unless ``f_hz`` was given)
     model_crush_m : C of the resulting model [m]
     crush_error : (model C − measured C)/measured C [-]; 0 when solved
     centroid_time_s : t_c = C/v0 [s]
@@ -541,7 +541,8 @@ def _regime(zeta: float) -> str:
 
 
 def kelvin_method1(
-    *, v0_mps: float, tm_s: float, crush_m: float, mass_kg: float, zeta: float | None = None
+    *, v0_mps: float, tm_s: float, crush_m: float, mass_kg: float, zeta: float | None = None,
+    f_hz: float | None = None,
 ) -> KelvinMethod1:
     """Kelvin spring and damper from the impact speed, time of maximum crush, maximum crush and mass (method 1).
 
@@ -555,6 +556,8 @@ def kelvin_method1(
     crush_m : maximum dynamic crush C [m], > 0
     mass_kg : vehicle mass [kg], > 0
     zeta : damping ratio to use instead of solving [-], ≥ 0 (e.g. the paper's chart reading ζ = 0.05)
+    f_hz : natural frequency to use instead of f = τ_m/(2π t_m) [Hz], > 0 (e.g. the paper's rounded 2.2 Hz, which
+        gives its k = 166,809 N/m and c = 1,207 N·s/m); the model t_m then differs from the measured one
 
     Returns
     -------
@@ -569,6 +572,7 @@ def kelvin_method1(
     assume ζ < 1); the message says so.
     """
     require_positive(v0_mps=v0_mps, tm_s=tm_s, crush_m=crush_m, mass_kg=mass_kg)
+    f_hz_given = f_hz is not None
     tc = crush_m / v0_mps
     ratio = tc / tm_s
     r_min = float(kelvin_centroid_ratio(METHOD1_ZETA_MAX))
@@ -584,10 +588,15 @@ def kelvin_method1(
         source = "nearest_feasible"
     tau_m = float(_theta(np.array([z]))[0])
     tau_c = float(_tau_c(np.array([z]), np.array([tau_m]))[0])
-    f_hz = tau_m / (2.0 * math.pi * tm_s)
+    if f_hz is not None:
+        require_positive(f_hz=f_hz)
+        f_hz = float(f_hz)
+    else:
+        f_hz = tau_m / (2.0 * math.pi * tm_s)
     k, c = kelvin_parameters(zeta=z, f_hz=f_hz, mass_kg=mass_kg)
     omega = 2.0 * math.pi * f_hz
     model_crush = v0_mps * tau_c / omega
+    model_tm = tau_m / omega
     crush_error = (model_crush - crush_m) / crush_m
     model_ratio = tau_c / tau_m
 
@@ -606,13 +615,18 @@ def kelvin_method1(
     else:
         why = f"{head} lies in the Kelvin range (1/e, 2/π] = ({TC_OVER_TM_CRITICAL:.3f}, {TC_OVER_TM_MAX:.3f}]."
     if source == "solved":
-        use = f"Solved ζ = {z:.4g}, f = {f_hz:.3f} Hz: the model matches t_m and C exactly."
+        use = f"Solved ζ = {z:.4g}, f = {f_hz:.3f} Hz"
     elif source == "forced":
-        use = (f"Using the given ζ = {z:.4g} (a chart reading, not solved): f = {f_hz:.3f} Hz; the model matches t_m "
-               f"and gives C = {model_crush:.3f} m ({crush_error * 100:+.1f} %, model t_c/t_m = {model_ratio:.3f}).")
+        use = f"Using the given ζ = {z:.4g} (a chart reading, not solved), f = {f_hz:.3f} Hz"
     else:
-        use = (f"Nearest feasible model: ζ = {z:.4g}, f = {f_hz:.3f} Hz, which matches t_m and gives C = "
-               f"{model_crush:.3f} m ({crush_error * 100:+.1f} %); pass zeta to use a chart reading instead.")
+        use = f"Nearest feasible model: ζ = {z:.4g}, f = {f_hz:.3f} Hz"
+    use += " (f given)" if f_hz_given else ""
+    if abs(crush_error) < 1e-9 and abs(model_tm - tm_s) <= 1e-9 * tm_s:
+        use += ": the model matches t_m and C exactly."
+    else:
+        use += (f": model t_m = {model_tm * 1e3:.1f} ms, C = {model_crush:.3f} m ({crush_error * 100:+.1f} %, model "
+                f"t_c/t_m = {model_ratio:.3f})")
+        use += "; pass zeta to use a chart reading instead." if source == "nearest_feasible" else "."
     return KelvinMethod1(
         ratio=ratio,
         feasible=bool(feasible),
@@ -622,7 +636,7 @@ def kelvin_method1(
         f_hz=f_hz,
         k_n_per_m=k,
         c_ns_per_m=c,
-        model_tm_s=tm_s,
+        model_tm_s=model_tm,
         model_crush_m=model_crush,
         crush_error=crush_error,
         centroid_time_s=tc,
