@@ -2,8 +2,115 @@
 
 from __future__ import annotations
 
+import re
+
+from crashdash.errors import CrashDataError
+
 G_MPS2: float = 9.80665
 """Standard gravity [m/s²]."""
 
 KMH_PER_MPS: float = 3.6
 """km/h in one m/s."""
+
+FT_M: float = 0.3048
+"""One international foot [m]."""
+
+LB_KG: float = 0.45359237
+"""One avoirdupois pound [kg]."""
+
+MPH_MPS: float = 0.44704
+"""One mile per hour [m/s]."""
+
+TIME_UNITS: dict[str, float] = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
+"""Canonical time units and their factor to seconds."""
+
+ACCEL_UNITS: dict[str, float] = {"g": G_MPS2, "m/s2": 1.0, "ft/s2": FT_M}
+"""Canonical acceleration units and their factor to m/s²."""
+
+_TIME_ALIASES: dict[str, str] = {
+    "s": "s", "sec": "s", "secs": "s", "second": "s", "seconds": "s",
+    "ms": "ms", "msec": "ms", "msecs": "ms", "millisecond": "ms", "milliseconds": "ms",
+    "us": "us", "usec": "us", "usecs": "us", "microsecond": "us", "microseconds": "us",
+}
+_ACCEL_ALIASES: dict[str, str] = {
+    "g": "g", "gs": "g", "g's": "g", "gn": "g", "g0": "g",
+    "m/s2": "m/s2", "ms-2": "m/s2", "m.s-2": "m/s2", "m*s-2": "m/s2", "m/s/s": "m/s2", "mps2": "m/s2",
+    "m/sec2": "m/s2", "mpss": "m/s2",
+    "ft/s2": "ft/s2", "fts-2": "ft/s2", "ft.s-2": "ft/s2", "ft*s-2": "ft/s2", "ft/s/s": "ft/s2", "fps2": "ft/s2",
+    "ft/sec2": "ft/s2", "fpss": "ft/s2",
+}
+
+
+def _normalise(text: str) -> str:
+    """Lower-case a unit string and remove spaces, ``^``, ``**``, brackets and the various micro/square signs."""
+    s = str(text).strip().strip("[](){}").strip()
+    s = s.replace("\u00b5", "u").replace("\u03bc", "u").replace("\u00b2", "2").replace("\u207b", "-")
+    s = s.replace("**", "").replace("^", "").replace("\u00b7", ".")
+    s = re.sub(r"\s+", "", s)
+    return s.lower()
+
+
+def canonical_time_unit(text: str) -> str | None:
+    """The canonical name (``"s"``, ``"ms"`` or ``"us"``) of a time unit string, ``None`` when not a time unit.
+
+    Parameters
+    ----------
+    text : unit as written, e.g. ``"ms"``, ``"[s]"``, ``"µs"``, ``"SEC"`` [-]
+    """
+    return _TIME_ALIASES.get(_normalise(text))
+
+
+def canonical_accel_unit(text: str) -> str | None:
+    """The canonical name (``"g"``, ``"m/s2"`` or ``"ft/s2"``) of an acceleration unit, ``None`` when not one.
+
+    Parameters
+    ----------
+    text : unit as written, e.g. ``"G"``, ``"m/s^2"``, ``"m/s²"``, ``"mps2"``, ``"ft/s^2"``, ``"G'S"`` [-]
+    """
+    return _ACCEL_ALIASES.get(_normalise(text))
+
+
+def parse_time_unit(text: str) -> float:
+    """Factor that converts a time in the given unit to seconds.
+
+    Parameters
+    ----------
+    text : time unit: ``s``, ``ms``, ``us`` / ``µs`` (also ``sec``, ``msec``, ``seconds`` …, any case) [-]
+
+    Returns
+    -------
+    float
+        seconds per unit [s/unit], e.g. 1e-3 for ``"ms"``
+
+    Raises
+    ------
+    CrashDataError
+        For an unknown unit; the message names the accepted ones.
+    """
+    canon = canonical_time_unit(text)
+    if canon is None:
+        raise CrashDataError(f"Unknown time unit {text!r}; use s, ms or us (µs).")
+    return TIME_UNITS[canon]
+
+
+def parse_accel_unit(text: str) -> float:
+    """Factor that converts an acceleration in the given unit to m/s².
+
+    Parameters
+    ----------
+    text : acceleration unit: ``g`` / ``G``, ``m/s^2`` / ``m/s2`` / ``m/s²`` / ``mps2``, ``ft/s^2`` / ``ft/s2`` [-]
+
+    Returns
+    -------
+    float
+        m/s² per unit [(m/s²)/unit], e.g. 9.80665 for ``"g"``
+
+    Raises
+    ------
+    CrashDataError
+        For an unknown unit; the message names the accepted ones.
+    """
+    canon = canonical_accel_unit(text)
+    if canon is None:
+        raise CrashDataError(f"Unknown acceleration unit {text!r}; use g, m/s^2 (m/s2, mps2) or ft/s^2 (ft/s2).")
+    return ACCEL_UNITS[canon]

@@ -1,0 +1,121 @@
+"""The one reader registry: crash-test files in, :class:`~crashdash.record.CrashRecord` out (SI units).
+
+``read_crash_file`` takes a file or a folder, ``read_crash_bytes`` takes uploaded files (one file, the files of an
+NHTSA EV5 set, or a zip). Each format lives in its own module and registers itself with a sniff function
+(:func:`crashdash.readers._registry.register_reader`); the first reader whose sniff accepts the input reads it.
+Signals come back in SI (time in s, acceleration in m/s²), uniformly sampled, with the sign as in the file.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from os import PathLike
+from pathlib import Path
+
+from crashdash.errors import CrashDataError
+from crashdash.readers._files import FileSet, binary_kind, expand_zip, is_zip_archive
+from crashdash.readers._registry import READERS, register_reader, supported_formats_text
+from crashdash.record import CrashRecord
+
+# Importing a reader module registers it; its priority sets the sniffing order (delimited text, the catch-all, last).
+from crashdash.readers import delimited as _delimited  # noqa: E402,F401  (registers "delimited")
+from crashdash.readers import ev5 as _ev5  # noqa: E402,F401  (registers "nhtsa-ev5")
+
+__all__ = ["list_formats", "describe_formats", "read_crash_bytes", "read_crash_file", "register_reader"]
+
+
+def list_formats() -> list[str]:
+    """Names of the registered formats, in sniffing order (the values :attr:`CrashRecord.format` takes)."""
+    return [r.name for r in READERS]
+
+
+def describe_formats() -> list[str]:
+    """One human line per registered format: ``"name: description"``."""
+    return [f"{r.name}: {r.description}" for r in READERS]
+
+
+def _dispatch(files: FileSet, *, time_unit: str | None, accel_unit: str | None) -> CrashRecord:
+    for reader in READERS:
+        if reader.sniff(files):
+            return reader.read(files, time_unit=time_unit, accel_unit=accel_unit)
+    if files.primary is not None:
+        kind = binary_kind(files.read(files.primary)[:65536])
+        what = f"is {kind}, which" if kind else "is a file that"
+        raise CrashDataError(f"{files.label} {what} no crashdash reader recognises; supported formats: "
+                             f"{supported_formats_text()}.")
+    shown = ", ".join(files.names[:8]) + (" …" if len(files.names) > 8 else "")
+    raise CrashDataError(f"No crash-test file recognised in {files.label} ({shown or 'no files'}); give one text "
+                         f"file or an NHTSA .EV5 set. Supported formats: {supported_formats_text()}.")
+
+
+def read_crash_file(path: str | PathLike[str], *, time_unit: str | None = None,
+                    accel_unit: str | None = None) -> CrashRecord:
+    """Read a crash-test file, test folder or zip archive.
+
+    Parameters
+    ----------
+    path : a delimited text file, an NHTSA ``.EV5`` file (its channel files next to it or in a sub-folder), a
+        folder holding such a set or one text file, or a ``.zip`` of any of these [-]
+    time_unit : unit of the time column when the file does not say: ``s``, ``ms``, ``us`` [-]
+    accel_unit : unit of acceleration channels that do not say: ``g``, ``m/s2``, ``ft/s2`` [-]
+
+    Returns
+    -------
+    CrashRecord
+        Channels listed; samples are loaded per channel by :meth:`CrashRecord.signal`.
+
+    Raises
+    ------
+    CrashDataError
+        For a missing, unreadable or unrecognised input, with one line naming the fix.
+    """
+    p = Path(path).expanduser()
+    if not p.exists():
+        raise CrashDataError(f"No such file or folder: {p}.")
+    if p.is_dir():
+        return _dispatch(FileSet.from_folder(p, primary=None, label=str(p)), time_unit=time_unit,
+                         accel_unit=accel_unit)
+    try:
+        with p.open("rb") as fh:
+            head = fh.read(8)
+    except OSError as exc:
+        raise CrashDataError(f"Cannot read {p}: {exc.strerror or exc}.") from None
+    if head[:2] == b"PK":
+        data = FileSet.from_folder(p.parent, primary=p.name, label=str(p)).read(p.name)
+        if is_zip_archive(data):
+            members = expand_zip(data, label=str(p))
+            return _dispatch(FileSet.from_mapping(members, label=str(p)), time_unit=time_unit,
+                             accel_unit=accel_unit)
+    return _dispatch(FileSet.from_folder(p.parent, primary=p.name, label=str(p)), time_unit=time_unit,
+                     accel_unit=accel_unit)
+
+
+def read_crash_bytes(files: Mapping[str, bytes], *, time_unit: str | None = None,
+                     accel_unit: str | None = None) -> CrashRecord:
+    """Read uploaded files: one file, several files of an NHTSA EV5 set, or a zip archive.
+
+    Parameters
+    ----------
+    files : file name → content; zip archives among them are unpacked [-]
+    time_unit : unit of the time column when the file does not say: ``s``, ``ms``, ``us`` [-]
+    accel_unit : unit of acceleration channels that do not say: ``g``, ``m/s2``, ``ft/s2`` [-]
+
+    Raises
+    ------
+    CrashDataError
+        For no files, an unreadable zip or an unrecognised format, with one line naming the fix.
+    """
+    if not files:
+        raise CrashDataError("No file given; upload a crash-test file (CSV/text, an NHTSA EV5 set or a zip).")
+    expanded: dict[str, bytes] = {}
+    for name, data in files.items():
+        if not isinstance(data, (bytes, bytearray, memoryview)):
+            raise CrashDataError(f"Upload {name!r} is not bytes; pass the file content.")
+        data = bytes(data)
+        if is_zip_archive(data):
+            expanded.update(expand_zip(data, label=str(name)))
+        else:
+            expanded[str(name)] = data
+    names = list(files)
+    label = names[0] if len(names) == 1 else f"{len(names)} uploaded files"
+    return _dispatch(FileSet.from_mapping(expanded, label=label), time_unit=time_unit, accel_unit=accel_unit)

@@ -1,0 +1,244 @@
+"""File sets the readers work on (one file, a folder, uploaded bytes, a zip's members) and text decoding."""
+
+from __future__ import annotations
+
+import io
+import os
+import zipfile
+from collections.abc import Callable, Mapping, Sequence
+from functools import cached_property
+from pathlib import Path, PurePosixPath
+
+from crashdash.errors import CrashDataError
+
+MAX_FILE_BYTES: int = 256 * 1024 * 1024
+"""Largest single file a reader accepts [bytes] (crash-test channel files are a few MB at most)."""
+
+MAX_ZIP_MEMBERS: int = 5000
+"""Most members a zip upload may have."""
+
+MAX_FOLDER_ENTRIES: int = 20000
+"""Most directory entries scanned when listing a test folder (guards against pointing at a huge tree)."""
+
+TEXT_SUFFIXES: tuple[str, ...] = (".csv", ".tsv", ".txt", ".dat", ".asc", ".prn", ".tab")
+"""File name endings taken to be delimited text."""
+
+_ZIP_MAGIC = b"PK\x03\x04"
+_EMPTY_ZIP_MAGIC = b"PK\x05\x06"
+_OLE_MAGIC = b"\xd0\xcf\x11\xe0\xa1\xb1\x1a\xe1"
+
+
+class FileSet:
+    """A set of named files a reader can sniff and read.
+
+    Parameters
+    ----------
+    label : what to call the input in messages (file, folder or upload name) [-]
+    names : relative POSIX paths of every file in the set [-]; a callable is evaluated lazily on first use
+    read : returns the bytes of one file, given its name [-]
+    primary : the file the user pointed at, ``None`` for a folder or a multi-file upload [-]
+    """
+
+    def __init__(self, label: str, names: Sequence[str] | Callable[[], Sequence[str]],
+                 read: Callable[[str], bytes], primary: str | None) -> None:
+        self.label = label
+        self._names = names
+        self._read = read
+        self.primary = primary
+
+    @cached_property
+    def names(self) -> tuple[str, ...]:
+        """Every file in the set (relative POSIX paths), sorted."""
+        names = self._names() if callable(self._names) else self._names
+        return tuple(sorted(names))
+
+    def read(self, name: str) -> bytes:
+        """The bytes of one file of the set."""
+        return self._read(name)
+
+    def text_files(self) -> list[str]:
+        """Names whose ending marks them as delimited text (``.csv``, ``.tsv``, ``.txt`` …)."""
+        return [n for n in self.names if n.lower().endswith(TEXT_SUFFIXES)]
+
+    @classmethod
+    def from_folder(cls, folder: Path, *, primary: str | None, label: str) -> FileSet:
+        """Files of a folder on disk (and of its sub-folders, two levels deep).
+
+        Parameters
+        ----------
+        folder : the folder [-]
+        primary : name of the file the user pointed at inside it, or ``None`` [-]
+        label : name for messages [-]
+        """
+
+        def list_names() -> list[str]:
+            found: list[str] = []
+            budget = MAX_FOLDER_ENTRIES
+            stack: list[tuple[Path, str, int]] = [(folder, "", 0)]
+            while stack and budget > 0:
+                here, prefix, depth = stack.pop()
+                try:
+                    entries = list(os.scandir(here))
+                except OSError:
+                    continue
+                for entry in entries[:budget]:
+                    budget -= 1
+                    try:
+                        if entry.is_file():
+                            found.append(prefix + entry.name)
+                        elif entry.is_dir() and depth < 2 and not entry.name.startswith("."):
+                            stack.append((Path(entry.path), prefix + entry.name + "/", depth + 1))
+                    except OSError:
+                        continue
+            return found
+
+        def read(name: str) -> bytes:
+            path = folder / name
+            try:
+                size = path.stat().st_size
+                if size > MAX_FILE_BYTES:
+                    raise CrashDataError(f"{path} is {size / 1e6:.0f} MB, larger than the "
+                                         f"{MAX_FILE_BYTES / 1e6:.0f} MB a crash-test file can reasonably be.")
+                return path.read_bytes()
+            except OSError as exc:
+                raise CrashDataError(f"Cannot read {path}: {exc.strerror or exc}.") from None
+
+        return cls(label, list_names, read, primary)
+
+    @classmethod
+    def from_mapping(cls, files: Mapping[str, bytes], *, label: str) -> FileSet:
+        """Uploaded files (name → bytes). One file becomes the primary file; several form a set.
+
+        Parameters
+        ----------
+        files : file name (may contain ``/``) → content [-]
+        label : name for messages [-]
+        """
+        clean = {str(PurePosixPath(str(k).replace("\\", "/"))).lstrip("/"): bytes(v) for k, v in files.items()}
+        primary = next(iter(clean)) if len(clean) == 1 else None
+
+        def read(name: str) -> bytes:
+            return clean[name]
+
+        return cls(label, list(clean), read, primary)
+
+
+def is_zip_archive(data: bytes) -> bool:
+    """True for a zip archive that is a container of files, not an Office/OpenDocument file."""
+    return data[:4] in (_ZIP_MAGIC, _EMPTY_ZIP_MAGIC) and office_kind(data) is None
+
+
+def office_kind(data: bytes) -> str | None:
+    """``"xlsx"``, ``"ods"``, ``"docx"`` … when the bytes are a zipped office document, else ``None``."""
+    if data[:4] not in (_ZIP_MAGIC, _EMPTY_ZIP_MAGIC):
+        return None
+    head = data[:65536]
+    if b"mimetypeapplication/vnd.oasis.opendocument.spreadsheet" in head:
+        return "ods"
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            names = set(zf.namelist())
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError):
+        return None
+    if "[Content_Types].xml" in names:
+        if any(n.startswith("xl/") for n in names):
+            return "xlsx"
+        if any(n.startswith("word/") for n in names):
+            return "docx"
+        return "office"
+    if "mimetype" in names and any(n == "content.xml" for n in names):
+        return "ods"
+    return None
+
+
+def expand_zip(data: bytes, *, label: str) -> dict[str, bytes]:
+    """The files inside a zip archive (folders, hidden files and macOS resource forks left out).
+
+    Parameters
+    ----------
+    data : the zip archive [-]
+    label : its name, for messages [-]
+
+    Raises
+    ------
+    CrashDataError
+        For a corrupt, encrypted, empty or implausibly large archive.
+    """
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            infos = [i for i in zf.infolist() if not i.is_dir()]
+            infos = [i for i in infos if not i.filename.startswith("__MACOSX/")
+                     and not PurePosixPath(i.filename).name.startswith(".")]
+            if len(infos) > MAX_ZIP_MEMBERS:
+                raise CrashDataError(f"{label} holds {len(infos)} files; a crash-test set has at most a few hundred.")
+            if not infos:
+                raise CrashDataError(f"{label} is an empty zip archive.")
+            total = sum(i.file_size for i in infos)
+            if total > MAX_FILE_BYTES:
+                raise CrashDataError(f"{label} unpacks to {total / 1e6:.0f} MB, more than the "
+                                     f"{MAX_FILE_BYTES / 1e6:.0f} MB accepted.")
+            return {i.filename: zf.read(i) for i in infos}
+    except CrashDataError:
+        raise
+    except RuntimeError as exc:  # encrypted member
+        raise CrashDataError(f"Cannot unpack {label}: {exc}; upload an unencrypted zip.") from None
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError, NotImplementedError, zipfile.LargeZipFile) as exc:
+        raise CrashDataError(f"{label} is not a readable zip archive ({exc}); re-create the zip or upload the "
+                             "files themselves.") from None
+
+
+def binary_kind(data: bytes) -> str | None:
+    """Describe bytes that are clearly not text (``"an Excel .xlsx workbook"`` …), ``None`` when they may be text."""
+    kind = office_kind(data)
+    if kind == "xlsx":
+        return "an Excel .xlsx workbook"
+    if kind == "ods":
+        return "an OpenDocument spreadsheet (.ods)"
+    if kind is not None:
+        return f"an office document (.{kind})"
+    if data[:4] in (_ZIP_MAGIC, _EMPTY_ZIP_MAGIC):
+        return "a zip archive"
+    if data[:8] == _OLE_MAGIC:
+        return "a legacy Excel .xls (OLE) file"
+    if data[:5] == b"%PDF-":
+        return "a PDF document"
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        return None  # UTF-16 text with a byte-order mark
+    head = data[:65536]
+    if b"\x00" in head:
+        return "binary data (it contains NUL bytes)"
+    controls = sum(head.count(bytes([c])) for c in (*range(1, 9), *range(14, 27), *range(28, 32)))
+    if head and controls > 0.01 * len(head):
+        return "binary data (it contains control characters)"
+    return None
+
+
+def decode_text(data: bytes, *, label: str) -> str:
+    """Decode a text file: UTF-8 (with or without BOM), UTF-16 with BOM, else Windows-1252.
+
+    Parameters
+    ----------
+    data : file content [-]
+    label : file name, for messages [-]
+
+    Raises
+    ------
+    CrashDataError
+        For an empty file or one that is not text (spreadsheet, zip, NUL bytes …), naming the fix.
+    """
+    if not data.strip():
+        raise CrashDataError(f"{label} is empty.")
+    kind = binary_kind(data)
+    if kind is not None:
+        fix = "save the sheet as CSV and load that" if "sheet" in kind or "Excel" in kind else \
+            "export the data as CSV/text"
+        raise CrashDataError(f"{label} is {kind}, not a text file: {fix}.")
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        try:
+            return data.decode("utf-16")
+        except UnicodeDecodeError:
+            raise CrashDataError(f"{label} starts like UTF-16 text but does not decode; save it as UTF-8.") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return data.decode("cp1252", errors="replace")

@@ -1,0 +1,168 @@
+"""Checks and repairs every reader applies to a time column and a channel before it becomes a :class:`Signal`.
+
+One place for: strictly increasing time, too few samples, non-finite values, short gaps (interpolated) and long
+gaps (refused), all-zero or constant channels, and non-uniform sampling (resampled linearly to the median rate).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from crashdash.errors import CrashDataError
+from crashdash.record import Signal
+
+MIN_SAMPLES: int = 16
+"""Fewest samples a channel may have (the filter stage checks its own, larger minimum)."""
+
+MAX_GAP_SAMPLES: int = 5
+"""Longest run of missing samples that is interpolated; longer gaps are refused."""
+
+JITTER_TOLERANCE: float = 0.01
+"""Largest deviation of a time step from the median step, as a fraction of it, still taken as uniform sampling."""
+
+
+def check_time(t_s: NDArray[np.float64], *, label: str) -> None:
+    """Refuse a time column that cannot be a sampled signal's time base.
+
+    Parameters
+    ----------
+    t_s : sample times [s], in file order
+    label : file (and column) name for messages [-]
+
+    Raises
+    ------
+    CrashDataError
+        Missing or non-finite times, fewer than :data:`MIN_SAMPLES` rows, constant, duplicate or decreasing times,
+        or a jump longer than :data:`MAX_GAP_SAMPLES` missing samples.
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    n = t.size
+    if n < MIN_SAMPLES:
+        raise CrashDataError(f"{label} has only {n} samples; at least {MIN_SAMPLES} are needed.")
+    bad = ~np.isfinite(t)
+    if bad.any():
+        i = int(np.argmax(bad))
+        what = "missing" if np.isnan(t[i]) else "non-finite"
+        raise CrashDataError(f"{label}: the time value of data row {i + 1} is {what}; every row needs a time.")
+    if t[0] == t[-1] and np.all(t == t[0]):
+        raise CrashDataError(f"{label}: the time column is constant ({t[0]:g}); it is not a time axis.")
+    dt = np.diff(t)
+    nonpos = dt <= 0
+    if nonpos.any():
+        i = int(np.argmax(nonpos))
+        if dt[i] == 0:
+            raise CrashDataError(f"{label}: duplicate time {t[i]:g} at data rows {i + 1} and {i + 2}; "
+                                 "time must be strictly increasing.")
+        raise CrashDataError(f"{label}: time is not strictly increasing at data row {i + 2} "
+                             f"({t[i + 1]:g} after {t[i]:g}); sort the file or remove the repeated block.")
+    step = float(np.median(dt))
+    big = dt > (MAX_GAP_SAMPLES + 1.5) * step
+    if big.any():
+        i = int(np.argmax(big))
+        raise CrashDataError(f"{label}: time jumps from {t[i]:g} s to {t[i + 1]:g} s ({dt[i] / step:.0f} "
+                             f"sample steps) at data row {i + 2}; more than {MAX_GAP_SAMPLES} samples are missing.")
+
+
+def _runs(mask: NDArray[np.bool_]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Start and stop (exclusive) indices of the runs of True in a boolean array."""
+    padded = np.concatenate(([False], mask, [False])).astype(np.int8)
+    edges = np.diff(padded)
+    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+
+
+def build_signal(name: str, t_s: NDArray[np.float64], values: NDArray[np.float64], *, factor_to_mps2: float,
+                 unit_in_file: str, label: str, warnings: tuple[str, ...] = ()) -> Signal:
+    """Turn one channel's raw column into a uniform SI :class:`Signal`, repairing what can be repaired.
+
+    The time column must already have passed :func:`check_time`.
+
+    Parameters
+    ----------
+    name : channel key [-]
+    t_s : sample times [s], strictly increasing
+    values : channel samples in the file's unit [unit_in_file]; NaN marks a missing value
+    factor_to_mps2 : multiplies ``values`` into m/s² [(m/s²)/unit]
+    unit_in_file : the unit ``values`` are in [-]
+    label : file name for messages [-]
+    warnings : reader warnings that belong to this channel, kept first [-]
+
+    Raises
+    ------
+    CrashDataError
+        Non-finite values, a gap of more than :data:`MAX_GAP_SAMPLES` missing samples, fewer than
+        :data:`MIN_SAMPLES` values, or a constant (e.g. all-zero) channel.
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    y = np.asarray(values, dtype=np.float64)
+    what = f"{label}, channel {name!r}"
+    notes = list(warnings)
+    inf = np.isinf(y)
+    if inf.any():
+        i = int(np.argmax(inf))
+        raise CrashDataError(f"{what}: non-finite value ({y[i]:g}) at t = {t[i]:g} s; fix or remove it.")
+    missing = np.isnan(y)
+    if missing.all():
+        raise CrashDataError(f"{what} has no values.")
+    if missing.any():
+        present = np.flatnonzero(~missing)
+        lo, hi = int(present[0]), int(present[-1]) + 1
+        if lo > 0 or hi < y.size:
+            notes.append(f"{name}: no values before t = {t[lo]:g} s or after t = {t[hi - 1]:g} s; "
+                         f"{lo + y.size - hi} empty samples at the ends were dropped.")
+            t, y, missing = t[lo:hi], y[lo:hi], missing[lo:hi]
+        starts, stops = _runs(missing)
+        if starts.size:
+            lengths = stops - starts
+            worst = int(np.argmax(lengths))
+            if lengths[worst] > MAX_GAP_SAMPLES:
+                raise CrashDataError(f"{what}: {int(lengths[worst])} consecutive values are missing from "
+                                     f"t = {t[starts[worst]]:g} s; at most {MAX_GAP_SAMPLES} can be interpolated.")
+            y = y.copy()
+            y[missing] = np.interp(t[missing], t[~missing], y[~missing])
+            notes.append(f"{name}: {int(missing.sum())} missing value(s) in {starts.size} gap(s) of at most "
+                         f"{int(lengths.max())} samples were filled by linear interpolation.")
+    if y.size < MIN_SAMPLES:
+        raise CrashDataError(f"{what} has only {y.size} values; at least {MIN_SAMPLES} are needed.")
+    if np.all(y == y[0]):
+        if y[0] == 0:
+            raise CrashDataError(f"{what} is all zeros: the sensor recorded nothing; pick another channel.")
+        raise CrashDataError(f"{what} is constant ({y[0]:g} {unit_in_file}): there is no pulse in it; "
+                             "pick another channel.")
+    t_uniform, y_uniform, note = make_uniform(t, y, name=name)
+    if note:
+        notes.append(note)
+    step = (t_uniform[-1] - t_uniform[0]) / (t_uniform.size - 1)
+    return Signal(name=name, time_s=t_uniform, accel_mps2=y_uniform * factor_to_mps2, sample_rate_hz=1.0 / step,
+                  unit_in_file=unit_in_file, warnings=tuple(notes))
+
+
+def make_uniform(t_s: NDArray[np.float64], y: NDArray[np.float64], *,
+                 name: str) -> tuple[NDArray[np.float64], NDArray[np.float64], str]:
+    """Put samples on an exactly uniform time grid.
+
+    When every step is within :data:`JITTER_TOLERANCE` of the median step the samples are kept and only the time
+    stamps are regularised (``t0 + i·(t_end - t0)/(n - 1)``, which removes the rounding of printed time stamps).
+    Otherwise the samples are resampled linearly at the median step and a warning says so.
+
+    Parameters
+    ----------
+    t_s : sample times [s], strictly increasing
+    y : samples [any unit]
+    name : channel key, for the warning [-]
+
+    Returns
+    -------
+    (t_s, y, warning) : uniform times [s], samples [same unit], warning text (``""`` when none)
+    """
+    dt = np.diff(t_s)
+    step = float(np.median(dt))
+    jitter = float(np.max(np.abs(dt - step))) / step
+    if jitter <= JITTER_TOLERANCE:
+        n = t_s.size
+        return t_s[0] + (t_s[-1] - t_s[0]) * (np.arange(n) / (n - 1)), y, ""
+    n = int(np.floor((t_s[-1] - t_s[0]) / step * (1 + 1e-12))) + 1
+    grid = t_s[0] + step * np.arange(n)
+    note = (f"{name}: non-uniform sampling (steps deviate up to {100 * jitter:.1f} % from the median "
+            f"{step * 1e3:.6g} ms); resampled linearly to a uniform {1 / step:.6g} Hz.")
+    return grid, np.interp(grid, t_s, y), note

@@ -1,0 +1,497 @@
+"""Delimited text: CSV, semicolon (decimal comma), tab, whitespace; with or without header, preamble and units.
+
+What it understands
+-------------------
+* separators ``,`` ``;`` tab and runs of blanks; decimal point or decimal comma (``0,0012;-3,5``); UTF-8 with or
+  without BOM, UTF-16 with BOM, Windows-1252; CRLF/LF/CR line ends;
+* free-text DAQ preamble lines before the header, a header row, and optionally a units row under it;
+* units in the header: ``Time [s]``, ``t (ms)``, ``time_ms``, ``Accel X [g]``, ``a_x (m/s^2)``, ``ax_mps2`` …;
+* metadata lines ``# mass_kg: 873``, ``# impact_speed_kmh: 35``, ``impact_speed_mps``, ``v0_mps``,
+  ``test_mass_kg``, ``title`` … (also ``key = value``, with or without ``#``, in the preamble or after the data);
+* headerless tables (time first); their units come from ``time_unit`` / ``accel_unit`` or, for time only, from
+  the time span (with a warning).
+
+Only the preamble and footer are scanned line by line; the numeric body is parsed by pandas' C parser.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from crashdash.errors import CrashDataError
+from crashdash.readers._files import TEXT_SUFFIXES, FileSet, binary_kind, decode_text
+from crashdash.readers._registry import register_reader
+from crashdash.readers._signal import check_time, build_signal
+from crashdash.record import ChannelInfo, CrashRecord, Signal, TestMetadata
+from crashdash.units import (KMH_PER_MPS, LB_KG, MPH_MPS, TIME_UNITS, canonical_accel_unit, canonical_time_unit,
+                             parse_accel_unit, parse_time_unit)
+
+FORMAT = "delimited"
+MAX_PREAMBLE_LINES: int = 2000
+"""Lines searched for the start of the numeric table."""
+_CONFIRM_ROWS = 5
+_TIME_FLAG = "--time-unit s|ms|us (time_unit= in Python)"
+_ACCEL_FLAG = "--accel-unit g|m/s2|ft/s2 (accel_unit= in Python)"
+
+_NUMBER = re.compile(r"[+-]?(?:\d+(?:[.,]\d*)?|[.,]\d+)(?:[eE][+-]?\d+)?")
+_SPECIAL = frozenset({"", "nan", "-nan", "na", "n/a", "null", "none", "#n/a", "<na>",
+                      "inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"})
+_NA_VALUES = ["", "nan", "NaN", "NAN", "-nan", "-NaN", "NA", "N/A", "n/a", "null", "NULL", "None", "#N/A", "<NA>"]
+_SEPARATORS: tuple[tuple[str, str], ...] = (("\t", "tab"), (";", "semicolon"), (",", "comma"), (" ", "whitespace"))
+_TIME_NAMES = frozenset({"t", "time", "times", "zeit", "temps", "tiempo", "tempo", "sec", "secs", "seconds",
+                         "timestamp", "time axis"})
+
+
+@dataclass(frozen=True)
+class Table:
+    """A delimited text file split into its parts.
+
+    Attributes
+    ----------
+    names : column names from the header row (``None`` when the file has no header)
+    units : units row under the header (``None`` when there is none)
+    data : the numeric body, one column per field [as in the file]; NaN where a cell is empty
+    text_lines : preamble, comment and footer lines (candidates for metadata), as in the file
+    separator : ``"comma"``, ``"semicolon"``, ``"tab"`` or ``"whitespace"``
+    decimal : ``"."`` or ``","``
+    warnings : what the parser noticed, one line each
+    """
+
+    names: tuple[str, ...] | None
+    units: tuple[str, ...] | None
+    data: NDArray[np.float64]
+    text_lines: tuple[str, ...]
+    separator: str
+    decimal: str
+    warnings: tuple[str, ...] = field(default=())
+
+
+def _split(line: str, sep: str) -> list[str]:
+    parts = line.split() if sep == " " else line.split(sep)
+    return [p.strip().strip('"').strip("'").strip() for p in parts]
+
+
+def _is_value(token: str) -> bool:
+    return _NUMBER.fullmatch(token) is not None or token.lower() in _SPECIAL
+
+
+def _is_data_row(line: str, sep: str) -> int:
+    """Number of fields when ``line`` is a numeric row (time first) under ``sep``, else 0."""
+    tokens = _split(line, sep)
+    if len(tokens) < 2 or _NUMBER.fullmatch(tokens[0]) is None:
+        return 0
+    if sep == "," and any("," in t for t in tokens):
+        return 0
+    return len(tokens) if all(_is_value(t) for t in tokens) else 0
+
+
+def _is_comment(line: str) -> bool:
+    return line.lstrip().startswith("#")
+
+
+def _find_body(lines: list[str], label: str) -> tuple[int, str, int]:
+    """Index of the first numeric row, the separator and the field count."""
+    limit = min(len(lines), MAX_PREAMBLE_LINES)
+    for i in range(limit):
+        line = lines[i]
+        if not line.strip() or _is_comment(line):
+            continue
+        for sep, _name in _SEPARATORS:
+            n = _is_data_row(line, sep)
+            if not n:
+                continue
+            checked = 0
+            ok = True
+            for follow in lines[i + 1:]:
+                if checked >= _CONFIRM_ROWS:
+                    break
+                if not follow.strip() or _is_comment(follow):
+                    continue
+                m = _is_data_row(follow, sep)
+                if m < 2 or m > n:
+                    ok = False
+                    break
+                checked += 1
+            if ok:
+                return i, sep, n
+    _refuse_no_table(lines, label)
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _refuse_no_table(lines: list[str], label: str) -> None:
+    content = [ln for ln in lines if ln.strip() and not _is_comment(ln)]
+    if not content:
+        raise CrashDataError(f"{label} has no data (only comment lines or blank lines).")
+    singles = sum(1 for ln in content[:200] if _NUMBER.fullmatch(ln.strip().strip('"').strip(",;\t ")) is not None)
+    if singles >= max(2, len(content[:200]) // 2):
+        raise CrashDataError(f"{label} has only one numeric column; a time column and an acceleration column are "
+                             "needed.")
+    if len(content) <= 2:
+        raise CrashDataError(f"{label} has a header but no numeric data rows.")
+    raise CrashDataError(f"{label} contains no numeric table (expected a time column followed by acceleration "
+                         "columns, separated by comma, semicolon, tab or blanks).")
+
+
+def _find_end(lines: list[str], start: int, sep: str) -> int:
+    """One past the last numeric row (trailing text such as 'END OF DATA' stays out of the body)."""
+    end = len(lines)
+    scanned = 0
+    while end > start + 1 and scanned < MAX_PREAMBLE_LINES:
+        line = lines[end - 1]
+        if line.strip() and not _is_comment(line) and _is_data_row(line, sep):
+            break
+        end -= 1
+        scanned += 1
+    return end
+
+
+def _header_tokens(line: str, sep: str, n: int) -> list[str] | None:
+    text = line.lstrip().lstrip("#").strip() if _is_comment(line) else line
+    candidates = [_split(text, sep)]
+    if sep == " ":
+        candidates.insert(0, [p.strip().strip('"') for p in re.split(r"\t|\s{2,}", text.strip())])
+    for tokens in candidates:
+        while len(tokens) > n and tokens[-1] == "":
+            tokens = tokens[:-1]
+        if len(tokens) == n:
+            return tokens
+    return None
+
+
+def _is_units_row(tokens: list[str]) -> bool:
+    nonempty = [t for t in tokens if t]
+    return bool(nonempty) and all(canonical_time_unit(t) or canonical_accel_unit(t) or _unit_in(t) for t in nonempty)
+
+
+def _unit_in(token: str) -> str:
+    m = re.fullmatch(r"[\[\(\{]\s*([^\]\)\}]*?)\s*[\]\)\}]", token)
+    return m.group(1) if m else ""
+
+
+_META = re.compile(r"^[#%;!/*\s]*([A-Za-z][\w .()\[\]/-]{0,60}?)\s*[:=]\s*(.*?)\s*$")
+
+
+def parse_table(text: str, *, label: str) -> Table:
+    """Split delimited text into header, units row, numeric body and text lines.
+
+    Parameters
+    ----------
+    text : the decoded file [-]
+    label : file name for messages [-]
+
+    Raises
+    ------
+    CrashDataError
+        When there is no numeric table, only one column, or a body row that does not parse.
+    """
+    lines = text.splitlines()
+    start, sep, ncols = _find_body(lines, label)
+    end = _find_end(lines, start, sep)
+    body_lines = lines[start:end]
+    sample = "\n".join(body_lines[:200])
+    decimal = "," if sep != "," and re.search(r"\d,\d|,\d", sample) else "."
+    names: tuple[str, ...] | None = None
+    units: tuple[str, ...] | None = None
+    notes: list[str] = []
+    header_at = None
+    j = start - 1
+    while j >= 0 and not lines[j].strip():
+        j -= 1
+    if j >= 0 and not (_is_comment(lines[j]) and _META.match(lines[j].lstrip().lstrip("#"))
+                       and ":" in lines[j]):
+        tokens = _header_tokens(lines[j], sep, ncols)
+        if tokens is not None and not all(_is_value(t) for t in tokens):
+            header_at = j
+            if _is_units_row(tokens):
+                units = tuple(tokens)
+                k = j - 1
+                while k >= 0 and not lines[k].strip():
+                    k -= 1
+                above = _header_tokens(lines[k], sep, ncols) if k >= 0 else None
+                if above is not None and not _is_units_row(above):
+                    names, header_at = tuple(above), k
+            else:
+                names = tuple(tokens)
+        elif not _is_comment(lines[j]) and not _META.match(lines[j]):
+            notes.append(f"{label}: the line above the data ({lines[j].strip()[:60]!r}) does not have {ncols} "
+                         "fields; it was not used as a header.")
+    text_lines = lines[:start if header_at is None else header_at] + lines[end:]
+    data = _parse_body(body_lines, sep, decimal, ncols, label, first_line=start + 1)
+    keep = [c for c in range(data.shape[1])
+            if not (np.isnan(data[:, c]).all() and (names is None or c >= len(names) or not names[c]))]
+    if len(keep) < data.shape[1]:
+        data = data[:, keep]
+        names = tuple(names[c] for c in keep) if names is not None else None
+        units = tuple(units[c] for c in keep) if units is not None else None
+    if data.shape[1] < 2:
+        raise CrashDataError(f"{label} has only one numeric column; a time column and an acceleration column are "
+                             "needed.")
+    if data.shape[0] == 0:
+        raise CrashDataError(f"{label} has a header but no numeric data rows.")
+    if names is not None and len(names) != data.shape[1]:
+        names = None
+    return Table(names, units, data, tuple(text_lines), dict(_SEPARATORS)[sep], decimal, tuple(notes))
+
+
+def _parse_body(body_lines: list[str], sep: str, decimal: str, ncols: int, label: str,
+                first_line: int) -> NDArray[np.float64]:
+    body = "\n".join(body_lines)
+    try:
+        frame = pd.read_csv(io.StringIO(body), sep=r"\s+" if sep == " " else sep, decimal=decimal, header=None,
+                            comment="#", skipinitialspace=True, skip_blank_lines=True, dtype=np.float64,
+                            na_values=_NA_VALUES, keep_default_na=False, engine="c")
+    except pd.errors.ParserError as exc:
+        m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
+        if m:
+            raise CrashDataError(f"{label}: line {int(m.group(2)) + first_line - 1} has {m.group(3)} fields, the "
+                                 f"table has {m.group(1)}.") from None
+        raise CrashDataError(f"{label}: the data table does not parse ({str(exc).strip()[:80]}).") from None
+    except ValueError as exc:
+        m = re.search(r"could not convert string to float: '([^']*)'", str(exc))
+        bad = m.group(1) if m else str(exc)[:60]
+        raise CrashDataError(f"{label}: non-numeric value {bad!r} inside the data table; fix or remove that row.") \
+            from None
+    except pd.errors.EmptyDataError:
+        raise CrashDataError(f"{label} has a header but no numeric data rows.") from None
+    return frame.to_numpy(dtype=np.float64, copy=False)
+
+
+def split_name_unit(header: str) -> tuple[str, str]:
+    """Split a column header into its name and the unit written in it.
+
+    Parameters
+    ----------
+    header : e.g. ``"Time [s]"``, ``"t (ms)"``, ``"time_ms"``, ``"Accel X [g]"``, ``"ax_mps2"`` [-]
+
+    Returns
+    -------
+    (name, unit) : ``("Time", "s")``, ``("t", "ms")``, ``("time", "ms")`` …; unit ``""`` when none is written
+    """
+    text = header.strip()
+    m = re.fullmatch(r"(.*?)\s*[\[\(\{]\s*([^\]\)\}]*?)\s*[\]\)\}]\s*", text)
+    if m and m.group(2):
+        return m.group(1).strip(), m.group(2)
+    m = re.fullmatch(r"(.*?)\s+in\s+(\S+)", text)
+    if m and (canonical_time_unit(m.group(2)) or canonical_accel_unit(m.group(2))):
+        return m.group(1).strip(), m.group(2)
+    m = re.fullmatch(r"(.+?)[_\s]+([^_\s]+)", text)
+    if m and (canonical_time_unit(m.group(2)) or canonical_accel_unit(m.group(2))):
+        return m.group(1).strip(), m.group(2)
+    return text, ""
+
+
+_LONGITUDINAL = re.compile(r"longitudinal|(?<![a-z])long(?![a-z])|(?<![a-z])(?:a|acc|accel|acceleration)?"
+                           r"[\s_\-.]*x(?![a-z])|(?<![a-z])x[\s_\-.]*(?:a|acc|accel|acceleration)(?![a-z])")
+
+
+def longitudinal_score(name: str) -> int:
+    """2 for a name that says longitudinal/X (``Accel X``, ``a_x``, ``ax``, ``longitudinal``), else 0."""
+    return 2 if _LONGITUDINAL.search(name.lower()) else 0
+
+
+def _unique(names: list[str]) -> list[str]:
+    seen: dict[str, int] = {}
+    out = []
+    for n in names:
+        key = n or "column"
+        if key in seen:
+            seen[key] += 1
+            key = f"{key} ({seen[key]})"
+        else:
+            seen[key] = 1
+        out.append(key)
+    return out
+
+
+def _infer_time_unit(t_raw: NDArray[np.float64], label: str) -> tuple[str, str]:
+    finite = t_raw[np.isfinite(t_raw)]
+    span = float(finite.max() - finite.min()) if finite.size else 0.0
+    for unit, (lo, hi) in (("s", (0.02, 5.0)), ("ms", (20.0, 5000.0)), ("us", (2e4, 5e6))):
+        if lo <= span <= hi:
+            return unit, (f"{label}: the file does not give the time unit; assumed {unit} because the time column "
+                          f"spans {span:g} (a crash pulse record lasts 0.02-5 s). If wrong, pass {_TIME_FLAG}.")
+    raise CrashDataError(f"{label}: the file does not give the time unit and the time span {span:g} does not tell; "
+                         f"pass {_TIME_FLAG}.")
+
+
+def _number_and_unit(value: str) -> tuple[float, str] | None:
+    m = re.fullmatch(r"([+-]?(?:\d+(?:[.,]\d*)?|[.,]\d+)(?:[eE][+-]?\d+)?)\s*(.*)", value.strip())
+    if not m:
+        return None
+    number = m.group(1)
+    if "," in number and "." not in number:
+        number = number.replace(",", ".")
+    try:
+        x = float(number)
+    except ValueError:
+        return None
+    return x, m.group(2).strip().strip("[]()").strip().lower()
+
+
+_MASS_KEYS = frozenset({"mass", "test_mass", "vehicle_mass", "test_weight", "weight", "vehicle_weight",
+                        "curb_mass", "m"})
+_SPEED_KEYS = frozenset({"impact_speed", "v0", "impact_velocity", "speed", "test_speed", "initial_speed",
+                         "initial_velocity", "closing_speed", "velocity", "v_0", "vi"})
+_TITLE_KEYS = frozenset({"title", "test_title", "test_name", "description", "test", "name"})
+_SPEED_UNITS = {"kmh": 1 / KMH_PER_MPS, "km/h": 1 / KMH_PER_MPS, "kph": 1 / KMH_PER_MPS, "km_h": 1 / KMH_PER_MPS,
+                "mps": 1.0, "m/s": 1.0, "m_s": 1.0, "ms": 1.0, "mph": MPH_MPS}
+_MASS_UNITS = {"kg": 1.0, "lb": LB_KG, "lbs": LB_KG, "lbm": LB_KG, "t": 1000.0}
+
+
+def parse_metadata(lines: tuple[str, ...] | list[str], *, label: str) -> tuple[TestMetadata, list[str]]:
+    """Read ``key: value`` (or ``key = value``) lines into :class:`TestMetadata`.
+
+    Parameters
+    ----------
+    lines : preamble, comment and footer lines [-]
+    label : file name for messages [-]
+
+    Returns
+    -------
+    (metadata, warnings) : mass [kg] and v0 [m/s] prefilled when the file gives them with a unit
+    """
+    mass_kg = v0_mps = None
+    title = ""
+    extra: dict[str, str] = {}
+    notes: list[str] = []
+    for line in lines:
+        m = _META.match(line)
+        if not m or not m.group(2):
+            continue
+        raw_key, value = m.group(1).strip(), m.group(2).strip()
+        key = re.sub(r"[^a-z0-9]+", "_", raw_key.lower()).strip("_")
+        base, suffix = key, ""
+        sm = re.fullmatch(r"(.+?)_(kg|lb|lbs|kmh|km_h|kph|mps|m_s|mph)", key)
+        if sm:
+            base, suffix = sm.group(1), sm.group(2)
+        if base in _MASS_KEYS or base in _SPEED_KEYS:
+            parsed = _number_and_unit(value)
+            unit = (suffix or (parsed[1] if parsed else "")).replace(" ", "")
+            table = _MASS_UNITS if base in _MASS_KEYS else _SPEED_UNITS
+            if parsed is None or not math.isfinite(parsed[0]) or parsed[0] <= 0:
+                notes.append(f"{label}: ignored {raw_key} = {value!r} (not a positive number).")
+                continue
+            if unit not in table:
+                need = "kg" if base in _MASS_KEYS else "km/h or m/s"
+                notes.append(f"{label}: ignored {raw_key} = {value!r}: no unit ({need}); write e.g. "
+                             f"{'mass_kg' if base in _MASS_KEYS else 'impact_speed_kmh'}: ….")
+                continue
+            if base in _MASS_KEYS:
+                mass_kg = parsed[0] * table[unit]
+            else:
+                v0_mps = parsed[0] * table[unit]
+            extra[raw_key] = value
+        elif base in _TITLE_KEYS and not title:
+            title = value
+        else:
+            extra[raw_key] = value
+    return TestMetadata(mass_kg=mass_kg, impact_speed_mps=v0_mps, title=title, extra=extra), notes
+
+
+def _sniff(files: FileSet) -> bool:
+    if files.primary is not None:
+        if files.primary.lower().endswith(TEXT_SUFFIXES):
+            return True
+        return binary_kind(files.read(files.primary)[:65536]) is None
+    return len(files.text_files()) == 1
+
+
+@register_reader(FORMAT, "delimited text (.csv, .tsv, .txt, .dat: comma, semicolon, tab or blanks, one time column "
+                 "and acceleration columns)", _sniff, priority=100)
+def read_delimited(files: FileSet, *, time_unit: str | None = None, accel_unit: str | None = None) -> CrashRecord:
+    """Read a delimited text file into a :class:`CrashRecord`.
+
+    Parameters
+    ----------
+    files : the file set; its primary file (or its only text file) is read [-]
+    time_unit : unit of the time column when the file does not say: ``s``, ``ms``, ``us`` [-]
+    accel_unit : unit of acceleration columns that do not say: ``g``, ``m/s2``, ``ft/s2`` [-]
+    """
+    name = files.primary if files.primary is not None else files.text_files()[0]
+    label = name if files.primary is None else files.label
+    return read_delimited_text(decode_text(files.read(name), label=label), label=label, time_unit=time_unit,
+                               accel_unit=accel_unit)
+
+
+def read_delimited_text(text: str, *, label: str, time_unit: str | None = None,
+                        accel_unit: str | None = None) -> CrashRecord:
+    """Read decoded delimited text (see :func:`read_delimited`)."""
+    if time_unit is not None:
+        parse_time_unit(time_unit)
+    if accel_unit is not None:
+        parse_accel_unit(accel_unit)
+    table = parse_table(text, label=label)
+    warnings = list(table.warnings)
+    ncol = table.data.shape[1]
+    headers = list(table.names) if table.names is not None else (
+        ["time", "accel"] if ncol == 2 else ["time"] + [f"column {c + 1}" for c in range(1, ncol)])
+    headers = _unique(headers)
+    split = [split_name_unit(h) for h in headers]
+    bases = [b for b, _ in split]
+    units = [u for _, u in split]
+    if table.units is not None:
+        units = [(_unit_in(u) or u) if u else units[c] for c, u in enumerate(table.units)]
+    time_col = next((c for c, b in enumerate(bases) if b.strip().lower() in _TIME_NAMES
+                     or b.strip().lower().startswith("time")), None)
+    if time_col is None:
+        time_col = next((c for c, u in enumerate(units) if canonical_time_unit(u)), 0)
+    t_raw = table.data[:, time_col]
+    t_unit_file = units[time_col]
+    if t_unit_file:
+        canon = canonical_time_unit(t_unit_file)
+        if canon is None:
+            raise CrashDataError(f"{label}: unknown time unit {t_unit_file!r} in column {headers[time_col]!r}; "
+                                 "use s, ms or us.")
+        if time_unit is not None and canonical_time_unit(time_unit) != canon:
+            warnings.append(f"{label}: time_unit={time_unit!r} ignored: the header says {t_unit_file}.")
+    elif time_unit is not None:
+        canon = canonical_time_unit(time_unit)
+    else:
+        canon, note = _infer_time_unit(t_raw, label)
+        warnings.append(note)
+    assert canon is not None
+    t_s = t_raw * TIME_UNITS[canon]
+    check_time(t_s, label=label)
+    metadata, meta_notes = parse_metadata(table.text_lines, label=label)
+    warnings.extend(meta_notes)
+
+    channels: list[ChannelInfo] = []
+    columns: dict[str, int] = {}
+    for c in range(ncol):
+        if c == time_col:
+            continue
+        unit = units[c]
+        is_accel = not unit or canonical_accel_unit(unit) is not None
+        channels.append(ChannelInfo(name=headers[c], description=bases[c] or headers[c], unit=unit,
+                                    is_acceleration=is_accel))
+        columns[headers[c]] = c
+    accel = [ch for ch in channels if ch.is_acceleration]
+    pool = accel or channels
+    default = max(pool, key=lambda ch: longitudinal_score(ch.description)).name
+
+    def load(key: str) -> Signal:
+        info = next(ch for ch in channels if ch.name == key)
+        if not info.is_acceleration:
+            raise CrashDataError(f"{label}: channel {key!r} is in {info.unit}, not an acceleration; pick one of "
+                                 f"{', '.join(ch.name for ch in accel) or 'the acceleration channels'}.")
+        notes: list[str] = []
+        if info.unit:
+            unit_used = info.unit
+            if accel_unit is not None and canonical_accel_unit(accel_unit) != canonical_accel_unit(info.unit):
+                notes.append(f"{key}: accel_unit={accel_unit!r} ignored: the header says {info.unit}.")
+        elif accel_unit is not None:
+            unit_used = accel_unit
+        else:
+            raise CrashDataError(f"{label}: the file does not give the unit of {key!r}; pass {_ACCEL_FLAG}.")
+        return build_signal(key, t_s, table.data[:, columns[key]], factor_to_mps2=parse_accel_unit(unit_used),
+                            unit_in_file=unit_used, label=label, warnings=tuple(notes))
+
+    return CrashRecord(source=label, format=FORMAT, channels=tuple(channels), default_channel=default,
+                       metadata=metadata, warnings=tuple(warnings), loader=load)

@@ -1,0 +1,237 @@
+"""NHTSA "EV5 ASCII X-Y" test sets: the ``vNNNNN.EV5`` metadata file plus ``vNNNNN.NNN`` channel files.
+
+The EV5 file is pipe-delimited in sections (``----- TEST -----``, ``----- VEHICLE -----``,
+``----- INSTRUMENTATION -----`` …). Fields used (1-based):
+
+* TEST: 2 title, 15 closing speed [km/h], 19 number of curves;
+* VEHICLE: 1 vehicle number, 11 test weight [kg], 42 vehicle speed [km/h];
+* INSTRUMENTATION: 1 vehicle number, 2 curve number (= channel file extension, zero-padded to 3 digits),
+  3 sensor type (``AC`` accelerometer), 4 occupant position (``NA`` = vehicle structure), 5 sensor location
+  (``VECG``, ``DSLF`` …), 6 axis (``XG``, ``XL`` …), 8 unit (``G'S``), 15-17 NFP, NLP, DELT [µs], 18 data status
+  (``AM`` as measured, ``QD`` questionable), 19 primary/redundant, last field comments.
+
+Channel files are two columns ``time_s<TAB>value`` without header. Only the curves whose file is present are
+listed; the others are left out with one warning.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import PurePosixPath
+
+import numpy as np
+
+from crashdash.errors import CrashDataError
+from crashdash.readers._files import FileSet, decode_text
+from crashdash.readers._registry import register_reader
+from crashdash.readers._signal import build_signal, check_time
+from crashdash.readers.delimited import parse_table
+from crashdash.record import ChannelInfo, CrashRecord, Signal, TestMetadata
+from crashdash.units import KMH_PER_MPS, canonical_accel_unit, parse_accel_unit
+
+FORMAT = "nhtsa-ev5"
+
+LOCATIONS: dict[str, str] = {
+    "VECG": "vehicle CG", "DSLF": "left front door sill", "DSRF": "right front door sill",
+    "DSLR": "left rear door sill", "DSRR": "right rear door sill", "LFSL": "left front sill",
+    "RFSL": "right front sill", "LRSL": "left rear sill", "RRSL": "right rear sill", "SEAT": "seat",
+    "ENGN": "engine", "BRKP": "brake pedal", "OTHR": "other", "HDCG": "head CG", "CHST": "chest",
+    "PVCN": "pelvis", "NEKU": "upper neck", "NEKL": "lower neck", "FMRL": "left femur", "FMRR": "right femur",
+    "KNEL": "left knee", "KNER": "right knee", "TBLU": "left upper tibia", "TBLL": "left lower tibia",
+    "TBRU": "right upper tibia", "TBRL": "right lower tibia",
+}
+"""NHTSA sensor-location codes spelled out (codes not listed are shown as they are)."""
+
+SEATS: dict[str, str] = {"01": "driver", "02": "front passenger", "03": "rear left", "04": "rear right",
+                         "05": "rear centre", "NA": ""}
+
+
+@dataclass(frozen=True)
+class _Curve:
+    vehicle: str
+    curve: int
+    sensor: str
+    seat: str
+    location: str
+    axis: str
+    unit: str
+    nfp: int | None
+    nlp: int | None
+    delt_us: float | None
+    status: str
+    primary: str
+    comment: str
+
+    @property
+    def description(self) -> str:
+        where = LOCATIONS.get(self.location, self.location)
+        seat = SEATS.get(self.seat, self.seat)
+        text = f"veh {self.vehicle} {seat + ' ' if seat else ''}{where} {self.axis[:1]}".strip()
+        if self.comment and self.comment.upper() != "NO COMMENTS":
+            text += f" ({self.comment.lower()})"
+        return text
+
+    @property
+    def is_acceleration(self) -> bool:
+        return self.sensor == "AC" or canonical_accel_unit(self.unit) is not None
+
+
+def _sections(text: str) -> dict[str, list[list[str]]]:
+    sections: dict[str, list[list[str]]] = {}
+    current = ""
+    for line in text.splitlines():
+        m = re.fullmatch(r"\s*-{3,}\s*([A-Z ]+?)\s*-{3,}\s*", line)
+        if m:
+            current = m.group(1)
+            sections.setdefault(current, [])
+        elif current and line.strip() and not line.startswith("#"):
+            sections[current].append([f.strip() for f in line.split("|")])
+    return sections
+
+
+def _float(fields: list[str], i: int) -> float | None:
+    try:
+        x = float(fields[i - 1])
+    except (IndexError, ValueError):
+        return None
+    return x if np.isfinite(x) else None
+
+
+def _int(fields: list[str], i: int) -> int | None:
+    x = _float(fields, i)
+    return int(x) if x is not None and x == int(x) else None
+
+
+def _field(fields: list[str], i: int) -> str:
+    return fields[i - 1] if len(fields) >= i else ""
+
+
+def _ev5_name(files: FileSet) -> str | None:
+    if files.primary is not None:
+        return files.primary if files.primary.lower().endswith(".ev5") else None
+    found = [n for n in files.names if n.lower().endswith(".ev5")]
+    if len(found) > 1:
+        raise CrashDataError(f"{files.label} holds several EV5 files ({', '.join(found[:4])}); point at one of them.")
+    return found[0] if found else None
+
+
+def _sniff(files: FileSet) -> bool:
+    return _ev5_name(files) is not None
+
+
+def _rank(c: _Curve) -> tuple[int, ...]:
+    """Sort key for the default channel (smaller is better)."""
+    loc = c.location
+    if loc.startswith("DS") or loc.endswith("SL"):
+        where = 0 if ("L" in loc[2:] and loc.startswith("DS")) or loc.startswith("L") else 1
+    elif loc == "VECG":
+        where = 2
+    elif c.seat.upper() == "NA" and loc != "OTHR":
+        where = 3
+    else:
+        where = 4 if c.seat.upper() == "NA" else 9
+    return (0 if c.vehicle == "1" else 1, 0 if c.axis.upper().startswith("X") else 1,
+            0 if c.is_acceleration else 1, 0 if c.status.upper() == "AM" else 1, where,
+            0 if c.primary.upper() == "P" else 1, c.curve)
+
+
+@register_reader(FORMAT, "NHTSA EV5 ASCII X-Y test set (vNNNNN.EV5 with its vNNNNN.NNN channel files, as files, "
+                 "folder or zip)", _sniff, priority=10)
+def read_ev5(files: FileSet, *, time_unit: str | None = None, accel_unit: str | None = None) -> CrashRecord:
+    """Read an NHTSA EV5 set: list the channels whose files are present, prefill test mass and impact speed.
+
+    The default channel is vehicle 1's longitudinal (X) structure acceleration with status ``AM``, preferring a
+    door-sill accelerometer, then the vehicle-CG one: sill sensors sit on the stiff rocker structure behind the
+    crush zone, whereas CG mounts on the floor pan or tunnel often ring (in NHTSA test 7292 the VECG channels ring
+    at about ±100 g and integrate to a ΔV 30-50 % short of momentum, while the left sill gives the expected ΔV).
+
+    Parameters
+    ----------
+    files : the EV5 file set [-]
+    time_unit : ignored: EV5 channel files are in seconds [-]
+    accel_unit : ignored: the EV5 file gives every channel's unit [-]
+    """
+    ev5_name = _ev5_name(files)
+    assert ev5_name is not None
+    label = files.label if files.primary is not None else f"{files.label}/{ev5_name}"
+    sections = _sections(decode_text(files.read(ev5_name), label=label))
+    if "INSTRUMENTATION" not in sections:
+        raise CrashDataError(f"{label} has no INSTRUMENTATION section; it is not an NHTSA EV5 ASCII X-Y file.")
+    warnings: list[str] = []
+    if time_unit is not None or accel_unit is not None:
+        warnings.append(f"{label}: time_unit/accel_unit ignored: EV5 files give their units (s and the channel "
+                        "unit).")
+    curves: list[_Curve] = []
+    for f in sections["INSTRUMENTATION"]:
+        number = _int(f, 2)
+        if number is None:
+            continue
+        curves.append(_Curve(vehicle=_field(f, 1), curve=number, sensor=_field(f, 3).upper(), seat=_field(f, 4),
+                             location=_field(f, 5).upper(), axis=_field(f, 6).upper(), unit=_field(f, 8),
+                             nfp=_int(f, 15), nlp=_int(f, 16), delt_us=_float(f, 17), status=_field(f, 18),
+                             primary=_field(f, 19), comment=f[-1] if len(f) >= 20 else ""))
+    if not curves:
+        raise CrashDataError(f"{label} lists no channels in its INSTRUMENTATION section.")
+
+    stem = PurePosixPath(ev5_name).stem.lower()
+    pattern = re.compile(rf"{re.escape(stem)}\.(\d{{3}})")
+    present: dict[int, str] = {}
+    for name in files.names:
+        m = pattern.fullmatch(PurePosixPath(name).name.lower())
+        if m:
+            present.setdefault(int(m.group(1)), name)
+    available = [c for c in curves if c.curve in present]
+    missing = len(curves) - len(available)
+    if not available:
+        raise CrashDataError(f"{label}: none of its {len(curves)} channel files ({stem}.001 …) is present; put "
+                             "them next to the EV5 file or in a sub-folder (or upload them with it).")
+    if missing:
+        warnings.append(f"{label} lists {len(curves)} curves but only {len(available)} channel files are present; "
+                        f"the {missing} missing curves are left out.")
+
+    test = sections.get("TEST", [[]])[0] if sections.get("TEST") else []
+    vehicles = {(_field(v, 1)): v for v in sections.get("VEHICLE", [])}
+    v1 = vehicles.get("1", [])
+    mass = _float(v1, 11)
+    speed_kmh = _float(v1, 42)
+    if speed_kmh is None or speed_kmh <= 0:
+        speed_kmh = _float(test, 15)
+    extra = {"closing_speed_kmh": _field(test, 15), "curves_listed": _field(test, 19),
+             "test_date": _field(test, 4), "lab": _field(test, 5), "configuration": _field(test, 9)}
+    for key, v in vehicles.items():
+        extra[f"vehicle_{key}_test_weight_kg"] = _field(v, 11)
+        extra[f"vehicle_{key}_speed_kmh"] = _field(v, 42)
+        extra[f"vehicle_{key}_year_vin"] = f"{_field(v, 4)} {_field(v, 7)}".strip()
+    metadata = TestMetadata(mass_kg=mass if mass and mass > 0 else None,
+                            impact_speed_mps=speed_kmh / KMH_PER_MPS if speed_kmh and speed_kmh > 0 else None,
+                            title=_field(test, 2), extra={k: v for k, v in extra.items() if v})
+
+    by_name = {f"{c.curve:03d}": c for c in available}
+    channels = tuple(ChannelInfo(name=key, description=c.description, unit=c.unit, status=c.status,
+                                 is_acceleration=c.is_acceleration) for key, c in by_name.items())
+    default = f"{min(available, key=_rank).curve:03d}"
+
+    def load(key: str) -> Signal:
+        c = by_name[key]
+        file_label = present[c.curve]
+        if not c.is_acceleration:
+            raise CrashDataError(f"{label}: channel {key} ({c.description}) is in {c.unit}, not an acceleration; "
+                                 f"pick an accelerometer (unit G'S).")
+        table = parse_table(decode_text(files.read(file_label), label=file_label), label=file_label)
+        t_s, y = table.data[:, 0], table.data[:, 1]
+        check_time(t_s, label=file_label)
+        notes: list[str] = []
+        if c.status.upper() not in ("AM", ""):
+            notes.append(f"{key}: NHTSA data status {c.status} (AM = as measured; QD = questionable data).")
+        if c.nfp is not None and c.nlp is not None and c.delt_us:
+            n_expected = c.nlp - c.nfp + 1
+            t0 = c.nfp * c.delt_us * 1e-6
+            if t_s.size != n_expected or abs(t_s[0] - t0) > 0.5 * c.delt_us * 1e-6:
+                notes.append(f"{key}: the file has {t_s.size} samples from t = {t_s[0]:g} s, the EV5 file says "
+                             f"{n_expected} from {t0:g} s; the file's own times were used.")
+        return build_signal(key, t_s, y, factor_to_mps2=parse_accel_unit(c.unit), unit_in_file=c.unit,
+                            label=file_label, warnings=tuple(notes))
+
+    return CrashRecord(source=label, format=FORMAT, channels=channels, default_channel=default, metadata=metadata,
+                       warnings=tuple(warnings), loader=load)
