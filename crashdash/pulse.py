@@ -1,0 +1,455 @@
+"""From an acceleration channel to velocity, crush and the crash-pulse figures of Pawlus et al.
+
+The one place where acceleration is integrated (:func:`integrate`). :func:`process_pulse` runs the switchable
+preprocessing steps (contact instant, offset, sign, CFC filter or Gaussian approximation) and integrates from the
+contact instant; :func:`pulse_metrics` reads t_m, C, t_f, COR, ESW, … off the result.
+
+Formulas: ``/work/shared/reference/formulas.md`` section 1. Sign: SAE J211 (deceleration negative), v(0) = v0 > 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from crashdash.errors import CrashDataError, require_positive
+from crashdash.filters import cfc_filter
+from crashdash.gaussian import MAX_GAUSSIANS, GaussianSum, fit_gaussian_sum
+from crashdash.preprocess import detect_contact, detect_sign, remove_offset, validate_series
+from crashdash.record import Signal
+from crashdash.units import G_MPS2, KMH_PER_MPS
+
+UNIT_SANITY_MAX_G: float = 500.0
+"""A vehicle pulse above this peak [g] suggests the data are not in the assumed unit."""
+UNIT_SANITY_MIN_G: float = 0.5
+"""A vehicle pulse below this peak [g] suggests the data are not in the assumed unit."""
+OFFSET_WARNING_G: float = 0.1
+"""Mean acceleration after separation above this [g] is reported as a probable sensor offset."""
+
+
+@dataclass(frozen=True)
+class PulseSettings:
+    """Every processing choice of :func:`process_pulse`; each step can be switched.
+
+    Attributes
+    ----------
+    cfc : SAE J211 channel frequency class of the filter [Hz], ``None`` for no filter (CFC route only)
+    remove_offset : subtract the mean of the pre-contact samples
+    detect_contact : find the contact instant in the data (otherwise t = 0 of the file is contact)
+    contact_time_s : manual contact instant in the file's time base [s]; overrides ``detect_contact``
+    sign : ``"auto"`` (detect), ``"sae"`` (deceleration negative, as is) or ``"decel_positive"`` (flip)
+    route : ``"cfc"`` (J211 filter, then integrate) or ``"gaussian"`` (the paper's route: approximate the unfiltered
+        pulse by ``n_gaussians`` Gaussians, then integrate the approximation; ``cfc`` is not used)
+    n_gaussians : number of Gaussians of the Gaussian route, 1 … 12
+    """
+
+    cfc: int | None = 60
+    remove_offset: bool = True
+    detect_contact: bool = True
+    contact_time_s: float | None = None
+    sign: Literal["auto", "sae", "decel_positive"] = "auto"
+    route: Literal["cfc", "gaussian"] = "cfc"
+    n_gaussians: int = 3
+
+    def __post_init__(self) -> None:
+        if self.cfc is not None and (
+            isinstance(self.cfc, bool) or not isinstance(self.cfc, (int, float)) or not math.isfinite(self.cfc)
+            or self.cfc <= 0
+        ):
+            raise CrashDataError(f"cfc must be a positive channel frequency class (e.g. 60) or None, got {self.cfc!r}.")
+        if self.sign not in ("auto", "sae", "decel_positive"):
+            raise CrashDataError(f"sign must be 'auto', 'sae' or 'decel_positive', got {self.sign!r}.")
+        if self.route not in ("cfc", "gaussian"):
+            raise CrashDataError(f"route must be 'cfc' or 'gaussian', got {self.route!r}.")
+        if (isinstance(self.n_gaussians, bool) or not isinstance(self.n_gaussians, int)
+                or not 1 <= self.n_gaussians <= MAX_GAUSSIANS):
+            raise CrashDataError(f"n_gaussians must be an integer from 1 to {MAX_GAUSSIANS}, got {self.n_gaussians!r}.")
+        if self.contact_time_s is not None and (
+            not isinstance(self.contact_time_s, (int, float)) or not math.isfinite(self.contact_time_s)
+        ):
+            raise CrashDataError(f"contact_time_s must be a finite time in s or None, got {self.contact_time_s!r}.")
+
+
+@dataclass(frozen=True)
+class ProcessedPulse:
+    """An acceleration channel after preprocessing and integration.
+
+    Attributes
+    ----------
+    time_s : time relative to the contact instant [s]; pre-contact samples have negative times
+    accel_mps2 : processed acceleration [m/s²]: SAE sign, offset removed, CFC-filtered (or the Gaussian
+        approximation on the Gaussian route)
+    raw_accel_mps2 : the same before filtering [m/s²]
+    velocity_mps : v(t) = v0 + ∫a dt [m/s]; the integral starts :data:`INTEGRATION_LEAD_S` (10 ms) before contact,
+        so v(0) = v0 up to the part of the pulse the phaseless filter spreads ahead of the contact instant
+    crush_m : x(t) = ∫v dt [m], x(0) = 0; v0·t before contact
+    sample_rate_hz : sample rate [Hz]
+    contact_time_s : contact instant in the file's time base [s]
+    v0_mps : impact speed [m/s]
+    mass_kg : vehicle mass [kg] or ``None``
+    settings : the settings used
+    sign_flipped : True when the file's data were multiplied by −1 (a "deceleration positive" export)
+    offset_mps2 : offset subtracted, in the file's sign [m/s²]
+    warnings : one line each: preprocessing notes and the consistency checks
+    steps : what each processing step did, one human line each (in order)
+    gaussian : the fitted Gaussian sum on the Gaussian route (times relative to contact), else ``None``
+    """
+
+    time_s: NDArray[np.float64]
+    accel_mps2: NDArray[np.float64]
+    raw_accel_mps2: NDArray[np.float64]
+    velocity_mps: NDArray[np.float64]
+    crush_m: NDArray[np.float64]
+    sample_rate_hz: float
+    contact_time_s: float
+    v0_mps: float
+    mass_kg: float | None
+    settings: PulseSettings
+    sign_flipped: bool
+    offset_mps2: float
+    warnings: tuple[str, ...]
+    steps: tuple[str, ...] = ()
+    gaussian: GaussianSum | None = field(default=None, repr=False)
+
+
+@dataclass(frozen=True)
+class PulseMetrics:
+    """The crash-pulse figures (Pawlus et al. section 1; formulas.md §1). Times from the contact instant.
+
+    Attributes
+    ----------
+    peak_decel_g : largest deceleration after contact, positive [g]
+    peak_time_s : its time [s]
+    max_crush_m : C = x(t_m) [m]; ``None`` when v never reaches 0
+    time_of_max_crush_s : t_m, first v = 0 crossing (linear interpolation) [s]; ``None`` when there is none
+    separation_time_s : t_f, first time at or after t_m when the processed acceleration rises to ≥ −threshold,
+        threshold = max(3σ of the processed signal earlier than 10 ms before contact, 1 % of the peak) (linear
+        interpolation) [s];
+        ``None`` when it does not happen in the record
+    rebound_speed_mps : v_r = |v(t_f)| [m/s]
+    restitution : COR e = v_r / v0 [-]
+    delta_v_mps : change of velocity v0 − v(t_f), or v0 − v(end of record) without a separation [m/s]
+    esw_mps2 : equivalent square wave v0² / (2C) [m/s²]
+    centroid_time_s : t_c = C / v0 [s]
+    tc_over_tm : relative centroid location t_c / t_m [-]
+    """
+
+    peak_decel_g: float
+    peak_time_s: float
+    max_crush_m: float | None
+    time_of_max_crush_s: float | None
+    separation_time_s: float | None
+    rebound_speed_mps: float | None
+    restitution: float | None
+    delta_v_mps: float
+    esw_mps2: float | None
+    centroid_time_s: float | None
+    tc_over_tm: float | None
+
+    def to_dict(self) -> dict[str, float | None]:
+        """JSON-able builtins; NaN and ``None`` become ``None``."""
+        out: dict[str, float | None] = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            out[f.name] = None if value is None or not math.isfinite(value) else float(value)
+        return out
+
+
+def _cumulative_trapezoid(t: NDArray[np.float64], y: NDArray[np.float64], y0: float) -> NDArray[np.float64]:
+    out = np.empty_like(y)
+    out[0] = y0
+    np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t), out=out[1:])
+    out[1:] += y0
+    return out
+
+
+def integrate(
+    t_s: ArrayLike, a_mps2: ArrayLike, v0_mps: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Velocity and crush from acceleration by the cumulative trapezoid rule, starting at the first sample.
+
+    Parameters
+    ----------
+    t_s : sample times [s], strictly increasing; the first one is the contact instant
+    a_mps2 : acceleration [m/s²], SAE sign (deceleration negative)
+    v0_mps : velocity at the first sample [m/s] (any finite value; the impact speed for a crash pulse)
+
+    Returns
+    -------
+    (velocity_mps, crush_m) : v(t) = v0 + ∫a dt [m/s] and x(t) = ∫v dt [m], x = 0 at the first sample
+
+    Notes
+    -----
+    v is exact for piecewise-linear acceleration; x is the trapezoid integral of the trapezoid v (error O(Δt²)).
+    """
+    t, a = validate_series(t_s, a_mps2)
+    if isinstance(v0_mps, bool) or not isinstance(v0_mps, (int, float)) or not math.isfinite(v0_mps):
+        raise CrashDataError(f"v0_mps must be a finite number, got {v0_mps!r}.")
+    v = _cumulative_trapezoid(t, a, float(v0_mps))
+    return v, _cumulative_trapezoid(t, v, 0.0)
+
+
+INTEGRATION_LEAD_S: float = 0.010
+""":func:`process_pulse` starts integrating this long before the contact instant (or at the first sample) [s]."""
+
+
+def _integrate_from_contact(
+    t_rel: NDArray[np.float64], a: NDArray[np.float64], v0: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """v, x on the whole grid: v = v0 until the integration start, x(0) = 0 (linear interpolation at contact)."""
+    start = int(np.searchsorted(t_rel, -INTEGRATION_LEAD_S))
+    start = min(start, t_rel.size - 2)
+    v = np.full_like(a, v0)
+    v[start:] = _cumulative_trapezoid(t_rel[start:], a[start:], v0)
+    x = _cumulative_trapezoid(t_rel, v, 0.0)
+    x -= float(np.interp(0.0, t_rel, x))
+    return v, x
+
+
+def process_pulse(
+    signal: Signal, *, v0_mps: float, mass_kg: float | None = None, settings: PulseSettings = PulseSettings()
+) -> ProcessedPulse:
+    """Preprocess an acceleration channel and integrate it to velocity and crush from the contact instant.
+
+    Parameters
+    ----------
+    signal : the channel as read (SI units, sign as in the file)
+    v0_mps : impact speed [m/s], > 0
+    mass_kg : vehicle mass [kg], > 0, or ``None`` (only carried along)
+    settings : processing choices
+
+    Returns
+    -------
+    ProcessedPulse
+
+    Notes
+    -----
+    Order of the steps: contact instant (manual, detected by :func:`crashdash.preprocess.detect_contact`, or t = 0);
+    offset (mean of the samples before contact); sign (:func:`crashdash.preprocess.detect_sign` or forced); CFC
+    filter of the whole record (or the Gaussian approximation of the post-contact part); integration (cumulative
+    trapezoid) from :data:`INTEGRATION_LEAD_S` before contact: a phaseless filter spreads a pulse that starts with a
+    step (a Kelvin pulse with damping) a few ms ahead of the contact instant, and integrating only from contact would
+    lose that area (CFC 60: ≈ 0.05 m/s on a 35 km/h Kelvin pulse). The offset-free noise before contact integrates to
+    ≈ 0. Crush is zero at the contact instant.
+    The consistency checks of :func:`consistency_warnings` are appended to the warnings.
+    """
+    if not isinstance(signal, Signal):
+        raise CrashDataError("process_pulse needs a crashdash.record.Signal (load a channel with a reader first).")
+    if not isinstance(settings, PulseSettings):
+        raise CrashDataError("settings must be a crashdash.pulse.PulseSettings.")
+    require_positive(v0_mps=v0_mps)
+    if mass_kg is not None:
+        require_positive(mass_kg=mass_kg)
+    require_positive(sample_rate_hz=signal.sample_rate_hz)
+    t, a_file = validate_series(signal.time_s, signal.accel_mps2)
+    fs = float(signal.sample_rate_hz)
+    warnings: list[str] = []
+    steps: list[str] = []
+
+    if settings.contact_time_s is not None:
+        contact = float(settings.contact_time_s)
+        if not t[0] <= contact < t[-1]:
+            raise CrashDataError(
+                f"The contact time {contact:g} s is outside the record ({t[0]:g} … {t[-1]:g} s); give a time inside it."
+            )
+        steps.append(f"Contact instant set by hand: {contact * 1e3:.2f} ms.")
+    elif settings.detect_contact:
+        found = detect_contact(t, a_file)
+        contact = found.contact_time_s
+        warnings.extend(found.warnings)
+        if found.detected:
+            steps.append(
+                f"Contact instant detected at {contact * 1e3:.2f} ms (threshold {found.threshold_mps2 / G_MPS2:.2f} g, "
+                f"noise σ {found.noise.sigma_mps2 / G_MPS2:.2f} g from the {found.noise.source})."
+            )
+    else:
+        if t[0] <= 0.0 <= t[-1]:
+            contact = 0.0
+            steps.append("Contact instant taken at t = 0 of the file (detection off).")
+        else:
+            contact = float(t[0])
+            warnings.append(f"t = 0 is not in the record; contact is taken at the first sample ({contact:g} s).")
+
+    if settings.remove_offset:
+        off = remove_offset(t, a_file, contact_time_s=contact)
+        a = off.accel_mps2
+        offset = off.offset_mps2
+        warnings.extend(off.warnings)
+        if off.n_samples:
+            steps.append(f"Offset {offset / G_MPS2:+.3f} g removed (mean of {off.n_samples} pre-contact samples).")
+    else:
+        a, offset = a_file.copy(), 0.0
+        steps.append("Offset removal off.")
+
+    sign = detect_sign(t, a, contact_time_s=contact, sign=settings.sign)
+    warnings.extend(sign.warnings)
+    if sign.flip:
+        a = -a
+    steps.append(
+        f"Sign: {'deceleration-positive data, multiplied by −1' if sign.flip else 'SAE (deceleration negative), kept'}"
+        f" ({'detected' if settings.sign == 'auto' else 'set by hand'})."
+    )
+
+    t_rel = t - contact
+    gaussian: GaussianSum | None = None
+    if settings.route == "gaussian":
+        post = t_rel >= 0.0
+        gaussian = fit_gaussian_sum(t_rel[post], a[post], settings.n_gaussians)
+        processed = gaussian(t_rel)
+        steps.append(
+            f"Gaussian route: unfiltered pulse approximated by {gaussian.n} Gaussians "
+            f"(RMS residual {gaussian.rmse_mps2 / G_MPS2:.2f} g)."
+        )
+    elif settings.cfc is not None:
+        processed = cfc_filter(a, fs_hz=fs, cfc=settings.cfc)
+        steps.append(f"SAE J211 CFC {settings.cfc:g} filter (forward-backward, 10 ms odd end extension).")
+    else:
+        processed = a
+        steps.append("No filter.")
+
+    v, x = _integrate_from_contact(t_rel, processed, float(v0_mps))
+    steps.append("Integrated (cumulative trapezoid) from 10 ms before contact to velocity; crush zero at contact.")
+    pulse = ProcessedPulse(
+        time_s=t_rel, accel_mps2=processed, raw_accel_mps2=a, velocity_mps=v, crush_m=x, sample_rate_hz=fs,
+        contact_time_s=contact, v0_mps=float(v0_mps), mass_kg=None if mass_kg is None else float(mass_kg),
+        settings=settings, sign_flipped=sign.flip, offset_mps2=offset, warnings=(), steps=tuple(steps),
+        gaussian=gaussian,
+    )
+    checks = consistency_warnings(pulse, pulse_metrics(pulse))
+    return _replace_warnings(pulse, tuple(warnings) + checks)
+
+
+def _replace_warnings(pulse: ProcessedPulse, warnings: tuple[str, ...]) -> ProcessedPulse:
+    values: dict[str, Any] = {f.name: getattr(pulse, f.name) for f in fields(pulse)}
+    values["warnings"] = warnings
+    return ProcessedPulse(**values)
+
+
+def _separation_threshold(pulse: ProcessedPulse, peak_mps2: float) -> float:
+    pre = pulse.accel_mps2[pulse.time_s < -INTEGRATION_LEAD_S]
+    noise = 3.0 * float(pre.std()) if pre.size >= 10 else 0.0
+    return max(noise, 0.01 * abs(peak_mps2))
+
+
+def _crossing(t0: float, t1: float, y0: float, y1: float, level: float) -> float:
+    """Time where the straight line through (t0, y0), (t1, y1) reaches ``level``."""
+    if y1 == y0:
+        return t1
+    return t0 + (level - y0) / (y1 - y0) * (t1 - t0)
+
+
+def pulse_metrics(pulse: ProcessedPulse) -> PulseMetrics:
+    """The crash-pulse figures of a processed pulse (all times from the contact instant).
+
+    Parameters
+    ----------
+    pulse : result of :func:`process_pulse`
+
+    Returns
+    -------
+    PulseMetrics
+        ``None`` for every figure that does not exist (no v = 0 crossing: no t_m, C, ESW, t_c; no separation in the
+        record: no t_f, v_r, COR). Rules: see the :class:`PulseMetrics` attributes.
+    """
+    t, a, v, x = pulse.time_s, pulse.accel_mps2, pulse.velocity_mps, pulse.crush_m
+    v0 = pulse.v0_mps
+    k = int(np.searchsorted(t, 0.0))
+    if k >= t.size:
+        raise CrashDataError("The record ends before the contact instant; there is no pulse to analyse.")
+    tp, ap, vp, xp = t[k:], a[k:], v[k:], x[k:]
+    i_peak = int(np.argmin(ap))
+    peak_decel_g = float(-ap[i_peak] / G_MPS2)
+    peak_time = float(tp[i_peak])
+
+    t_m = crush = t_f = v_r = cor = esw = t_c = ratio = None
+    stopped = np.flatnonzero(vp <= 0.0)
+    if stopped.size and stopped[0] > 0:
+        j = int(stopped[0])
+        frac = vp[j - 1] / (vp[j - 1] - vp[j])
+        dt = tp[j] - tp[j - 1]
+        t_m = float(tp[j - 1] + frac * dt)
+        crush = float(xp[j - 1] + 0.5 * vp[j - 1] * frac * dt)
+        threshold = _separation_threshold(pulse, ap[i_peak])
+        back = np.flatnonzero(ap[j:] >= -threshold)
+        if back.size:
+            s = j + int(back[0])
+            if s > j:
+                t_f = _crossing(tp[s - 1], tp[s], ap[s - 1], ap[s], -threshold)
+                t_f = float(min(max(t_f, t_m), tp[s]))
+            else:
+                t_f = t_m
+            v_f = float(np.interp(t_f, tp, vp))
+            v_r = max(0.0, -v_f)
+            cor = v_r / v0
+    if crush is not None and crush > 0 and t_m is not None and t_m > 0:
+        esw = v0**2 / (2.0 * crush)
+        t_c = crush / v0
+        ratio = t_c / t_m
+    v_end = float(np.interp(t_f, tp, vp)) if t_f is not None else float(vp[-1])
+    return PulseMetrics(
+        peak_decel_g=peak_decel_g, peak_time_s=peak_time, max_crush_m=crush, time_of_max_crush_s=t_m,
+        separation_time_s=t_f, rebound_speed_mps=v_r, restitution=cor, delta_v_mps=v0 - v_end, esw_mps2=esw,
+        centroid_time_s=t_c, tc_over_tm=ratio,
+    )
+
+
+def consistency_warnings(pulse: ProcessedPulse, metrics: PulseMetrics) -> tuple[str, ...]:
+    """Checks that v0, units, sign and offset fit the pulse (cf. the paper's 40-versus-35 km/h discrepancy).
+
+    Parameters
+    ----------
+    pulse : processed pulse
+    metrics : its metrics
+
+    Returns
+    -------
+    warnings : one line each, empty when everything is consistent
+
+    Notes
+    -----
+    - no v = 0 crossing: v0 too high for this pulse, or wrong units/sign;
+    - COR > 1: rebound faster than the impact, v0 too low or wrong units;
+    - mean processed acceleration from 5 ms after separation to the end (≥ 20 ms of data) above 0.1 g: sensor offset;
+    - velocity change after separation above max(0.2 m/s, 2 % of v0): drift;
+    - peak above 500 g or below 0.5 g: probably wrong units for a vehicle pulse.
+    """
+    out: list[str] = []
+    v0 = pulse.v0_mps
+    if metrics.time_of_max_crush_s is None:
+        out.append(
+            f"The velocity never reaches zero: the pulse removes only {metrics.delta_v_mps * KMH_PER_MPS:.1f} km/h of "
+            f"the impact speed {v0 * KMH_PER_MPS:.1f} km/h. The impact speed is too high for this pulse, or the "
+            "units or sign of the data are wrong."
+        )
+    if metrics.restitution is not None and metrics.restitution > 1.0:
+        out.append(
+            f"The rebound speed ({metrics.rebound_speed_mps:.2f} m/s) exceeds the impact speed ({v0:.2f} m/s): the "
+            "impact speed is too low for this pulse or the units are wrong."
+        )
+    if metrics.separation_time_s is not None:
+        t, a, v = pulse.time_s, pulse.accel_mps2, pulse.velocity_mps
+        after = t >= metrics.separation_time_s + 0.005
+        if after.sum() >= 2 and t[-1] - metrics.separation_time_s >= 0.020:
+            mean_g = float(a[after].mean()) / G_MPS2
+            if abs(mean_g) > OFFSET_WARNING_G:
+                out.append(
+                    f"The mean acceleration after separation is {mean_g:+.2f} g instead of about 0: probably a "
+                    "sensor offset (or contact continues); it makes the velocity drift."
+                )
+            v_sep = float(np.interp(metrics.separation_time_s, t, v))
+            drift = float(v[-1] - v_sep)
+            if abs(drift) > max(0.2, 0.02 * v0):
+                out.append(
+                    f"The velocity drifts by {drift:+.2f} m/s between separation and the end of the record; check "
+                    "the offset and the contact instant."
+                )
+    if metrics.peak_decel_g > UNIT_SANITY_MAX_G or metrics.peak_decel_g < UNIT_SANITY_MIN_G:
+        out.append(
+            f"The peak deceleration is {metrics.peak_decel_g:.3g} g, outside the {UNIT_SANITY_MIN_G:g}–"
+            f"{UNIT_SANITY_MAX_G:g} g of a vehicle pulse: check the acceleration unit (g versus m/s²) and the sign."
+        )
+    return tuple(out)
