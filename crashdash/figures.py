@@ -565,3 +565,34 @@ def transition_damping_figure(
         current_tm = float(np.interp(current_c_ns_per_m, c[order], tm[order]))
         fig.add_trace(_point(current_c_ns_per_m, current_tm, name="current c", color=MODEL_COLORS[1]))
     return fig
+
+
+def channel_figure(
+    time_s: ArrayLike,
+    accel_mps2: ArrayLike,
+    *,
+    name: str,
+    contact_time_s: float | None = None,
+    max_points: int = DEFAULT_MAX_POINTS,
+    height: int = 320,
+) -> go.Figure:
+    """One channel as read from the file (SI, sign as in the file), in the file's time base, contact instant marked.
+
+    Parameters
+    ----------
+    time_s : sample times in the file's time base [s]
+    accel_mps2 : acceleration, sign as in the file [m/s²]
+    name : channel name (legend)
+    contact_time_s : detected or chosen contact instant in the file's time base [s], marked when given
+    max_points : points sent to the browser [-]
+    height : figure height [px]
+    """
+    t, a = _arr(time_s, "time_s"), _arr(accel_mps2, "accel_mps2")
+    _same_length(time_s=t, accel_mps2=a)
+    layout = _chart_layout(x_title="time in the file [s]", y_title="a [g] (sign as in the file)", height=height)
+    layout["hovermode"] = "x unified"
+    fig = go.Figure(layout=layout)
+    fig.add_trace(_gl(t, a / G_MPS2, name=name, color=MEASURED_COLOR, max_points=max_points, width=1.2))
+    if contact_time_s is not None:
+        _vline(fig, contact_time_s, label=f"contact {contact_time_s * 1000:.2f} ms")
+    return fig

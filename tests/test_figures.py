@@ -207,3 +207,12 @@ def test_occupant_and_transition_figures():
                                             measured_time_of_max_crush_s=0.11)
     assert fig.layout.xaxis.type == "log"
     assert np.isnan(fig.data[0].y[-1])
+
+
+def test_channel_figure_marks_contact_in_file_time():
+    t = np.linspace(-0.05, 0.25, 6001)
+    a = np.where(t > 0.0, 20.0 * G_MPS2, 0.0)
+    fig = figures.channel_figure(t, a, name="Accel X", contact_time_s=0.0123)
+    assert fig.data[0].y.max() == pytest.approx(20.0)
+    assert fig.layout.shapes[0].x0 == 0.0123
+    assert "contact 12.30 ms" in fig.layout.annotations[0].text
