@@ -82,10 +82,10 @@ def _is_value(token: str) -> bool:
     return _NUMBER.fullmatch(token) is not None or token.lower() in _SPECIAL
 
 
-def _is_data_row(line: str, sep: str) -> int:
-    """Number of fields when ``line`` is a numeric row (time first) under ``sep``, else 0."""
+def _is_data_row(line: str, sep: str, *, time_first: bool = True) -> int:
+    """Number of fields when ``line`` is a numeric row under ``sep`` (starting with a number if ``time_first``)."""
     tokens = _split(line, sep)
-    if len(tokens) < 2 or _NUMBER.fullmatch(tokens[0]) is None:
+    if len(tokens) < 2 or (time_first and _NUMBER.fullmatch(tokens[0]) is None):
         return 0
     if sep == "," and any("," in t for t in tokens):
         return 0
@@ -114,7 +114,7 @@ def _find_body(lines: list[str], label: str) -> tuple[int, str, int]:
                     break
                 if not follow.strip() or _is_comment(follow):
                     continue
-                m = _is_data_row(follow, sep)
+                m = _is_data_row(follow, sep, time_first=False)
                 if m < 2 or m > n:
                     ok = False
                     break
@@ -145,7 +145,7 @@ def _find_end(lines: list[str], start: int, sep: str) -> int:
     scanned = 0
     while end > start + 1 and scanned < MAX_PREAMBLE_LINES:
         line = lines[end - 1]
-        if line.strip() and not _is_comment(line) and _is_data_row(line, sep):
+        if line.strip() and not _is_comment(line) and _is_data_row(line, sep, time_first=False):
             break
         end -= 1
         scanned += 1
@@ -157,6 +157,7 @@ def _header_tokens(line: str, sep: str, n: int) -> list[str] | None:
     candidates = [_split(text, sep)]
     if sep == " ":
         candidates.insert(0, [p.strip().strip('"') for p in re.split(r"\t|\s{2,}", text.strip())])
+        candidates.append(re.findall(r"\S+(?:\s+[\[\(\{][^\]\)\}]*[\]\)\}])?", text))
     for tokens in candidates:
         while len(tokens) > n and tokens[-1] == "":
             tokens = tokens[:-1]
