@@ -1,0 +1,54 @@
+"""Benchmark the models: one Kelvin closed-form evaluation of 7,000 samples and one full (k, c) fit.
+
+Run: ``.venv/bin/python benchmarks/bench_models.py``; prints medians (goal: fit ≤ 50 ms).
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import numpy as np
+
+from crashdash.filters import cfc_filter
+from crashdash.models.fit import fit_model_to_pulse
+from crashdash.models.kelvin import kelvin_parameters, kelvin_properties, kelvin_response
+from crashdash.models.maxwell import maxwell_response
+
+G = 9.80665
+
+
+def median_ms(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def main() -> None:
+    m, v0, fs = 1200.0, 15.6, 10_000.0
+    k, c = kelvin_parameters(zeta=0.25, f_hz=4.5, mass_kg=m)
+    t = np.arange(-0.05, 0.65, 1.0 / fs)  # 7,000 samples
+    truth = kelvin_response(t, v0_mps=v0, k_n_per_m=k, c_ns_per_m=c, mass_kg=m).accel_mps2
+    rng = np.random.default_rng(1)
+    raw = truth + 0.3 * G * rng.standard_normal(t.size) + np.where(t > 0, 2 * G * np.sin(2 * math.pi * 300 * t), 0)
+    a = cfc_filter(raw, fs_hz=fs, cfc=60)
+    p = kelvin_properties(v0_mps=v0, k_n_per_m=k, c_ns_per_m=c, mass_kg=m)
+    common = dict(v0_mps=v0, mass_kg=m, separation_s=p.separation_time_s, tm_s=p.time_of_max_crush_s,
+                  crush_m=p.max_crush_m, cfc=60, sample_rate_hz=fs)
+
+    print(f"samples: {t.size}")
+    print(f"kelvin_response (7,000 samples): median {median_ms(lambda: kelvin_response(t, v0_mps=v0, k_n_per_m=k, c_ns_per_m=c, mass_kg=m), 200):.3f} ms")  # noqa: E501
+    print(f"maxwell_response (7,000 samples): median {median_ms(lambda: maxwell_response(t, v0_mps=v0, k_n_per_m=k, c_ns_per_m=c / 5, mass_kg=m), 200):.3f} ms")  # noqa: E501
+    for model in ("kelvin", "maxwell"):
+        ms = median_ms(lambda: fit_model_to_pulse(t, a, model=model, **common), 30)
+        print(f"fit {model} (k, c), CFC 60 model filtering: median {ms:.2f} ms")
+    ms = median_ms(lambda: fit_model_to_pulse(t, a, model="kelvin", **(common | dict(tm_s=None, crush_m=None))), 30)
+    print(f"fit kelvin without a method-1 start (grid only): median {ms:.2f} ms")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,432 @@
+"""Least-squares fit of the Kelvin and Maxwell impact models to a measured crash pulse, and their comparison.
+
+What is fitted: the two parameters (k, c) of the closed-form model (:func:`~crashdash.models.kelvin.kelvin_response`,
+:func:`~crashdash.models.maxwell.maxwell_response`) for the known mass and impact speed, so that the model
+acceleration matches the processed (filtered, SAE sign) measured acceleration over the contact window
+[contact, measured separation] (the end of the record when the pulse does not separate in it).
+
+How:
+- Parameters are searched as (ln f, ln ζ) with f = √(k/m)/(2π) and the model's own ζ (Kelvin c/(2mω), Maxwell
+  k/(2cω)), bounded (:data:`F_BOUNDS_HZ`, :data:`ZETA_BOUNDS`): well scaled, k and c stay positive.
+- Start: method 1 (the closed-form inversion of t_c/t_m) where the measured t_m and C make it feasible, plus a coarse
+  grid of ζ with f chosen to keep the measured t_m; the best of these starts ``scipy.optimize.least_squares`` (trf,
+  finite-difference Jacobian of two columns: each residual costs one closed-form evaluation and one filter pass).
+- The measurement is CFC filtered, which rounds the step a damped Kelvin pulse has at contact and spreads it a few ms
+  ahead of contact. The model acceleration is therefore passed through the same filter
+  (:func:`crashdash.filters.cfc_filter`, same class and sample rate) before the residual is taken, so both sides see
+  the same smoothing. (Pass ``cfc=None`` to compare the raw closed form.)
+- Long, oversampled windows are decimated for the residual (at most :data:`MAX_RESIDUAL_SAMPLES` samples); the model
+  is still evaluated and filtered at the full rate. The reported ``nrmse`` uses every sample of the window.
+
+``nrmse`` = RMS(model − measured) / max|measured| over the window.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from crashdash.errors import CrashDataError, require_positive
+from crashdash.models.kelvin import (
+    kelvin_method1,
+    kelvin_properties,
+    kelvin_response,
+    kelvin_tau_m,
+)
+from crashdash.models.maxwell import (
+    maxwell_method1,
+    maxwell_properties,
+    maxwell_response,
+    maxwell_tau_m,
+)
+from crashdash.models.response import Response
+
+if TYPE_CHECKING:  # pragma: no cover
+    from crashdash.pulse import ProcessedPulse
+
+ModelName = Literal["kelvin", "maxwell"]
+
+F_BOUNDS_HZ: tuple[float, float] = (0.05, 500.0)
+"""Natural-frequency search range of the fits [Hz]."""
+ZETA_BOUNDS: tuple[float, float] = (1.0e-4, 50.0)
+"""Damping-ratio search range of the fits [-]."""
+MAX_RESIDUAL_SAMPLES: int = 1500
+"""The residual uses at most this many (evenly strided) samples of the window."""
+FILTER_MARGIN_S: float = 0.030
+"""The model is evaluated and filtered from this long before contact to this long after the window [s]."""
+
+
+def nrmse(model: ArrayLike, measured: ArrayLike) -> float:
+    """Normalised RMS error RMS(model − measured) / max|measured| [-].
+
+    Parameters
+    ----------
+    model : model samples [any unit]
+    measured : measured samples at the same times [same unit]; not all zero
+    """
+    m = np.asarray(model, dtype=np.float64)
+    y = np.asarray(measured, dtype=np.float64)
+    if m.shape != y.shape or m.size == 0:
+        raise CrashDataError("nrmse needs two non-empty arrays of the same length.")
+    scale = float(np.max(np.abs(y)))
+    if scale == 0.0:
+        raise CrashDataError("The measured signal is zero over the window: nothing to compare against.")
+    return float(np.sqrt(np.mean((m - y) ** 2)) / scale)
+
+
+@dataclass(frozen=True)
+class ModelFit:
+    """A Kelvin or Maxwell model fitted to a measured pulse.
+
+    Attributes
+    ----------
+    model : "kelvin" or "maxwell"
+    k_n_per_m : spring stiffness [N/m]
+    c_ns_per_m : damping coefficient [N·s/m]
+    zeta : the model's damping ratio [-] (Kelvin c/(2mω), Maxwell k/(2cω))
+    f_hz : √(k/m)/(2π) [Hz]
+    nrmse : RMS(model − measured)/max|measured| over the window [-]
+    max_crush_m : model C [m] (Maxwell with ζ ≥ 1: the asymptote m v0/c)
+    time_of_max_crush_s : model t_m [s] (``inf`` when a Maxwell model never reaches its maximum)
+    restitution : model COR [-]
+    separation_time_s : model t_f [s] (``inf`` when it never separates)
+    crush_error : (model C − measured C)/measured C [-], None without a measured C
+    tm_error : (model t_m − measured t_m)/measured t_m [-], None without a measured t_m
+    success : whether the optimiser converged
+    message : one line: start, convergence, filter
+    start : "method 1" or "grid"
+    filtered_cfc : CFC class the model was filtered with before the residual, or None
+    window_s : (start, end) of the residual window, relative to contact [s]
+    nfev : residual evaluations used
+    response : the fitted closed-form response on the pulse's time axis (not filtered)
+    compared_accel_mps2 : the model acceleration as compared (filtered when ``filtered_cfc``), on the same axis
+    """
+
+    model: str
+    k_n_per_m: float
+    c_ns_per_m: float
+    zeta: float
+    f_hz: float
+    nrmse: float
+    max_crush_m: float
+    time_of_max_crush_s: float
+    restitution: float
+    separation_time_s: float
+    crush_error: float | None
+    tm_error: float | None
+    success: bool
+    message: str
+    start: str
+    filtered_cfc: int | None
+    window_s: tuple[float, float]
+    nfev: int
+    response: Response = field(repr=False, compare=False)
+    compared_accel_mps2: NDArray[np.float64] = field(repr=False, compare=False)
+
+    def to_dict(self) -> dict:
+        """JSON-able scalars (``inf`` → None)."""
+
+        def fin(x: float | None) -> float | None:
+            return None if x is None or not math.isfinite(x) else float(x)
+
+        return {
+            "model": self.model,
+            "k_n_per_m": fin(self.k_n_per_m),
+            "c_ns_per_m": fin(self.c_ns_per_m),
+            "zeta": fin(self.zeta),
+            "f_hz": fin(self.f_hz),
+            "nrmse": fin(self.nrmse),
+            "max_crush_m": fin(self.max_crush_m),
+            "time_of_max_crush_s": fin(self.time_of_max_crush_s),
+            "restitution": fin(self.restitution),
+            "separation_time_s": fin(self.separation_time_s),
+            "crush_error": fin(self.crush_error),
+            "tm_error": fin(self.tm_error),
+            "success": self.success,
+            "message": self.message,
+            "filtered_cfc": self.filtered_cfc,
+            "window_s": [fin(self.window_s[0]), fin(self.window_s[1])],
+        }
+
+
+def _k_c(model: str, f_hz: float, zeta: float, mass_kg: float) -> tuple[float, float]:
+    omega = 2.0 * math.pi * f_hz
+    k = mass_kg * omega**2
+    c = 2.0 * zeta * mass_kg * omega if model == "kelvin" else k / (2.0 * zeta * omega)
+    return k, c
+
+
+def _response(model: str, t: NDArray[np.float64], v0: float, k: float, c: float, m: float) -> Response:
+    fn = kelvin_response if model == "kelvin" else maxwell_response
+    return fn(t, v0_mps=v0, k_n_per_m=k, c_ns_per_m=c, mass_kg=m)
+
+
+def _starts(model: str, v0: float, m: float, tm: float | None, crush: float | None) -> list[tuple[str, float, float]]:
+    """Candidate (label, f_hz, ζ) starting points."""
+    out: list[tuple[str, float, float]] = []
+    if tm is not None and crush is not None and tm > 0 and crush > 0:
+        m1 = (kelvin_method1 if model == "kelvin" else maxwell_method1)(v0_mps=v0, tm_s=tm, crush_m=crush, mass_kg=m)
+        if m1.feasible:
+            out.append(("method 1", m1.f_hz, max(m1.zeta, 2.0 * ZETA_BOUNDS[0])))
+    zetas = np.geomspace(0.02, 4.0, 10) if model == "kelvin" else np.geomspace(0.02, 3.0, 10)
+    for z in zetas:
+        if tm is not None and tm > 0:
+            tau = kelvin_tau_m(float(z)) if model == "kelvin" else maxwell_tau_m(float(z))
+            if math.isfinite(tau):
+                out.append(("grid", tau / (2.0 * math.pi * tm), float(z)))
+                continue
+        for f in (1.0, 3.0, 10.0, 30.0):
+            out.append(("grid", f, float(z)))
+    lo_f, hi_f = F_BOUNDS_HZ
+    return [(lab, min(max(f, lo_f * 1.01), hi_f / 1.01), z) for lab, f, z in out]
+
+
+def fit_model_to_pulse(
+    t_s: ArrayLike,
+    accel_mps2: ArrayLike,
+    *,
+    v0_mps: float,
+    mass_kg: float,
+    model: ModelName = "kelvin",
+    separation_s: float | None = None,
+    tm_s: float | None = None,
+    crush_m: float | None = None,
+    cfc: int | None = None,
+    sample_rate_hz: float | None = None,
+) -> ModelFit:
+    """Least-squares (k, c) of a Kelvin or Maxwell model to a measured acceleration over the contact window.
+
+    Parameters
+    ----------
+    t_s : sample times relative to contact [s], increasing, uniform (pre-contact samples allowed, negative times)
+    accel_mps2 : measured (processed) acceleration, SAE sign [m/s²]
+    v0_mps : impact speed [m/s], > 0
+    mass_kg : vehicle mass [kg], > 0
+    model : "kelvin" or "maxwell"
+    separation_s : measured separation time t_f [s], > 0: the window end (default: the end of the record)
+    tm_s : measured time of maximum crush [s], > 0, optional: method-1 start and ``tm_error``
+    crush_m : measured maximum crush [m], > 0, optional: method-1 start and ``crush_error``
+    cfc : CFC class the measurement was filtered with; the model is filtered the same way (None: not filtered)
+    sample_rate_hz : sample rate [Hz] (default 1/median sample spacing); needed for the filter
+
+    Returns
+    -------
+    ModelFit
+    """
+    from scipy.optimize import least_squares
+
+    require_positive(v0_mps=v0_mps, mass_kg=mass_kg)
+    for name, val in (("separation_s", separation_s), ("tm_s", tm_s), ("crush_m", crush_m)):
+        if val is not None:
+            require_positive(**{name: val})
+    if model not in ("kelvin", "maxwell"):
+        raise CrashDataError(f"model must be 'kelvin' or 'maxwell', got {model!r}.")
+    t = np.asarray(t_s, dtype=np.float64)
+    a = np.asarray(accel_mps2, dtype=np.float64)
+    if t.ndim != 1 or t.shape != a.shape or t.size < 10:
+        raise CrashDataError("t_s and accel_mps2 must be 1-D arrays of the same length (at least 10 samples).")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(a))) or np.any(np.diff(t) <= 0):
+        raise CrashDataError("t_s must be finite and strictly increasing and accel_mps2 finite.")
+    fs = float(sample_rate_hz) if sample_rate_hz is not None else 1.0 / float(np.median(np.diff(t)))
+    require_positive(sample_rate_hz=fs)
+    end = float(separation_s) if separation_s is not None else float(t[-1])
+    win = (t >= 0.0) & (t <= end)
+    if np.count_nonzero(win) < 10:
+        raise CrashDataError("The contact window has fewer than 10 samples: the record is too short to fit a model.")
+    if float(np.max(np.abs(a[win]))) == 0.0:
+        raise CrashDataError("The measured acceleration is zero over the contact window: nothing to fit.")
+
+    if cfc is not None:
+        from crashdash.filters import cfc_filter
+
+        seg = (t >= -FILTER_MARGIN_S) & (t <= end + FILTER_MARGIN_S)
+    else:
+        cfc_filter = None  # type: ignore[assignment]
+        seg = win
+    t_seg = t[seg]
+    win_in_seg = win[seg]
+    idx = np.flatnonzero(win_in_seg)
+    stride = max(1, math.ceil(idx.size / MAX_RESIDUAL_SAMPLES))
+    idx_res = idx[::stride]
+    y_res = a[seg][idx_res]
+    scale = float(np.max(np.abs(a[win])))
+
+    def model_accel(f_hz: float, zeta: float) -> NDArray[np.float64]:
+        k, c = _k_c(model, f_hz, zeta, mass_kg)
+        acc = _response(model, t_seg, v0_mps, k, c, mass_kg).accel_mps2
+        if cfc_filter is not None:
+            acc = cfc_filter(acc, fs_hz=fs, cfc=cfc)
+        return acc
+
+    def resid(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        return (model_accel(math.exp(p[0]), math.exp(p[1]))[idx_res] - y_res) / scale
+
+    starts = _starts(model, v0_mps, mass_kg, tm_s, crush_m)
+    costs = [float(np.sum(resid(np.log([f, z])) ** 2)) for _, f, z in starts]
+    best = int(np.argmin(costs))
+    label, f0, z0 = starts[best]
+    lo = np.log([F_BOUNDS_HZ[0], ZETA_BOUNDS[0]])
+    hi = np.log([F_BOUNDS_HZ[1], ZETA_BOUNDS[1]])
+    sol = least_squares(resid, np.log([f0, z0]), bounds=(lo, hi), method="trf", diff_step=1e-7,
+                        xtol=1e-10, ftol=1e-12, gtol=1e-12, max_nfev=200)
+    f_hz, zeta = math.exp(sol.x[0]), math.exp(sol.x[1])
+    k, c = _k_c(model, f_hz, zeta, mass_kg)
+
+    resp = _response(model, t, v0_mps, k, c, mass_kg)
+    compared = resp.accel_mps2.copy()
+    if cfc_filter is not None:
+        compared[seg] = model_accel(f_hz, zeta)
+    err = nrmse(compared[win], a[win])
+    props_fn = kelvin_properties if model == "kelvin" else maxwell_properties
+    props = props_fn(v0_mps=v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg)
+    crush_err = None if crush_m is None else (props.max_crush_m - crush_m) / crush_m
+    tm_err = None if tm_s is None else (props.time_of_max_crush_s - tm_s) / tm_s
+    at_bound = bool(np.any(np.isclose(sol.x, lo, atol=1e-6)) or np.any(np.isclose(sol.x, hi, atol=1e-6)))
+    name = model.capitalize()
+    msg = (f"{name} fit from the {label} start ({sol.nfev + len(starts)} evaluations"
+           + (f", model filtered with CFC {cfc}" if cfc is not None else ", model not filtered")
+           + f"): ζ = {zeta:.4g}, f = {f_hz:.4g} Hz, NRMSE {err:.3f}"
+           + ("; the optimum is at a search bound, so the model family may not suit this pulse." if at_bound else "."))
+    return ModelFit(
+        model=model, k_n_per_m=k, c_ns_per_m=c, zeta=zeta, f_hz=f_hz, nrmse=err, max_crush_m=props.max_crush_m,
+        time_of_max_crush_s=props.time_of_max_crush_s, restitution=props.restitution,
+        separation_time_s=resp.separation_time_s, crush_error=crush_err, tm_error=tm_err,
+        success=bool(sol.success) and not at_bound, message=msg, start=label, filtered_cfc=cfc,
+        window_s=(0.0, end), nfev=int(sol.nfev) + len(starts), response=resp, compared_accel_mps2=compared,
+    )
+
+
+def _pulse_inputs(pulse: "ProcessedPulse") -> dict:
+    from crashdash.pulse import pulse_metrics
+
+    if pulse.mass_kg is None:
+        raise CrashDataError("The pulse has no vehicle mass: give the test mass (--mass) to fit a model.")
+    metrics = pulse_metrics(pulse)
+    route_cfc = pulse.settings.cfc if pulse.settings.route == "cfc" else None
+    return dict(v0_mps=pulse.v0_mps, mass_kg=pulse.mass_kg, separation_s=metrics.separation_time_s,
+                tm_s=metrics.time_of_max_crush_s, crush_m=metrics.max_crush_m, cfc=route_cfc,
+                sample_rate_hz=pulse.sample_rate_hz)
+
+
+def fit_kelvin(pulse: "ProcessedPulse", *, filter_model: bool = True) -> ModelFit:
+    """Fit a Kelvin model (k, c) to a processed pulse (window: contact to the measured separation).
+
+    Parameters
+    ----------
+    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg``
+    filter_model : pass the model through the pulse's CFC filter before comparing (CFC route only)
+    """
+    kw = _pulse_inputs(pulse)
+    if not filter_model:
+        kw["cfc"] = None
+    return fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="kelvin", **kw)
+
+
+def fit_maxwell(pulse: "ProcessedPulse", *, filter_model: bool = True) -> ModelFit:
+    """Fit a Maxwell model (k, c) to a processed pulse (window: contact to the measured separation).
+
+    Parameters
+    ----------
+    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg``
+    filter_model : pass the model through the pulse's CFC filter before comparing (CFC route only)
+    """
+    kw = _pulse_inputs(pulse)
+    if not filter_model:
+        kw["cfc"] = None
+    return fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="maxwell", **kw)
+
+
+@dataclass(frozen=True)
+class ModelComparison:
+    """Kelvin and Maxwell fitted to the same measurement, compared overall and per phase.
+
+    Attributes
+    ----------
+    kelvin, maxwell : the two fits
+    better_overall : "kelvin" or "maxwell" (lower NRMSE over the contact window)
+    loading_nrmse : {"kelvin": …, "maxwell": …} over [contact, measured t_m] [-]
+    unloading_nrmse : the same over [measured t_m, window end] [-]; None without a measured t_m
+    better_loading, better_unloading : which model is closer in that phase (None when not available)
+    summary : one line
+    """
+
+    kelvin: ModelFit
+    maxwell: ModelFit
+    better_overall: str
+    loading_nrmse: dict[str, float]
+    unloading_nrmse: dict[str, float] | None
+    better_loading: str
+    better_unloading: str | None
+    summary: str
+
+    def to_dict(self) -> dict:
+        """JSON-able dict."""
+        return {"kelvin": self.kelvin.to_dict(), "maxwell": self.maxwell.to_dict(),
+                "better_overall": self.better_overall, "loading_nrmse": self.loading_nrmse,
+                "unloading_nrmse": self.unloading_nrmse, "better_loading": self.better_loading,
+                "better_unloading": self.better_unloading, "summary": self.summary}
+
+
+def compare_fits(t_s: ArrayLike, accel_mps2: ArrayLike, kelvin: ModelFit, maxwell: ModelFit, *,
+                 tm_s: float | None) -> ModelComparison:
+    """Compare two fits on the same measurement, overall and in the loading / unloading phases.
+
+    Parameters
+    ----------
+    t_s : sample times relative to contact [s] (the axis the fits were made on)
+    accel_mps2 : measured acceleration [m/s²]
+    kelvin, maxwell : fits from :func:`fit_model_to_pulse` on these arrays
+    tm_s : measured time of maximum crush [s] splitting loading from unloading, or None
+
+    Notes
+    -----
+    Each phase's NRMSE is normalised by max|measured| over the whole window, so phase numbers are comparable.
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    a = np.asarray(accel_mps2, dtype=np.float64)
+    start, end = kelvin.window_s
+    win = (t >= start) & (t <= end)
+    scale = float(np.max(np.abs(a[win])))
+
+    def phase(mask: NDArray[np.bool_]) -> dict[str, float]:
+        return {f.model: float(np.sqrt(np.mean((f.compared_accel_mps2[mask] - a[mask]) ** 2)) / scale)
+                for f in (kelvin, maxwell)}
+
+    def better(d: dict[str, float]) -> str:
+        return "kelvin" if d["kelvin"] <= d["maxwell"] else "maxwell"
+
+    if tm_s is not None and start < tm_s < end:
+        load_mask, unload_mask = win & (t <= tm_s), win & (t >= tm_s)
+    else:
+        load_mask, unload_mask = win, None
+    loading = phase(load_mask)
+    unloading = phase(unload_mask) if unload_mask is not None and np.count_nonzero(unload_mask) else None
+    overall = "kelvin" if kelvin.nrmse <= maxwell.nrmse else "maxwell"
+    b_load = better(loading)
+    b_unload = better(unloading) if unloading is not None else None
+    summary = (f"{overall.capitalize()} fits better overall (NRMSE Kelvin {kelvin.nrmse:.3f}, Maxwell "
+               f"{maxwell.nrmse:.3f}); loading: {b_load.capitalize()}"
+               + (f", unloading: {b_unload.capitalize()}." if b_unload else "."))
+    return ModelComparison(kelvin=kelvin, maxwell=maxwell, better_overall=overall, loading_nrmse=loading,
+                           unloading_nrmse=unloading, better_loading=b_load, better_unloading=b_unload,
+                           summary=summary)
+
+
+def compare_models(pulse: "ProcessedPulse", *, filter_model: bool = True) -> ModelComparison:
+    """Fit Kelvin and Maxwell to the same processed pulse and say which fits better, overall and per phase.
+
+    Parameters
+    ----------
+    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg``
+    filter_model : filter the models like the measurement before comparing (CFC route only)
+    """
+    kw = _pulse_inputs(pulse)
+    if not filter_model:
+        kw["cfc"] = None
+    kel = fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="kelvin", **kw)
+    max_ = fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="maxwell", **kw)
+    return compare_fits(pulse.time_s, pulse.accel_mps2, kel, max_, tm_s=kw["tm_s"])

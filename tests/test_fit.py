@@ -1,0 +1,123 @@
+"""Least-squares model fits on synthetic, DAQ-like pulses run through the real processing chain."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from crashdash.errors import CrashDataError
+from crashdash.models.fit import compare_models, fit_kelvin, fit_maxwell, fit_model_to_pulse, nrmse
+from crashdash.models.kelvin import kelvin_parameters, kelvin_response
+from crashdash.models.maxwell import maxwell_response
+from crashdash.pulse import PulseSettings, process_pulse
+from crashdash.record import Signal
+
+G = 9.80665
+M, V0 = 1200.0, 15.6
+FS = 10_000.0
+PRE_S = 0.05  # pre-trigger: contact at t = 50 ms in the file's time base
+
+
+def daq_signal(response_fn, k, c, *, seed=3, noise_g=0.3, ringing_g=2.0, ringing_hz=300.0, sign=1.0):
+    """File-like channel: pre-trigger, white noise, structural ringing after contact, optional decel-positive sign."""
+    t_file = np.arange(0.0, 0.7, 1.0 / FS)
+    t_rel = t_file - PRE_S
+    truth = response_fn(t_rel, v0_mps=V0, k_n_per_m=k, c_ns_per_m=c, mass_kg=M).accel_mps2
+    rng = np.random.default_rng(seed)
+    ring = np.where((t_rel > 0) & (truth != 0.0), ringing_g * G * np.sin(2 * math.pi * ringing_hz * t_rel), 0.0)
+    a = truth + noise_g * G * rng.standard_normal(t_file.size) + ring
+    return Signal(name="X", time_s=t_file, accel_mps2=sign * a, sample_rate_hz=FS, unit_in_file="m/s^2")
+
+
+def processed(signal):
+    return process_pulse(signal, v0_mps=V0, mass_kg=M, settings=PulseSettings(cfc=60))
+
+
+@pytest.mark.parametrize("zeta,f_hz", [(0.15, 4.0), (0.35, 6.0)])
+def test_fit_kelvin_recovers_k_c_within_2_percent(zeta, f_hz):
+    # acceptance: a synthetic Kelvin test with realistic noise (0.3 g) and ringing (2 g at 300 Hz)
+    k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=M)
+    fit = fit_kelvin(processed(daq_signal(kelvin_response, k, c)))
+    assert fit.model == "kelvin" and fit.success
+    assert fit.k_n_per_m == pytest.approx(k, rel=0.02)
+    assert fit.c_ns_per_m == pytest.approx(c, rel=0.02)
+    assert fit.filtered_cfc == 60
+    assert fit.nrmse < 0.05
+    d = fit.to_dict()
+    assert set(d) >= {"k_n_per_m", "c_ns_per_m", "zeta", "f_hz", "nrmse", "max_crush_m", "time_of_max_crush_s",
+                      "restitution"}
+
+
+def test_fit_kelvin_decel_positive_file():
+    k, c = kelvin_parameters(zeta=0.2, f_hz=5.0, mass_kg=M)
+    fit = fit_kelvin(processed(daq_signal(kelvin_response, k, c, sign=-1.0, seed=11)))
+    assert fit.k_n_per_m == pytest.approx(k, rel=0.02) and fit.c_ns_per_m == pytest.approx(c, rel=0.02)
+
+
+def maxwell_k_c(zeta, f_hz):
+    omega = 2 * math.pi * f_hz
+    k = M * omega**2
+    return k, k / (2 * zeta * omega)  # zeta = k/(2 c omega)
+
+
+def test_fit_maxwell_recovers_k_c_and_comparison_prefers_it():
+    k, c = maxwell_k_c(0.3, 5.0)
+    pulse = processed(daq_signal(maxwell_response, k, c))
+    fit = fit_maxwell(pulse)
+    assert fit.k_n_per_m == pytest.approx(k, rel=0.02)
+    assert fit.c_ns_per_m == pytest.approx(c, rel=0.02)
+    cmp_ = compare_models(pulse)
+    assert cmp_.better_overall == "maxwell"
+    assert cmp_.maxwell.nrmse < cmp_.kelvin.nrmse
+    assert set(cmp_.loading_nrmse) == {"kelvin", "maxwell"} and cmp_.unloading_nrmse is not None
+    assert "Maxwell fits better overall" in cmp_.summary
+
+
+def test_comparison_prefers_kelvin_on_kelvin_pulse():
+    k, c = kelvin_parameters(zeta=0.3, f_hz=5.0, mass_kg=M)
+    cmp_ = compare_models(processed(daq_signal(kelvin_response, k, c)))
+    assert cmp_.better_overall == "kelvin"
+    assert cmp_.better_loading == "kelvin"
+
+
+def test_exact_fit_on_clean_arrays_without_filter():
+    # no noise, no filter: the closed form is recovered to optimiser precision
+    k, c = kelvin_parameters(zeta=0.4, f_hz=3.0, mass_kg=M)
+    t = np.arange(-0.01, 0.4, 1e-4)
+    a = kelvin_response(t, v0_mps=V0, k_n_per_m=k, c_ns_per_m=c, mass_kg=M).accel_mps2
+    fit = fit_model_to_pulse(t, a, v0_mps=V0, mass_kg=M, model="kelvin")  # no t_m/C: grid start
+    assert fit.start == "grid"
+    assert fit.k_n_per_m == pytest.approx(k, rel=1e-6)
+    assert fit.c_ns_per_m == pytest.approx(c, rel=1e-6)
+    assert fit.nrmse < 1e-6
+    assert fit.crush_error is None and fit.tm_error is None
+
+
+def test_exact_maxwell_overdamped_on_clean_arrays():
+    k, c = maxwell_k_c(1.5, 6.0)  # beyond transition damping: no t_m, no separation
+    t = np.arange(0.0, 0.3, 1e-4)
+    a = maxwell_response(t, v0_mps=V0, k_n_per_m=k, c_ns_per_m=c, mass_kg=M).accel_mps2
+    fit = fit_model_to_pulse(t, a, v0_mps=V0, mass_kg=M, model="maxwell")
+    assert fit.k_n_per_m == pytest.approx(k, rel=1e-5) and fit.c_ns_per_m == pytest.approx(c, rel=1e-5)
+    assert fit.time_of_max_crush_s == math.inf and fit.to_dict()["time_of_max_crush_s"] is None
+
+
+def test_nrmse_definition():
+    # RMS([1, -1, 0, 0]) = sqrt(0.5); max|measured| = 4
+    assert nrmse([1.0, 1.0, 3.0, 4.0], [0.0, 2.0, 3.0, 4.0]) == pytest.approx(math.sqrt(0.5) / 4)
+    with pytest.raises(CrashDataError):
+        nrmse([1.0], [0.0])
+
+
+def test_errors():
+    k, c = kelvin_parameters(zeta=0.2, f_hz=5.0, mass_kg=M)
+    sig = daq_signal(kelvin_response, k, c)
+    pulse = process_pulse(sig, v0_mps=V0, mass_kg=None, settings=PulseSettings(cfc=60))
+    with pytest.raises(CrashDataError, match="mass"):
+        fit_kelvin(pulse)
+    with pytest.raises(CrashDataError):
+        fit_model_to_pulse([0.0, 1.0], [0.0, 1.0], v0_mps=V0, mass_kg=M)
+    with pytest.raises(CrashDataError):
+        fit_model_to_pulse(np.arange(20.0), np.ones(20), v0_mps=V0, mass_kg=M, model="voigt")
