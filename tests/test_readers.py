@@ -521,3 +521,25 @@ def test_no_upload_refused():
 def test_formats_are_listed():
     assert list_formats() == ["nhtsa-ev5", "delimited"]
     assert all(": " in line for line in describe_formats())
+
+
+def test_single_long_number_line_is_one_column():
+    with pytest.raises(CrashDataError, match="only one numeric column"):
+        read_crash_bytes({"x.csv": b"1234567890" * 100_000})
+
+
+def test_constant_time_without_units_refused_as_constant():
+    text = "\n".join(["1,2,3"] * 30)
+    with pytest.raises(CrashDataError, match="time column is constant"):
+        read_text(text)
+
+
+def test_table_below_a_very_long_preamble_refused_clearly():
+    text = "free text\n" * 6000 + "\n".join(["Time [s],Accel X [g]"] + rows())
+    with pytest.raises(CrashDataError, match="first 5000 lines"):
+        read_text(text)
+
+
+def test_long_preamble_within_limit_is_fine():
+    text = "free text line\n" * 3000 + "\n".join(["Time [s],Accel X [g]"] + rows())
+    np.testing.assert_allclose(read_text(text).signal().accel_mps2, expected_mps2(G), rtol=1e-15)

@@ -34,7 +34,7 @@ from crashdash.units import (KMH_PER_MPS, LB_KG, MPH_MPS, TIME_UNITS, canonical_
                              parse_accel_unit, parse_time_unit)
 
 FORMAT = "delimited"
-MAX_PREAMBLE_LINES: int = 2000
+MAX_PREAMBLE_LINES: int = 5000
 """Lines searched for the start of the numeric table."""
 _CONFIRM_ROWS = 5
 _TIME_FLAG = "--time-unit s|ms|us (time_unit= in Python)"
@@ -109,7 +109,7 @@ def _find_body(lines: list[str], label: str) -> tuple[int, str, int]:
                 continue
             checked = 0
             ok = True
-            for follow in lines[i + 1:]:
+            for follow in lines[i + 1:i + 1 + MAX_PREAMBLE_LINES]:
                 if checked >= _CONFIRM_ROWS:
                     break
                 if not follow.strip() or _is_comment(follow):
@@ -130,11 +130,14 @@ def _refuse_no_table(lines: list[str], label: str) -> None:
     if not content:
         raise CrashDataError(f"{label} has no data (only comment lines or blank lines).")
     singles = sum(1 for ln in content[:200] if _NUMBER.fullmatch(ln.strip().strip('"').strip(",;\t ")) is not None)
-    if singles >= max(2, len(content[:200]) // 2):
+    if singles and singles >= len(content[:200]) // 2:
         raise CrashDataError(f"{label} has only one numeric column; a time column and an acceleration column are "
                              "needed.")
     if len(content) <= 2:
         raise CrashDataError(f"{label} has a header but no numeric data rows.")
+    if len(lines) > MAX_PREAMBLE_LINES:
+        raise CrashDataError(f"{label}: no numeric table starts in the first {MAX_PREAMBLE_LINES} lines; remove the "
+                             "text above the data.")
     raise CrashDataError(f"{label} contains no numeric table (expected a time column followed by acceleration "
                          "columns, separated by comma, semicolon, tab or blanks).")
 
@@ -314,6 +317,8 @@ def _unique(names: list[str]) -> list[str]:
 def _infer_time_unit(t_raw: NDArray[np.float64], label: str) -> tuple[str, str]:
     finite = t_raw[np.isfinite(t_raw)]
     span = float(finite.max() - finite.min()) if finite.size else 0.0
+    if span == 0:
+        raise CrashDataError(f"{label}: the time column is constant; it is not a time axis.")
     for unit, (lo, hi) in (("s", (0.02, 5.0)), ("ms", (20.0, 5000.0)), ("us", (2e4, 5e6))):
         if lo <= span <= hi:
             return unit, (f"{label}: the file does not give the time unit; assumed {unit} because the time column "
