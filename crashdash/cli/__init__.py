@@ -78,3 +78,93 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"crashdash: error: {exc.strerror or exc}: {getattr(exc, 'filename', '') or ''}\n".rstrip()
                          + "\n")
         return 2
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Shared input flags: every command that reads a crash-test file uses these, so they behave identically everywhere.
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def add_input_arguments(parser: argparse.ArgumentParser, *, file_nargs: str | None = None) -> None:
+    """Add the crash-file and processing flags shared by ``analyze``, ``diagnose``, ``fit`` and ``report``.
+
+    Parameters
+    ----------
+    parser : the subcommand parser
+    file_nargs : ``nargs`` for the FILE positional (``None`` for exactly one)
+    """
+    parser.add_argument("file", metavar="FILE", nargs=file_nargs,
+                        help="crash-test file: delimited text (CSV/TSV/…), an NHTSA EV5 file or folder")
+    parser.add_argument("--channel", metavar="NAME", help="acceleration channel to use (default: the longitudinal one)")
+    parser.add_argument("--mass", type=_positive_float, metavar="KG", help="test mass [kg] (default: file metadata)")
+    speed = parser.add_mutually_exclusive_group()
+    speed.add_argument("--v0", type=_positive_float, metavar="M_S", help="impact speed [m/s] (default: file metadata)")
+    speed.add_argument("--v0-kmh", type=_positive_float, metavar="KMH", help="impact speed [km/h]")
+    parser.add_argument("--cfc", type=int, choices=(60, 180, 600, 1000), default=60,
+                        help="SAE J211-1 channel frequency class (default: 60)")
+    parser.add_argument("--no-filter", action="store_true", help="do not CFC-filter (overrides --cfc)")
+    parser.add_argument("--time-unit", choices=("s", "ms"), help="time unit when the file does not say")
+    parser.add_argument("--accel-unit", choices=("g", "m/s2", "ft/s2"), help="acceleration unit when the file does not say")
+    parser.add_argument("--sign", choices=("auto", "sae", "decel_positive"), default="auto",
+                        help="sign convention of the file: SAE (deceleration negative), deceleration positive, or auto")
+    parser.add_argument("--no-offset", action="store_true", help="keep the pre-trigger offset (no offset removal)")
+    parser.add_argument("--contact-time", type=_finite_float, metavar="S",
+                        help="contact instant in the file's time base [s] (default: detected)")
+    parser.add_argument("--gaussian", type=int, metavar="N", default=None,
+                        help="integrate a sum of N Gaussians fitted to the pulse (the paper's route) instead of CFC")
+    parser.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
+
+
+def settings_from_args(args: argparse.Namespace):
+    """The :class:`~crashdash.pulse.PulseSettings` the shared flags describe."""
+    from crashdash.pulse import PulseSettings
+
+    if args.gaussian is not None and not 1 <= args.gaussian <= 8:
+        raise CrashDataError(f"--gaussian must be between 1 and 8, got {args.gaussian}.")
+    return PulseSettings(
+        cfc=None if args.no_filter else args.cfc,
+        remove_offset=not args.no_offset,
+        detect_contact=args.contact_time is None,
+        contact_time_s=args.contact_time,
+        sign=args.sign,
+        route="gaussian" if args.gaussian is not None else "cfc",
+        n_gaussians=args.gaussian if args.gaussian is not None else 3,
+    )
+
+
+def v0_from_args(args: argparse.Namespace) -> float | None:
+    """Impact speed [m/s] from --v0 or --v0-kmh, or None when neither was given."""
+    from crashdash.units import KMH_PER_MPS
+
+    if args.v0 is not None:
+        return float(args.v0)
+    if args.v0_kmh is not None:
+        return float(args.v0_kmh) / KMH_PER_MPS
+    return None
+
+
+def record_from_args(args: argparse.Namespace, path: str | None = None):
+    """Read the crash file named by the shared flags (or ``path``) through the reader registry."""
+    from crashdash.readers import read_crash_file
+
+    accel_unit = {"m/s2": "m/s^2", "ft/s2": "ft/s^2"}.get(args.accel_unit, args.accel_unit)
+    return read_crash_file(path or args.file, time_unit=args.time_unit, accel_unit=accel_unit)

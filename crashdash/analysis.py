@@ -1,0 +1,199 @@
+"""The whole ``analyze`` pipeline as one call: record → processed pulse → metrics → models → occupant.
+
+This is what the CLI's ``analyze``, the app and the batch runner share, so every front end reports the same numbers.
+"""
+
+from __future__ import annotations
+
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from crashdash.errors import CrashDataError, require_positive
+from crashdash.models.fit import ModelFit, fit_kelvin, fit_maxwell
+from crashdash.models.kelvin import KelvinMethod1, kelvin_method1
+from crashdash.models.occupant import OccupantSeverity, occupant_severity
+from crashdash.pulse import ProcessedPulse, PulseMetrics, PulseSettings, process_pulse, pulse_metrics
+from crashdash.record import CrashRecord, Signal
+
+
+DEFAULT_SLACK_M: float = 0.3
+"""Default occupant slack δ [m]: free travel before the restraint engages (a belted front occupant, typical)."""
+DEFAULT_RESTRAINT_HZ: float = 7.0
+"""Default restraint natural frequency [Hz] (the paper's Fig. 8)."""
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Everything ``crashdash analyze`` reports for one test.
+
+    Attributes
+    ----------
+    source : file or folder name
+    format : reader that read it
+    channel : channel analysed
+    pulse : the processed pulse (filtered acceleration, velocity, crush; times from contact)
+    metrics : pulse metrics (t_m, C, t_f, COR, ESW …)
+    kelvin_method1 : the paper's analytical identification (None when the pulse has no t_m)
+    kelvin_fit, maxwell_fit : least-squares fits to the pulse (None when not fitted or not possible)
+    occupant : ESW-based occupant severity (None when the pulse has no t_m)
+    slack_m, restraint_hz : occupant inputs used [m], [Hz]
+    warnings : reader, signal, pulse and model warnings, in that order
+    """
+
+    source: str
+    format: str
+    channel: str
+    pulse: ProcessedPulse
+    metrics: PulseMetrics
+    kelvin_method1: KelvinMethod1 | None
+    kelvin_fit: ModelFit | None
+    maxwell_fit: ModelFit | None
+    occupant: OccupantSeverity | None
+    slack_m: float
+    restraint_hz: float
+    warnings: tuple[str, ...] = field(default=())
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``crashdash analyze --json`` object (JSON-able builtins; missing figures are None)."""
+        p = self.pulse
+        out: dict[str, Any] = {
+            "source": self.source,
+            "format": self.format,
+            "channel": self.channel,
+            "sample_rate_hz": p.sample_rate_hz,
+            "cfc": p.settings.cfc,
+            "route": p.settings.route,
+            "sign_flipped": p.sign_flipped,
+            "offset_mps2": p.offset_mps2,
+            "contact_time_s": p.contact_time_s,
+            "mass_kg": p.mass_kg,
+            "impact_speed_mps": p.v0_mps,
+        }
+        out.update(self.metrics.to_dict())
+        out["kelvin_method1"] = None if self.kelvin_method1 is None else self.kelvin_method1.to_dict()
+        out["kelvin_fit"] = None if self.kelvin_fit is None else self.kelvin_fit.to_dict()
+        out["maxwell_fit"] = None if self.maxwell_fit is None else self.maxwell_fit.to_dict()
+        occ = None if self.occupant is None else self.occupant.to_dict()
+        if occ is not None:
+            occ = {"slack_m": self.slack_m, "restraint_hz": self.restraint_hz, **occ}
+        out["occupant"] = occ
+        out["warnings"] = list(self.warnings)
+        return out
+
+
+def analyze_signal(
+    signal: Signal,
+    *,
+    mass_kg: float,
+    v0_mps: float,
+    settings: PulseSettings = PulseSettings(),
+    slack_m: float = DEFAULT_SLACK_M,
+    restraint_hz: float = DEFAULT_RESTRAINT_HZ,
+    fit_models: bool = True,
+    source: str = "",
+    format: str = "",
+    extra_warnings: tuple[str, ...] = (),
+) -> Analysis:
+    """Run the full pipeline on one channel.
+
+    Parameters
+    ----------
+    signal : the channel, SI units, sign as in the file
+    mass_kg : test mass [kg], > 0
+    v0_mps : impact speed [m/s], > 0
+    settings : every processing choice (CFC class, offset, contact, sign, route)
+    slack_m : occupant slack δ [m], > 0
+    restraint_hz : restraint natural frequency [Hz], > 0
+    fit_models : also fit Kelvin and Maxwell by least squares (the slow part, well under a second)
+    source, format : where the signal came from, for the report
+    extra_warnings : warnings from the reader, put first
+    """
+    require_positive(mass_kg=mass_kg, v0_mps=v0_mps, slack_m=slack_m, restraint_hz=restraint_hz)
+    pulse = process_pulse(signal, v0_mps=v0_mps, mass_kg=mass_kg, settings=settings)
+    metrics = pulse_metrics(pulse)
+    warnings = list(extra_warnings) + list(signal.warnings) + list(pulse.warnings)
+    tm, crush = metrics.time_of_max_crush_s, metrics.max_crush_m
+    method1 = occupant = None
+    if tm is not None and crush is not None and tm > 0 and crush > 0:
+        method1 = kelvin_method1(v0_mps=v0_mps, tm_s=tm, crush_m=crush, mass_kg=mass_kg)
+        occupant = occupant_severity(v0_mps=v0_mps, crush_m=crush, tm_s=tm, slack_m=slack_m,
+                                     restraint_hz=restraint_hz)
+    kfit = mfit = None
+    if fit_models and tm is not None:
+        kfit = _try_fit(fit_kelvin, pulse, "Kelvin", warnings)
+        mfit = _try_fit(fit_maxwell, pulse, "Maxwell", warnings)
+    return Analysis(
+        source=source or signal.name,
+        format=format,
+        channel=signal.name,
+        pulse=pulse,
+        metrics=metrics,
+        kelvin_method1=method1,
+        kelvin_fit=kfit,
+        maxwell_fit=mfit,
+        occupant=occupant,
+        slack_m=slack_m,
+        restraint_hz=restraint_hz,
+        warnings=tuple(dict.fromkeys(warnings)),
+    )
+
+
+def _try_fit(fit, pulse: ProcessedPulse, name: str, warnings: list[str]) -> ModelFit | None:
+    try:
+        return fit(pulse)
+    except CrashDataError as exc:
+        warnings.append(f"{name} fit not possible: {exc}")
+        return None
+
+
+def resolve_test_inputs(record: CrashRecord, *, mass_kg: float | None, v0_mps: float | None) -> tuple[float, float]:
+    """Test mass and impact speed: the given values, else the file's metadata, else a one-line error naming the flag.
+
+    Parameters
+    ----------
+    record : the file as read
+    mass_kg : test mass given by the user [kg], or None
+    v0_mps : impact speed given by the user [m/s], or None
+    """
+    mass = mass_kg if mass_kg is not None else record.metadata.mass_kg
+    v0 = v0_mps if v0_mps is not None else record.metadata.impact_speed_mps
+    if mass is None:
+        raise CrashDataError(f"{record.source} does not state the test mass: give it with --mass KG.")
+    if v0 is None:
+        raise CrashDataError(f"{record.source} does not state the impact speed: give it with --v0 M_S or --v0-kmh KMH.")
+    require_positive(mass_kg=mass, v0_mps=v0)
+    return float(mass), float(v0)
+
+
+def analyze_record(
+    record: CrashRecord,
+    *,
+    channel: str | None = None,
+    mass_kg: float | None = None,
+    v0_mps: float | None = None,
+    settings: PulseSettings = PulseSettings(),
+    slack_m: float = DEFAULT_SLACK_M,
+    restraint_hz: float = DEFAULT_RESTRAINT_HZ,
+    fit_models: bool = True,
+) -> Analysis:
+    """Run the full pipeline on one channel of a record; mass and v0 default to the file's metadata.
+
+    Parameters
+    ----------
+    record : the file as read by :func:`crashdash.readers.read_crash_file`
+    channel : channel name (default: the record's default, the longitudinal acceleration)
+    mass_kg : test mass [kg]; None takes the file's metadata
+    v0_mps : impact speed [m/s]; None takes the file's metadata
+    settings : processing choices
+    slack_m : occupant slack δ [m]
+    restraint_hz : restraint natural frequency [Hz]
+    fit_models : also fit Kelvin and Maxwell
+    """
+    mass, v0 = resolve_test_inputs(record, mass_kg=mass_kg, v0_mps=v0_mps)
+    signal = record.signal(channel)
+    return analyze_signal(signal, mass_kg=mass, v0_mps=v0, settings=settings, slack_m=slack_m,
+                          restraint_hz=restraint_hz, fit_models=fit_models, source=record.source,
+                          format=record.format, extra_warnings=record.warnings)
+
+

@@ -1,0 +1,154 @@
+"""``crashdash analyze`` and ``crashdash channels``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from crashdash.cli import (
+    add_input_arguments,
+    print_json,
+    record_from_args,
+    settings_from_args,
+    v0_from_args,
+    _positive_float,
+)
+from crashdash.units import G_MPS2, KMH_PER_MPS
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``analyze`` and ``channels`` subcommands."""
+    p = sub.add_parser("analyze", help="process a crash pulse: filter, integrate, metrics, Kelvin/Maxwell, occupant",
+                       description="Filter and integrate a crash pulse and report its metrics, the Kelvin model by "
+                       "method 1 and by least squares, the Maxwell fit and the occupant severity.")
+    add_input_arguments(p)
+    p.add_argument("--slack", type=_positive_float, default=None, metavar="M",
+                   help="occupant slack δ before the restraint engages [m] (default 0.3)")
+    p.add_argument("--restraint-hz", type=_positive_float, default=None, metavar="HZ",
+                   help="restraint natural frequency [Hz] (default 7, the paper's Fig. 8)")
+    p.add_argument("--no-fit", action="store_true", help="skip the least-squares Kelvin and Maxwell fits")
+    p.set_defaults(handler=_analyze)
+
+    c = sub.add_parser("channels", help="list the channels of a crash-test file",
+                       description="List every channel with its unit, status and description.")
+    c.add_argument("file", metavar="FILE", help="crash-test file or NHTSA EV5 file/folder")
+    c.add_argument("--time-unit", choices=("s", "ms"), help="time unit when the file does not say")
+    c.add_argument("--accel-unit", choices=("g", "m/s2", "ft/s2"), help="acceleration unit when the file does not say")
+    c.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
+    c.set_defaults(handler=_channels)
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M, analyze_record
+
+    record = record_from_args(args)
+    result = analyze_record(
+        record,
+        channel=args.channel,
+        mass_kg=args.mass,
+        v0_mps=v0_from_args(args),
+        settings=settings_from_args(args),
+        slack_m=args.slack if args.slack is not None else DEFAULT_SLACK_M,
+        restraint_hz=args.restraint_hz if args.restraint_hz is not None else DEFAULT_RESTRAINT_HZ,
+        fit_models=not args.no_fit,
+    )
+    data = result.to_dict()
+    if args.json:
+        print_json(data)
+    else:
+        sys.stdout.write(format_analysis(data))
+    return 0
+
+
+def _fmt(value, spec: str = ".4g", scale: float = 1.0, unit: str = "") -> str:
+    if value is None:
+        return "—"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, (int, float)):
+        return f"{value * scale:{spec}}{(' ' + unit) if unit else ''}"
+    return str(value)
+
+
+def format_analysis(d: dict) -> str:
+    """The human-readable ``analyze`` table from its JSON object."""
+    rows: list[tuple[str, str]] = [
+        ("source", f"{d['source']} ({d['format']})"),
+        ("channel", d["channel"]),
+        ("sample rate", _fmt(d["sample_rate_hz"], ".6g", unit="Hz")),
+        ("filter", "none" if d["cfc"] is None else f"CFC {d['cfc']} (SAE J211-1)"),
+        ("route", d["route"]),
+        ("sign", "flipped (file is deceleration-positive)" if d["sign_flipped"] else "SAE (as in file)"),
+        ("offset removed", _fmt(d["offset_mps2"], ".3g", 1 / G_MPS2, "g")),
+        ("contact instant", _fmt(d["contact_time_s"], ".4f", unit="s")),
+        ("test mass", _fmt(d["mass_kg"], ".5g", unit="kg")),
+        ("impact speed v0", f"{_fmt(d['impact_speed_mps'], '.4g', unit='m/s')} "
+                            f"({_fmt(d['impact_speed_mps'], '.4g', KMH_PER_MPS, 'km/h')})"),
+        ("peak deceleration", f"{_fmt(d['peak_decel_g'], '.4g', unit='g')} at {_fmt(d['peak_time_s'], '.4f', unit='s')}"),
+        ("max dynamic crush C", _fmt(d["max_crush_m"], ".4g", unit="m")),
+        ("time of max crush t_m", _fmt(d["time_of_max_crush_s"], ".4f", unit="s")),
+        ("separation time t_f", _fmt(d["separation_time_s"], ".4f", unit="s")),
+        ("rebound speed", _fmt(d["rebound_speed_mps"], ".3g", unit="m/s")),
+        ("restitution (COR)", _fmt(d["restitution"], ".3f")),
+        ("delta-V", _fmt(d["delta_v_mps"], ".4g", unit="m/s")),
+        ("ESW", f"{_fmt(d['esw_mps2'], '.4g', unit='m/s²')} ({_fmt(d['esw_mps2'], '.3g', 1 / G_MPS2, 'g')})"),
+        ("centroid time t_c", _fmt(d["centroid_time_s"], ".4f", unit="s")),
+        ("t_c / t_m", _fmt(d["tc_over_tm"], ".3f")),
+    ]
+    m1 = d.get("kelvin_method1")
+    if m1:
+        rows.append(("Kelvin method 1", ("feasible" if m1["feasible"] else "INFEASIBLE") +
+                     f": ζ = {_fmt(m1['zeta'], '.3f')}, f = {_fmt(m1['f_hz'], '.3f', unit='Hz')}, "
+                     f"k = {_fmt(m1['k_n_per_m'], '.5g', unit='N/m')}, c = {_fmt(m1['c_ns_per_m'], '.5g', unit='N·s/m')}"))
+        rows.append(("", m1["message"]))
+    for key, label in (("kelvin_fit", "Kelvin fit"), ("maxwell_fit", "Maxwell fit")):
+        fit = d.get(key)
+        if fit:
+            rows.append((label, f"k = {_fmt(fit['k_n_per_m'], '.5g', unit='N/m')}, "
+                                f"c = {_fmt(fit['c_ns_per_m'], '.5g', unit='N·s/m')}, ζ = {_fmt(fit['zeta'], '.3f')}, "
+                                f"f = {_fmt(fit['f_hz'], '.3f', unit='Hz')}, nrmse = {_fmt(fit['nrmse'], '.3f')}, "
+                                f"C = {_fmt(fit['max_crush_m'], '.4g', unit='m')}, "
+                                f"t_m = {_fmt(fit['time_of_max_crush_s'], '.4f', unit='s')}"))
+    occ = d.get("occupant")
+    if occ:
+        rows.append(("occupant", f"δ = {_fmt(occ['slack_m'], '.3g', unit='m')}, f = {_fmt(occ['restraint_hz'], '.3g', unit='Hz')}: "
+                                 f"t* = {_fmt(occ['t_star_s'], '.4f', unit='s')}, v* = {_fmt(occ['v_star_mps'], '.3g', unit='m/s')}, "
+                                 f"ridedown {_fmt(occ['ridedown'])}, DAF = {_fmt(occ['daf'], '.3f')}, "
+                                 f"a0 = {_fmt(occ['a0_mps2'], '.4g', unit='m/s²')} ({_fmt(occ['a0_g'], '.3g', unit='g')})"))
+    width = max(len(k) for k, _ in rows)
+    lines = [f"{k:<{width}}  {v}" for k, v in rows]
+    for w in d["warnings"]:
+        lines.append(f"warning: {w}")
+    return "\n".join(lines) + "\n"
+
+
+def _channels(args: argparse.Namespace) -> int:
+    record = record_from_args(args)
+    if args.json:
+        print_json({
+            "source": record.source,
+            "format": record.format,
+            "default_channel": record.default_channel,
+            "mass_kg": record.metadata.mass_kg,
+            "impact_speed_mps": record.metadata.impact_speed_mps,
+            "title": record.metadata.title,
+            "channels": [{"name": c.name, "description": c.description, "unit": c.unit, "status": c.status,
+                          "is_acceleration": c.is_acceleration} for c in record.channels],
+            "warnings": list(record.warnings),
+        })
+        return 0
+    sys.stdout.write(f"{record.source} ({record.format})"
+                     + (f": {record.metadata.title}" if record.metadata.title else "") + "\n")
+    if record.metadata.mass_kg is not None:
+        sys.stdout.write(f"test mass {record.metadata.mass_kg:g} kg\n")
+    if record.metadata.impact_speed_mps is not None:
+        v = record.metadata.impact_speed_mps
+        sys.stdout.write(f"impact speed {v:.4g} m/s ({v * KMH_PER_MPS:.4g} km/h)\n")
+    names = [c.name for c in record.channels]
+    w = max(len(n) for n in names) if names else 4
+    for c in record.channels:
+        mark = "*" if c.name == record.default_channel else " "
+        sys.stdout.write(f"{mark} {c.name:<{w}}  {c.unit or '?':<6}  {c.status or '':<3}  {c.description}\n")
+    for warning in record.warnings:
+        sys.stdout.write(f"warning: {warning}\n")
+    return 0
