@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from crashdash.errors import CrashDataError
+from crashdash.filters import cfc_filter
 from crashdash.models.fit import compare_models, fit_kelvin, fit_maxwell, fit_model_to_pulse, nrmse
 from crashdash.models.kelvin import kelvin_parameters, kelvin_response
 from crashdash.models.maxwell import maxwell_response
@@ -121,3 +122,22 @@ def test_errors():
         fit_model_to_pulse([0.0, 1.0], [0.0, 1.0], v0_mps=V0, mass_kg=M)
     with pytest.raises(CrashDataError):
         fit_model_to_pulse(np.arange(20.0), np.ones(20), v0_mps=V0, mass_kg=M, model="voigt")
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_fit_maxwell_over_seeds(seed):
+    k, c = maxwell_k_c(0.3, 5.0)
+    fit = fit_maxwell(processed(daq_signal(maxwell_response, k, c, seed=seed)))
+    assert fit.k_n_per_m == pytest.approx(k, rel=0.02) and fit.c_ns_per_m == pytest.approx(c, rel=0.02)
+    assert abs(fit.contact_shift_s) < 1e-3
+
+
+def test_contact_shift_recovered_on_clean_arrays():
+    # the model's contact 1.5 ms after t = 0 of the axis: the shift is fitted, k and c recovered
+    k, c = kelvin_parameters(zeta=0.3, f_hz=4.0, mass_kg=M)
+    t = np.arange(-0.02, 0.3, 1e-4)
+    a = kelvin_response(t - 0.0015, v0_mps=V0, k_n_per_m=k, c_ns_per_m=c, mass_kg=M).accel_mps2
+    a = cfc_filter(a, fs_hz=1e4, cfc=60)  # measured like a DAQ channel: CFC 60
+    fit = fit_model_to_pulse(t, a, v0_mps=V0, mass_kg=M, model="kelvin", fit_shift=True, cfc=60, sample_rate_hz=1e4)
+    assert fit.contact_shift_s == pytest.approx(0.0015, abs=1e-4)  # within a sample (a point-sampled step vs cell averages)
+    assert fit.k_n_per_m == pytest.approx(k, rel=2e-3) and fit.c_ns_per_m == pytest.approx(c, rel=2e-3)

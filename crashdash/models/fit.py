@@ -56,6 +56,8 @@ ZETA_BOUNDS: tuple[float, float] = (1.0e-4, 50.0)
 """Damping-ratio search range of the fits [-]."""
 MAX_RESIDUAL_SAMPLES: int = 1500
 """The residual uses at most this many (evenly strided) samples of the window."""
+SHIFT_BOUND_S: float = 0.005
+"""With ``fit_shift``, the model's contact instant may move this far either way from the detected one [s]."""
 FILTER_MARGIN_S: float = 0.030
 """The model is evaluated and filtered from this long before contact to this long after the window [s]."""
 
@@ -101,6 +103,7 @@ class ModelFit:
     start : "method 1" or "grid"
     filtered_cfc : CFC class the model was filtered with before the residual, or None
     window_s : (start, end) of the residual window, relative to contact [s]
+    contact_shift_s : fitted shift of the model's contact instant from the detected one [s] (0 without fit_shift)
     nfev : residual evaluations used
     response : the fitted closed-form response on the pulse's time axis (not filtered)
     compared_accel_mps2 : the model acceleration as compared (filtered when ``filtered_cfc``), on the same axis
@@ -124,6 +127,7 @@ class ModelFit:
     filtered_cfc: int | None
     window_s: tuple[float, float]
     nfev: int
+    contact_shift_s: float
     response: Response = field(repr=False, compare=False)
     compared_accel_mps2: NDArray[np.float64] = field(repr=False, compare=False)
 
@@ -150,6 +154,7 @@ class ModelFit:
             "message": self.message,
             "filtered_cfc": self.filtered_cfc,
             "window_s": [fin(self.window_s[0]), fin(self.window_s[1])],
+            "contact_shift_s": fin(self.contact_shift_s),
         }
 
 
@@ -197,6 +202,7 @@ def fit_model_to_pulse(
     crush_m: float | None = None,
     cfc: int | None = None,
     sample_rate_hz: float | None = None,
+    fit_shift: bool = False,
 ) -> ModelFit:
     """Least-squares (k, c) of a Kelvin or Maxwell model to a measured acceleration over the contact window.
 
@@ -212,6 +218,11 @@ def fit_model_to_pulse(
     crush_m : measured maximum crush [m], > 0, optional: method-1 start and ``crush_error``
     cfc : CFC class the measurement was filtered with; the model is filtered the same way (None: not filtered)
     sample_rate_hz : sample rate [Hz] (default 1/median sample spacing); needed for the filter
+    fit_shift : also fit a contact-time shift s (model = closed form at t − s, |s| ≤ :data:`SHIFT_BOUND_S`): absorbs a
+        contact instant detected a little late or early (low-damping pulses start gently and noise hides the
+        first millisecond). The window stays [0, end] of the given time axis. The model acceleration is then taken
+        as the average over each sample interval (Δv/Δt of the closed-form velocity), which keeps the residual
+        differentiable in s although a damped Kelvin pulse starts with a step.
 
     Returns
     -------
@@ -255,46 +266,61 @@ def fit_model_to_pulse(
     y_res = a[seg][idx_res]
     scale = float(np.max(np.abs(a[win])))
 
-    def model_accel(f_hz: float, zeta: float) -> NDArray[np.float64]:
+    half_dt = 0.5 / fs
+
+    def model_accel(f_hz: float, zeta: float, shift: float) -> NDArray[np.float64]:
         k, c = _k_c(model, f_hz, zeta, mass_kg)
-        acc = _response(model, t_seg, v0_mps, k, c, mass_kg).accel_mps2
+        if fit_shift:  # sample-cell averages (Δv/Δt): continuous in the shift, so its derivative exists
+            v_hi = _response(model, t_seg + half_dt - shift, v0_mps, k, c, mass_kg).velocity_mps
+            v_lo = _response(model, t_seg - half_dt - shift, v0_mps, k, c, mass_kg).velocity_mps
+            acc = (v_hi - v_lo) * fs
+        else:
+            acc = _response(model, t_seg, v0_mps, k, c, mass_kg).accel_mps2
         if cfc_filter is not None:
             acc = cfc_filter(acc, fs_hz=fs, cfc=cfc)
         return acc
 
     def resid(p: NDArray[np.float64]) -> NDArray[np.float64]:
-        return (model_accel(math.exp(p[0]), math.exp(p[1]))[idx_res] - y_res) / scale
+        shift = float(p[2]) / 1000.0 if fit_shift else 0.0  # the shift is searched in ms (well scaled)
+        return (model_accel(math.exp(p[0]), math.exp(p[1]), shift)[idx_res] - y_res) / scale
 
     starts = _starts(model, v0_mps, mass_kg, tm_s, crush_m)
-    costs = [float(np.sum(resid(np.log([f, z])) ** 2)) for _, f, z in starts]
+    extra = [0.0] if fit_shift else []
+    costs = [float(np.sum(resid(np.array([math.log(f), math.log(z), *extra])) ** 2)) for _, f, z in starts]
     best = int(np.argmin(costs))
     label, f0, z0 = starts[best]
-    lo = np.log([F_BOUNDS_HZ[0], ZETA_BOUNDS[0]])
-    hi = np.log([F_BOUNDS_HZ[1], ZETA_BOUNDS[1]])
-    sol = least_squares(resid, np.log([f0, z0]), bounds=(lo, hi), method="trf", diff_step=1e-7,
-                        xtol=1e-10, ftol=1e-12, gtol=1e-12, max_nfev=200)
+    lo = np.array([math.log(F_BOUNDS_HZ[0]), math.log(ZETA_BOUNDS[0]), *([-SHIFT_BOUND_S * 1e3] if fit_shift else [])])
+    hi = np.array([math.log(F_BOUNDS_HZ[1]), math.log(ZETA_BOUNDS[1]), *([SHIFT_BOUND_S * 1e3] if fit_shift else [])])
+    sol = least_squares(resid, np.array([math.log(f0), math.log(z0), *extra]), bounds=(lo, hi), method="trf",
+                        diff_step=[1e-7, 1e-7, 1e-4][: lo.size], xtol=1e-10, ftol=1e-12, gtol=1e-12, max_nfev=300)
     f_hz, zeta = math.exp(sol.x[0]), math.exp(sol.x[1])
+    shift_s = float(sol.x[2]) / 1000.0 if fit_shift else 0.0
     k, c = _k_c(model, f_hz, zeta, mass_kg)
 
-    resp = _response(model, t, v0_mps, k, c, mass_kg)
+    resp = _response(model, t - shift_s, v0_mps, k, c, mass_kg)
+    resp = Response(t_s=t, crush_m=resp.crush_m, velocity_mps=resp.velocity_mps, accel_mps2=resp.accel_mps2,
+                    separation_time_s=resp.separation_time_s + shift_s)
     compared = resp.accel_mps2.copy()
     if cfc_filter is not None:
-        compared[seg] = model_accel(f_hz, zeta)
+        compared[seg] = model_accel(f_hz, zeta, shift_s)
     err = nrmse(compared[win], a[win])
     props_fn = kelvin_properties if model == "kelvin" else maxwell_properties
     props = props_fn(v0_mps=v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg)
     crush_err = None if crush_m is None else (props.max_crush_m - crush_m) / crush_m
-    tm_err = None if tm_s is None else (props.time_of_max_crush_s - tm_s) / tm_s
-    at_bound = bool(np.any(np.isclose(sol.x, lo, atol=1e-6)) or np.any(np.isclose(sol.x, hi, atol=1e-6)))
+    tm_model = props.time_of_max_crush_s + shift_s
+    tm_err = None if tm_s is None else (tm_model - tm_s) / tm_s
+    at_bound = bool(np.any(np.isclose(sol.x[:2], lo[:2], atol=1e-6)) or np.any(np.isclose(sol.x[:2], hi[:2], atol=1e-6)))
     name = model.capitalize()
     msg = (f"{name} fit from the {label} start ({sol.nfev + len(starts)} evaluations"
            + (f", model filtered with CFC {cfc}" if cfc is not None else ", model not filtered")
-           + f"): ζ = {zeta:.4g}, f = {f_hz:.4g} Hz, NRMSE {err:.3f}"
+           + f"): ζ = {zeta:.4g}, f = {f_hz:.4g} Hz"
+           + (f", contact shift {shift_s * 1e3:+.2f} ms" if fit_shift else "")
+           + f", NRMSE {err:.3f}"
            + ("; the optimum is at a search bound, so the model family may not suit this pulse." if at_bound else "."))
     return ModelFit(
         model=model, k_n_per_m=k, c_ns_per_m=c, zeta=zeta, f_hz=f_hz, nrmse=err, max_crush_m=props.max_crush_m,
-        time_of_max_crush_s=props.time_of_max_crush_s, restitution=props.restitution,
-        separation_time_s=resp.separation_time_s, crush_error=crush_err, tm_error=tm_err,
+        time_of_max_crush_s=tm_model, restitution=props.restitution,
+        separation_time_s=resp.separation_time_s, crush_error=crush_err, tm_error=tm_err, contact_shift_s=shift_s,
         success=bool(sol.success) and not at_bound, message=msg, start=label, filtered_cfc=cfc,
         window_s=(0.0, end), nfev=int(sol.nfev) + len(starts), response=resp, compared_accel_mps2=compared,
     )
@@ -312,32 +338,38 @@ def _pulse_inputs(pulse: "ProcessedPulse") -> dict:
                 sample_rate_hz=pulse.sample_rate_hz)
 
 
-def fit_kelvin(pulse: "ProcessedPulse", *, filter_model: bool = True) -> ModelFit:
+def fit_kelvin(pulse: "ProcessedPulse", *, filter_model: bool = True, fit_shift: bool = False) -> ModelFit:
     """Fit a Kelvin model (k, c) to a processed pulse (window: contact to the measured separation).
 
     Parameters
     ----------
     pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg``
     filter_model : pass the model through the pulse's CFC filter before comparing (CFC route only)
+    fit_shift : also fit a contact-time shift (see :func:`fit_model_to_pulse`). Off by default: a damped Kelvin
+        pulse starts with a step, which contact detection finds to within a sample, and a free shift trades off
+        against k for heavily damped pulses.
     """
     kw = _pulse_inputs(pulse)
     if not filter_model:
         kw["cfc"] = None
-    return fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="kelvin", **kw)
+    return fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="kelvin", fit_shift=fit_shift, **kw)
 
 
-def fit_maxwell(pulse: "ProcessedPulse", *, filter_model: bool = True) -> ModelFit:
+def fit_maxwell(pulse: "ProcessedPulse", *, filter_model: bool = True, fit_shift: bool = True) -> ModelFit:
     """Fit a Maxwell model (k, c) to a processed pulse (window: contact to the measured separation).
 
     Parameters
     ----------
     pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg``
     filter_model : pass the model through the pulse's CFC filter before comparing (CFC route only)
+    fit_shift : also fit a contact-time shift (see :func:`fit_model_to_pulse`). On by default: a Maxwell pulse starts
+        from zero acceleration (a ramp), so a threshold detector finds its contact systematically late (≈ 0.3–0.5 ms
+        in the tests), which otherwise biases k by 1–2 %.
     """
     kw = _pulse_inputs(pulse)
     if not filter_model:
         kw["cfc"] = None
-    return fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="maxwell", **kw)
+    return fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="maxwell", fit_shift=fit_shift, **kw)
 
 
 @dataclass(frozen=True)
@@ -423,10 +455,14 @@ def compare_models(pulse: "ProcessedPulse", *, filter_model: bool = True) -> Mod
     ----------
     pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg``
     filter_model : filter the models like the measurement before comparing (CFC route only)
+
+    Notes
+    -----
+    Each model is fitted as :func:`fit_kelvin` and :func:`fit_maxwell` do by default (contact shift for Maxwell only).
     """
     kw = _pulse_inputs(pulse)
     if not filter_model:
         kw["cfc"] = None
-    kel = fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="kelvin", **kw)
-    max_ = fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="maxwell", **kw)
+    kel = fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="kelvin", fit_shift=False, **kw)
+    max_ = fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="maxwell", fit_shift=True, **kw)
     return compare_fits(pulse.time_s, pulse.accel_mps2, kel, max_, tm_s=kw["tm_s"])
