@@ -66,14 +66,18 @@ class NoiseBand:
 
     Attributes
     ----------
-    baseline_mps2 : mean of the pre-trigger samples [m/s²] (0 when there are none)
-    sigma_mps2 : standard deviation of the noise [m/s²]
+    baseline_mps2 : median of the pre-trigger samples [m/s²] (0 when there are none)
+    sigma_mps2 : standard deviation of the noise, robust estimate [m/s²]
     source : ``"pre-trigger"`` (from samples at t < 0) or ``"differences"`` (robust estimate from the whole record)
     """
 
     baseline_mps2: float
     sigma_mps2: float
     source: Literal["pre-trigger", "differences"]
+
+
+def _robust_sigma(deviation: NDArray[np.float64]) -> float:
+    return 1.4826 * float(np.median(np.abs(deviation)))
 
 
 def noise_band(time_s: ArrayLike, accel_mps2: ArrayLike) -> NoiseBand:
@@ -86,14 +90,15 @@ def noise_band(time_s: ArrayLike, accel_mps2: ArrayLike) -> NoiseBand:
 
     Notes
     -----
-    With at least :data:`MIN_PRE_TRIGGER_SAMPLES` pre-trigger samples: their mean and standard deviation. Otherwise
-    the baseline is taken as 0 and σ = 1.4826·median(|Δa|)/√2, which white noise gives exactly and a smooth pulse
-    hardly changes.
+    With at least :data:`MIN_PRE_TRIGGER_SAMPLES` pre-trigger samples: their median and σ = 1.4826·MAD (the median
+    absolute deviation; equals the standard deviation for Gaussian noise and ignores a spike). Otherwise the baseline
+    is taken as 0 and σ = 1.4826·median(|Δa|)/√2, which white noise gives exactly and a smooth pulse hardly changes.
     """
     t, a = validate_series(time_s, accel_mps2)
     pre = a[t < 0.0]
     if pre.size >= MIN_PRE_TRIGGER_SAMPLES:
-        return NoiseBand(float(pre.mean()), float(pre.std()), "pre-trigger")
+        centre = float(np.median(pre))
+        return NoiseBand(centre, _robust_sigma(pre - centre), "pre-trigger")
     sigma = 1.4826 * float(np.median(np.abs(np.diff(a)))) / math.sqrt(2.0)
     return NoiseBand(0.0, sigma, "differences")
 
@@ -224,7 +229,7 @@ def detect_contact(
     2. The deviation d = a − μ is smoothed by a centred moving average of ``smooth_s`` (odd number of samples).
     3. Departure: the first sample from which |d| > max(n_sigma·σ, min_threshold) for ``sustain_s``.
     4. Walk back from there to the end of the last stretch of ``quiet_s`` in which |d| ≤ 3σ_smoothed (σ of the
-       smoothed pre-trigger noise); the contact instant is the next sample, moved later by half the smoothing
+       smoothed pre-trigger noise, robust estimate); the contact instant is the next sample, moved later by half the smoothing
        window (the centred average starts to rise that much before the data do), and never later than the
        departure sample moved by the same half window.
     """
@@ -241,7 +246,8 @@ def detect_contact(
     dev = _moving_average(a - noise.baseline_mps2, width)
     mag = np.abs(dev)
     if noise.source == "pre-trigger":
-        sigma_smooth = float(dev[t < 0.0].std())
+        pre = dev[t < 0.0]
+        sigma_smooth = _robust_sigma(pre - np.median(pre))
     else:
         sigma_smooth = noise.sigma_mps2 / math.sqrt(width)
     threshold = max(n_sigma * noise.sigma_mps2, min_threshold_mps2)

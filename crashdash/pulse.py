@@ -81,11 +81,12 @@ class ProcessedPulse:
     Attributes
     ----------
     time_s : time relative to the contact instant [s]; pre-contact samples have negative times
-    accel_mps2 : processed acceleration [m/s²]: SAE sign, offset removed, CFC-filtered (or the Gaussian
-        approximation on the Gaussian route)
+    accel_mps2 : processed acceleration [m/s²]: SAE sign, offset removed, CFC-filtered (or, on the Gaussian route,
+        the Gaussian approximation of the post-contact pulse, zero before contact)
     raw_accel_mps2 : the same before filtering [m/s²]
-    velocity_mps : v(t) = v0 + ∫a dt [m/s]; the integral starts :data:`INTEGRATION_LEAD_S` (10 ms) before contact,
-        so v(0) = v0 up to the part of the pulse the phaseless filter spreads ahead of the contact instant
+    velocity_mps : v(t) = v0 + ∫a dt [m/s]; v = v0 before contact. For filtered data the integral starts
+        :data:`INTEGRATION_LEAD_S` (10 ms) before contact, so v(0) = v0 up to the part of the pulse the phaseless
+        filter spreads ahead of the contact instant
     crush_m : x(t) = ∫v dt [m], x(0) = 0; v0·t before contact
     sample_rate_hz : sample rate [Hz]
     contact_time_s : contact instant in the file's time base [s]
@@ -198,13 +199,19 @@ INTEGRATION_LEAD_S: float = 0.010
 
 
 def _integrate_from_contact(
-    t_rel: NDArray[np.float64], a: NDArray[np.float64], v0: float
+    t_rel: NDArray[np.float64], a: NDArray[np.float64], v0: float, lead_s: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """v, x on the whole grid: v = v0 until the integration start, x(0) = 0 (linear interpolation at contact)."""
-    start = int(np.searchsorted(t_rel, -INTEGRATION_LEAD_S))
-    start = min(start, t_rel.size - 2)
+    """v, x on the whole grid: v = v0 until ``lead_s`` before contact, x(0) = 0 (linear interpolation at contact)."""
     v = np.full_like(a, v0)
-    v[start:] = _cumulative_trapezoid(t_rel[start:], a[start:], v0)
+    start = int(np.searchsorted(t_rel, -lead_s))
+    if start < t_rel.size and t_rel[start] == -lead_s:
+        v[start:] = _cumulative_trapezoid(t_rel[start:], a[start:], v0)
+    elif start < t_rel.size:
+        # the integration start falls between samples: begin at it with the interpolated acceleration
+        a_start = float(np.interp(-lead_s, t_rel, a)) if start > 0 else float(a[0])
+        tt = np.concatenate(([max(-lead_s, float(t_rel[0]))], t_rel[start:]))
+        aa = np.concatenate(([a_start], a[start:]))
+        v[start:] = _cumulative_trapezoid(tt, aa, v0)[1:]
     x = _cumulative_trapezoid(t_rel, v, 0.0)
     x -= float(np.interp(0.0, t_rel, x))
     return v, x
@@ -231,10 +238,12 @@ def process_pulse(
     Order of the steps: contact instant (manual, detected by :func:`crashdash.preprocess.detect_contact`, or t = 0);
     offset (mean of the samples before contact); sign (:func:`crashdash.preprocess.detect_sign` or forced); CFC
     filter of the whole record (or the Gaussian approximation of the post-contact part); integration (cumulative
-    trapezoid) from :data:`INTEGRATION_LEAD_S` before contact: a phaseless filter spreads a pulse that starts with a
-    step (a Kelvin pulse with damping) a few ms ahead of the contact instant, and integrating only from contact would
-    lose that area (CFC 60: ≈ 0.05 m/s on a 35 km/h Kelvin pulse). The offset-free noise before contact integrates to
-    ≈ 0. Crush is zero at the contact instant.
+    trapezoid). Unfiltered data and the Gaussian approximation (which is zero before contact) are integrated from the
+    contact instant (v(0) = v0 exactly). CFC-filtered data are integrated from :data:`INTEGRATION_LEAD_S` before
+    contact: a phaseless filter spreads
+    a pulse that starts with a step (a Kelvin pulse with damping) a few ms ahead of the contact instant, and
+    integrating only from contact would lose that area (CFC 60: ≈ 0.05 m/s on a 35 km/h Kelvin pulse); the
+    offset-free noise before contact integrates to ≈ 0. Crush is zero at the contact instant.
     The consistency checks of :func:`consistency_warnings` are appended to the warnings.
     """
     if not isinstance(signal, Signal):
@@ -299,7 +308,7 @@ def process_pulse(
     if settings.route == "gaussian":
         post = t_rel >= 0.0
         gaussian = fit_gaussian_sum(t_rel[post], a[post], settings.n_gaussians)
-        processed = gaussian(t_rel)
+        processed = np.where(post, gaussian(t_rel), 0.0)
         steps.append(
             f"Gaussian route: unfiltered pulse approximated by {gaussian.n} Gaussians "
             f"(RMS residual {gaussian.rmse_mps2 / G_MPS2:.2f} g)."
@@ -311,8 +320,12 @@ def process_pulse(
         processed = a
         steps.append("No filter.")
 
-    v, x = _integrate_from_contact(t_rel, processed, float(v0_mps))
-    steps.append("Integrated (cumulative trapezoid) from 10 ms before contact to velocity; crush zero at contact.")
+    lead = INTEGRATION_LEAD_S if settings.route == "cfc" and settings.cfc is not None else 0.0
+    v, x = _integrate_from_contact(t_rel, processed, float(v0_mps), lead)
+    steps.append(
+        f"Integrated (cumulative trapezoid) from {'10 ms before ' if lead else ''}contact to velocity; crush zero at "
+        "contact."
+    )
     pulse = ProcessedPulse(
         time_s=t_rel, accel_mps2=processed, raw_accel_mps2=a, velocity_mps=v, crush_m=x, sample_rate_hz=fs,
         contact_time_s=contact, v0_mps=float(v0_mps), mass_kg=None if mass_kg is None else float(mass_kg),
