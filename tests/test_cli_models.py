@@ -81,3 +81,13 @@ def test_bad_input_exit_2_one_line(argv, capsys):
     assert code == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_error_names_the_flag(capsys):
+    assert main(["kelvin", "--v0", "11", "--tm", "0", "--crush", "0.84", "--mass", "873"]) == 2
+    assert "--tm must be" in capsys.readouterr().err
+    assert main(["occupant", "--v0", "11", "--crush", "0.84", "--tm", "0.11", "--slack", "0.6",
+                 "--restraint-hz", "-6"]) == 2
+    assert "--restraint-hz must be" in capsys.readouterr().err
+    assert main(["kelvin", *FIESTA, "--zeta", "0", "--json"]) == 0  # zeta = 0 (an undamped spring) is allowed
+    assert _json(capsys)["zeta"] == 0.0

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from crashdash.cli import print_json
+from crashdash.errors import CrashDataError
 from crashdash.models.kelvin import kelvin_method1
 from crashdash.models.occupant import occupant_severity
 
@@ -44,12 +46,25 @@ def register(subparsers) -> None:
     q.set_defaults(handler=_occupant)
 
 
+def _check(flags: dict[str, float | None], *, allow_zero: tuple[str, ...] = ()) -> None:
+    """One-line CrashDataError naming the flag, before the model functions see the values."""
+    for flag, value in flags.items():
+        if value is None:
+            continue
+        ok = math.isfinite(value) and (value >= 0 if flag in allow_zero else value > 0)
+        if not ok:
+            bound = ">= 0" if flag in allow_zero else "> 0"
+            raise CrashDataError(f"{flag} must be a finite number {bound}, got {value:g}.")
+
+
 def _table(rows: list[tuple[str, str]]) -> str:
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
 
 def _kelvin(args: argparse.Namespace) -> int:
+    _check({"--v0": args.v0, "--tm": args.tm, "--crush": args.crush, "--mass": args.mass, "--zeta": args.zeta,
+            "--f": args.f_hz}, allow_zero=("--zeta",))
     r = kelvin_method1(v0_mps=args.v0, tm_s=args.tm, crush_m=args.crush, mass_kg=args.mass, zeta=args.zeta,
                        f_hz=args.f_hz)
     if args.json:
@@ -71,6 +86,8 @@ def _kelvin(args: argparse.Namespace) -> int:
 
 
 def _occupant(args: argparse.Namespace) -> int:
+    _check({"--v0": args.v0, "--crush": args.crush, "--tm": args.tm, "--slack": args.slack,
+            "--restraint-hz": args.restraint_hz})
     r = occupant_severity(v0_mps=args.v0, crush_m=args.crush, tm_s=args.tm, slack_m=args.slack,
                           restraint_hz=args.restraint_hz, method=args.t_star)
     if args.json:

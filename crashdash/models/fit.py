@@ -315,6 +315,8 @@ def fit_model_to_pulse(
            + (f", model filtered with CFC {cfc}" if cfc is not None else ", model not filtered")
            + f"): ζ = {zeta:.4g}, f = {f_hz:.4g} Hz"
            + (f", contact shift {shift_s * 1e3:+.2f} ms" if fit_shift else "")
+           + (" (at its bound: the pulse onset does not suit this model)"
+              if fit_shift and abs(abs(shift_s) - SHIFT_BOUND_S) < 1e-6 else "")
            + f", NRMSE {err:.3f}"
            + ("; the optimum is at a search bound, so the model family may not suit this pulse." if at_bound else "."))
     return ModelFit(
