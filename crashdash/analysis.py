@@ -190,8 +190,8 @@ def analyze_record(
     restraint_hz : restraint natural frequency [Hz]
     fit_models : also fit Kelvin and Maxwell
     """
+    signal = record.signal(channel)  # problems with the file itself are reported first
     mass, v0 = resolve_test_inputs(record, mass_kg=mass_kg, v0_mps=v0_mps)
-    signal = record.signal(channel)
     return analyze_signal(signal, mass_kg=mass, v0_mps=v0, settings=settings, slack_m=slack_m,
                           restraint_hz=restraint_hz, fit_models=fit_models, source=record.source,
                           format=record.format, extra_warnings=record.warnings)

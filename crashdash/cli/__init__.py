@@ -18,7 +18,7 @@ from crashdash import __version__
 from crashdash.errors import CrashDataError
 
 # Each module defines register(subparsers); its handlers are set with parser.set_defaults(handler=...).
-_COMMAND_MODULES: tuple[str, ...] = ("crashdash.cli.core", "crashdash.cli.models")
+_COMMAND_MODULES: tuple[str, ...] = ("crashdash.cli.core", "crashdash.cli.models", "crashdash.cli.lab_reports")
 
 
 def to_jsonable(value: Any) -> Any:
@@ -64,7 +64,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 success, 2 bad input or usage)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # usage errors (exit 2), --help and --version (exit 0)
+        return int(exc.code or 0)
     handler = getattr(args, "handler", None)
     if handler is None:
         parser.print_help(sys.stderr)
