@@ -519,7 +519,7 @@ def test_no_upload_refused():
 
 
 def test_formats_are_listed():
-    assert list_formats() == ["nhtsa-ev5", "delimited"]
+    assert list_formats() == ["nhtsa-ev5", "iso-mme", "delimited"]
     assert all(": " in line for line in describe_formats())
 
 
@@ -543,3 +543,103 @@ def test_table_below_a_very_long_preamble_refused_clearly():
 def test_long_preamble_within_limit_is_fine():
     text = "free text line\n" * 3000 + "\n".join(["Time [s],Accel X [g]"] + rows())
     np.testing.assert_allclose(read_text(text).signal().accel_mps2, expected_mps2(G), rtol=1e-15)
+
+
+# ---------------------------------------------------------------- ISO-MME (synthetic folders)
+
+
+def _mme_folder(root, *, channels, mass="1250", velocity="15.60", with_chn=True):
+    """Write a synthetic ISO-MME folder; channels = [(number, code, name, unit, t0, dt, values)]."""
+    (root / "Channel").mkdir(parents=True)
+    (root / "S001.mme").write_text("\n".join([
+        "Data format edition number  :1.6", "Laboratory name             :SYNTHETIC LAB",
+        "Title                       :Synthetic full-width test (not measured)",
+        "Number of test objects      :1", f"Mass test object 1          :{mass}",
+        f"Velocity test object 1      :{velocity}"]) + "\n")
+    if with_chn:
+        (root / "Channel" / "S001.chn").write_text("\n".join(
+            [f"Number of channels          :{len(channels)}"]
+            + [f"Name of channel {n:03d}         :{code} / {name}" for n, code, name, *_ in channels]) + "\n")
+    for n, code, name, unit, t0, dt, values in channels:
+        head = [f"Name of the channel         :{name}", f"Channel code                :{code}",
+                f"Time of first sample        :{t0}", f"Sampling interval           :{dt}",
+                f"Number of samples           :{len(values)}"]
+        if unit is not None:
+            head.append(f"Unit                        :{unit}")
+        (root / "Channel" / f"S001.{n:03d}").write_text("\n".join(head + [f"{v:.6f}" for v in values]) + "\n")
+
+
+PULSE = [-20.0 * np.sin(np.pi * i / 60) if i < 60 else 0.1 for i in range(100)]
+
+
+def test_isomme_folder(tmp_path):
+    _mme_folder(tmp_path, channels=[
+        (1, "11HEAD0000H3ACXA", "Head accel X", "g", -0.001, 0.0001, PULSE),
+        (2, "10VEHC000000ACXP", "Vehicle CG X", "m/s**2", -0.001, 0.0001, PULSE),
+        (3, "10SILLRI0000ACXP", "Right sill X", "g", -0.001, 0.0001, PULSE),
+        (4, "10SILLLE0000ACXP", "Left sill X", "g", -0.001, 0.0001, PULSE),
+        (5, "10SILLLE0000ACYP", "Left sill Y", "g", -0.001, 0.0001, PULSE),
+        (6, "B0LOAD000000FOXP", "Barrier load", "kN", -0.001, 0.0001, PULSE)])
+    for target in (tmp_path, tmp_path / "S001.mme"):
+        rec = read_crash_file(target)
+        assert rec.format == "iso-mme"
+        assert rec.metadata.mass_kg == 1250.0 and rec.metadata.impact_speed_mps == 15.6  # m/s per ISO/TS 13499
+        assert rec.metadata.title.startswith("Synthetic full-width")
+        assert rec.channel_names() == ["001", "002", "003", "004", "005", "006"]
+        assert rec.default_channel == "004"   # test object 1, structure, X, left sill
+        assert not rec.channels[5].is_acceleration
+    sig = rec.signal("002")
+    assert sig.sample_rate_hz == pytest.approx(1e4)
+    assert sig.time_s[0] == pytest.approx(-0.001)
+    np.testing.assert_allclose(sig.accel_mps2, [float(f"{v:.6f}") for v in PULSE], rtol=1e-12)
+    np.testing.assert_allclose(rec.signal("004").accel_mps2, [float(f"{v:.6f}") * G for v in PULSE], rtol=1e-12)
+    with pytest.raises(CrashDataError, match="not an acceleration"):
+        rec.signal("006")
+
+
+def test_isomme_as_zip_upload(tmp_path):
+    _mme_folder(tmp_path / "S001", channels=[(1, "10VEHC000000ACXP", "Vehicle CG X", "g", 0.0, 0.0001, PULSE)])
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        for path in (tmp_path / "S001").rglob("*"):
+            if path.is_file():
+                zf.write(path, path.relative_to(tmp_path).as_posix())
+    rec = read_crash_bytes({"S001.zip": buf.getvalue()})
+    assert rec.format == "iso-mme" and rec.signal().time_s.size == 100
+
+
+def test_isomme_missing_unit_needs_the_flag(tmp_path):
+    _mme_folder(tmp_path, channels=[(1, "10VEHC000000ACXP", "Vehicle CG X", None, 0.0, 0.0001, PULSE)])
+    with pytest.raises(CrashDataError, match="--accel-unit"):
+        read_crash_file(tmp_path).signal()
+    sig = read_crash_file(tmp_path, accel_unit="g").signal()
+    np.testing.assert_allclose(sig.accel_mps2, [float(f"{v:.6f}") * G for v in PULSE], rtol=1e-12)
+
+
+def test_isomme_listed_but_missing_channels_warned(tmp_path):
+    _mme_folder(tmp_path, channels=[(1, "10VEHC000000ACXP", "Vehicle CG X", "g", 0.0, 0.0001, PULSE),
+                                    (2, "10VEHC000000ACYP", "Vehicle CG Y", "g", 0.0, 0.0001, PULSE)])
+    (tmp_path / "Channel" / "S001.002").unlink()
+    rec = read_crash_file(tmp_path)
+    assert rec.channel_names() == ["001"]
+    assert any("1 of the 2 channels" in w for w in rec.warnings)
+
+
+@pytest.mark.parametrize("dt, message", [("0", "Sampling interval"), ("abc", "Sampling interval")])
+def test_isomme_bad_sampling_interval_refused(tmp_path, dt, message):
+    _mme_folder(tmp_path, channels=[(1, "10VEHC000000ACXP", "Vehicle CG X", "g", 0.0, dt, PULSE)])
+    with pytest.raises(CrashDataError, match=message):
+        read_crash_file(tmp_path).signal()
+
+
+def test_isomme_km_h_looking_velocity_warned(tmp_path):
+    _mme_folder(tmp_path, velocity="56", channels=[(1, "10VEHC000000ACXP", "CG X", "g", 0.0, 0.0001, PULSE)])
+    rec = read_crash_file(tmp_path)
+    assert rec.metadata.impact_speed_mps == 56.0
+    assert any("read as m/s" in w for w in rec.warnings)
+
+
+def test_isomme_without_channel_files_refused(tmp_path):
+    (tmp_path / "S002.mme").write_text("Title :x\n")
+    with pytest.raises(CrashDataError, match="no channel files"):
+        read_crash_file(tmp_path)

@@ -20,6 +20,7 @@ from crashdash.record import CrashRecord
 # Importing a reader module registers it; its priority sets the sniffing order (delimited text, the catch-all, last).
 from crashdash.readers import delimited as _delimited  # noqa: E402,F401  (registers "delimited")
 from crashdash.readers import ev5 as _ev5  # noqa: E402,F401  (registers "nhtsa-ev5")
+from crashdash.readers import isomme as _isomme  # noqa: E402,F401  (registers "iso-mme")
 
 __all__ = ["list_formats", "describe_formats", "read_crash_bytes", "read_crash_file", "register_reader"]
 
@@ -45,7 +46,8 @@ def _dispatch(files: FileSet, *, time_unit: str | None, accel_unit: str | None) 
                              f"{supported_formats_text()}.")
     shown = ", ".join(files.names[:8]) + (" …" if len(files.names) > 8 else "")
     raise CrashDataError(f"No crash-test file recognised in {files.label} ({shown or 'no files'}); give one text "
-                         f"file or an NHTSA .EV5 set. Supported formats: {supported_formats_text()}.")
+                         "file, an NHTSA .EV5 set or an ISO-MME folder. Supported formats: "
+                         f"{supported_formats_text()}.")
 
 
 def read_crash_file(path: str | PathLike[str], *, time_unit: str | None = None,

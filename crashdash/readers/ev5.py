@@ -23,6 +23,7 @@ from pathlib import PurePosixPath
 import numpy as np
 
 from crashdash.errors import CrashDataError
+from crashdash.readers._choice import location_rank
 from crashdash.readers._files import FileSet, decode_text
 from crashdash.readers._registry import register_reader
 from crashdash.readers._signal import build_signal, check_time
@@ -122,18 +123,10 @@ def _sniff(files: FileSet) -> bool:
 
 def _rank(c: _Curve) -> tuple[int, ...]:
     """Sort key for the default channel (smaller is better)."""
-    loc = c.location
-    if loc.startswith("DS") or loc.endswith("SL"):
-        where = 0 if ("L" in loc[2:] and loc.startswith("DS")) or loc.startswith("L") else 1
-    elif loc == "VECG":
-        where = 2
-    elif c.seat.upper() == "NA" and loc != "OTHR":
-        where = 3
-    else:
-        where = 4 if c.seat.upper() == "NA" else 9
     return (0 if c.vehicle == "1" else 1, 0 if c.axis.upper().startswith("X") else 1,
-            0 if c.is_acceleration else 1, 0 if c.status.upper() == "AM" else 1, where,
-            0 if c.primary.upper() == "P" else 1, c.curve)
+            0 if c.is_acceleration else 1, 0 if c.status.upper() == "AM" else 1,
+            location_rank(c.location, structure=c.seat.upper() == "NA"), 0 if c.primary.upper() == "P" else 1,
+            c.curve)
 
 
 @register_reader(FORMAT, "NHTSA EV5 ASCII X-Y test set (vNNNNN.EV5 with its vNNNNN.NNN channel files, as files, "
@@ -142,9 +135,8 @@ def read_ev5(files: FileSet, *, time_unit: str | None = None, accel_unit: str | 
     """Read an NHTSA EV5 set: list the channels whose files are present, prefill test mass and impact speed.
 
     The default channel is vehicle 1's longitudinal (X) structure acceleration with status ``AM``, preferring a
-    door-sill accelerometer, then the vehicle-CG one: sill sensors sit on the stiff rocker structure behind the
-    crush zone, whereas CG mounts on the floor pan or tunnel often ring (in NHTSA test 7292 the VECG channels ring
-    at about ±100 g and integrate to a ΔV 30-50 % short of momentum, while the left sill gives the expected ΔV).
+    door-sill accelerometer (left first), then the vehicle-CG one; see
+    :func:`crashdash.readers._choice.location_rank` for why.
 
     Parameters
     ----------

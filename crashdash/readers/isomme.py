@@ -1,0 +1,176 @@
+"""ISO-MME (ISO/TS 13499) test folders: ``<test>.mme`` + ``Channel/<test>.chn`` + ``Channel/<test>.NNN`` files.
+
+The ``.mme`` file and the ``.chn`` list are ``key :value`` lines. Each channel file starts with ``key :value``
+header lines (``Name of the channel``, ``Unit``, ``Time of first sample`` [s], ``Sampling interval`` [s],
+``Number of samples``) followed by one value per line. Channel codes are the 16-character ISO codes
+(position 1 test object, 2 seat position (0 = structure), 3-6 main location (``SILL``, ``VEHC``, ``HEAD`` …),
+7-12 fine locations, 13-14 physical dimension (``AC`` acceleration), 15 direction, 16 filter class).
+The ``.mme`` gives ``Mass test object 1`` [kg] and ``Velocity test object 1`` (ISO/TS 13499 units: m/s).
+"""
+
+from __future__ import annotations
+
+import io
+import re
+from pathlib import PurePosixPath
+
+import numpy as np
+import pandas as pd
+
+from crashdash.errors import CrashDataError
+from crashdash.readers._choice import location_rank
+from crashdash.readers._files import FileSet, decode_text
+from crashdash.readers._registry import register_reader
+from crashdash.readers._signal import build_signal
+from crashdash.record import ChannelInfo, CrashRecord, Signal, TestMetadata
+from crashdash.units import KMH_PER_MPS, canonical_accel_unit, parse_accel_unit
+
+FORMAT = "iso-mme"
+_KEY_VALUE = re.compile(r"^\s*([^:]*?)\s*:(.*)$")
+_NUMBER = re.compile(r"\s*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\s*")
+
+
+def _header(text: str) -> tuple[dict[str, str], int]:
+    """``key :value`` lines at the top of a file (lower-case keys) and the index of the first data line."""
+    values: dict[str, str] = {}
+    lines = text.splitlines()
+    for i, line in enumerate(lines):
+        if _NUMBER.fullmatch(line):
+            return values, i
+        m = _KEY_VALUE.match(line)
+        if m:
+            values.setdefault(m.group(1).strip().lower(), m.group(2).strip())
+    return values, len(lines)
+
+
+def _float(values: dict[str, str], key: str) -> float | None:
+    m = re.match(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)", values.get(key, ""))
+    return float(m.group(1)) if m else None
+
+
+def _mme_name(files: FileSet) -> str | None:
+    if files.primary is not None:
+        return files.primary if files.primary.lower().endswith(".mme") else None
+    found = [n for n in files.names if n.lower().endswith(".mme")]
+    if len(found) > 1:
+        raise CrashDataError(f"{files.label} holds several .mme files ({', '.join(found[:4])}); point at one.")
+    return found[0] if found else None
+
+
+def _sniff(files: FileSet) -> bool:
+    return _mme_name(files) is not None
+
+
+@register_reader(FORMAT, "ISO-MME (ISO/TS 13499) test folder (.mme with Channel/*.chn and channel files)", _sniff,
+                 priority=20)
+def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str | None = None) -> CrashRecord:
+    """Read an ISO-MME test folder: list its channels, prefill mass and impact speed of test object 1.
+
+    The default channel is test object 1's structure (seat position 0) X acceleration, preferring the left sill,
+    then any sill, then the vehicle CG (same reasoning as the EV5 reader), unfiltered before filtered.
+
+    Parameters
+    ----------
+    files : the ISO-MME file set [-]
+    time_unit : ignored: channel files give their time base in s [-]
+    accel_unit : unit of channels whose file has no ``Unit`` line: ``g``, ``m/s2``, ``ft/s2`` [-]
+    """
+    mme = _mme_name(files)
+    assert mme is not None
+    label = files.label if files.primary is not None else f"{files.label}/{mme}"
+    info, _ = _header(decode_text(files.read(mme), label=label))
+    warnings: list[str] = []
+    if time_unit is not None:
+        warnings.append(f"{label}: time_unit ignored: ISO-MME channel files give their time base in s.")
+    stem = PurePosixPath(mme).stem.lower()
+    pattern = re.compile(rf"{re.escape(stem)}\.(\d{{3}})")
+    present: dict[int, str] = {}
+    for name in files.names:
+        m = pattern.fullmatch(PurePosixPath(name).name.lower())
+        if m:
+            present.setdefault(int(m.group(1)), name)
+    if not present:
+        raise CrashDataError(f"{label}: no channel files ({stem}.001 …) found; they belong in a Channel/ "
+                             "sub-folder next to the .mme file.")
+    listed: dict[int, str] = {}
+    chn = next((n for n in files.names if n.lower() == f"channel/{stem}.chn" or
+                PurePosixPath(n).name.lower() == f"{stem}.chn"), None)
+    if chn is not None:
+        chn_info, _ = _header(decode_text(files.read(chn), label=chn))
+        for key, value in chn_info.items():
+            m = re.fullmatch(r"name of channel (\d+)", key)
+            if m:
+                listed[int(m.group(1))] = value
+        missing = [n for n in listed if n not in present]
+        if missing:
+            warnings.append(f"{label}: {len(missing)} of the {len(listed)} channels in {chn} have no file; "
+                            "they are left out.")
+
+    channels: list[ChannelInfo] = []
+    headers: dict[str, dict[str, str]] = {}
+    ranks: dict[str, tuple[int, ...]] = {}
+    for number in sorted(present):
+        key = f"{number:03d}"
+        head, _ = _header(decode_text(files.read(present[number])[:8192], label=present[number]))
+        headers[key] = head
+        code = (head.get("channel code") or head.get("name of the channel") or "").split("/")[0].strip()
+        name = head.get("name of the channel", "") or listed.get(number, "")
+        unit = head.get("unit", "")
+        dim = code[12:14].upper() if len(code) >= 14 else ""
+        is_accel = canonical_accel_unit(unit) is not None or (dim == "AC" and not unit)
+        channels.append(ChannelInfo(name=key, description=name or code, unit=unit,
+                                    is_acceleration=is_accel))
+        direction = code[14:15].upper()
+        location = code[2:6].upper()
+        fine = code[6:8].upper()
+        if location == "SILL":
+            location += fine
+        ranks[key] = (0 if code[:1] == "1" else 1, 0 if direction == "X" else 1, 0 if is_accel else 1,
+                      location_rank(location, structure=code[1:2] == "0"),
+                      0 if code[15:16] in ("0", "P", "") else 1, number)
+    default = min(ranks, key=ranks.__getitem__)
+
+    mass = _float(info, "mass test object 1")
+    speed = _float(info, "velocity test object 1")
+    if speed is not None and speed > 40:
+        warnings.append(f"{label}: Velocity test object 1 = {speed:g} read as m/s (ISO/TS 13499); that is "
+                        f"{speed * KMH_PER_MPS:.0f} km/h. If the file means km/h, pass the speed explicitly.")
+    metadata = TestMetadata(mass_kg=mass if mass and mass > 0 else None,
+                            impact_speed_mps=speed if speed and speed > 0 else None,
+                            title=info.get("title", "") or info.get("name of test object 1", ""),
+                            extra={k: v for k, v in info.items() if v})
+
+    by_key = {c.name: c for c in channels}
+
+    def load(key: str) -> Signal:
+        c = by_key[key]
+        file_label = present[int(key)]
+        if not c.is_acceleration:
+            raise CrashDataError(f"{label}: channel {key} ({c.description}) is in {c.unit}, not an acceleration.")
+        text = decode_text(files.read(file_label), label=file_label)
+        head, first = _header(text)
+        dt = _float(head, "sampling interval")
+        t0 = _float(head, "time of first sample")
+        if dt is None or not dt > 0 or t0 is None:
+            raise CrashDataError(f"{file_label}: needs 'Sampling interval' > 0 and 'Time of first sample' header "
+                                 "lines.")
+        body = "\n".join(text.splitlines()[first:])
+        try:
+            y = pd.read_csv(io.StringIO(body), header=None, dtype=np.float64, usecols=[0], sep=r"\s+",
+                            engine="c").to_numpy()[:, 0] if body.strip() else np.empty(0)
+        except (ValueError, pd.errors.ParserError) as exc:
+            raise CrashDataError(f"{file_label}: the values do not parse ({str(exc)[:60]}).") from None
+        notes = []
+        n_said = _float(head, "number of samples")
+        if n_said is not None and int(n_said) != y.size:
+            notes.append(f"{key}: the header says {int(n_said)} samples, the file has {y.size}.")
+        t_s = t0 + dt * np.arange(y.size)
+        unit = c.unit or accel_unit
+        if not unit:
+            raise CrashDataError(f"{file_label} has no 'Unit' line; pass --accel-unit g|m/s2|ft/s2 "
+                                 "(accel_unit= in Python).")
+        return build_signal(key, t_s, y, factor_to_mps2=parse_accel_unit(unit), unit_in_file=unit,
+                            label=file_label, warnings=tuple(notes))
+
+    return CrashRecord(source=label, format=FORMAT, channels=tuple(channels), default_channel=default,
+                       metadata=metadata, warnings=tuple(warnings), loader=load)
