@@ -1,0 +1,60 @@
+"""crashdash web app: ``streamlit run app.py``.
+
+Routes with ``st.navigation`` to one thin file per page in ``app_pages/`` and draws the shared sidebar (active test,
+test mass, impact speed, CFC class). Pages only read widgets, call ``crashdash`` and draw ``crashdash.figures``
+figures; shared UI helpers (state, parse-once caching, sidebar) are in ``app_pages/_ui.py``.
+
+The folder is deliberately not called ``pages/``: Streamlit treats a ``pages/`` folder beside the entry script as a
+legacy (v1) multipage app, which wraps this script in its own navigation of every file there (helpers included) and
+makes ``AppTest.switch_page`` run a page without this script.
+
+Session-state keys (defaults in ``app_pages/_ui.py: STATE_DEFAULTS``; widget keys survive page switches):
+
+=================  ============================================================================================
+``test``           the active test: ``{"kind": "sample"|"upload"|"folder", "id", "label", "files", "path"}``;
+                   ``files`` holds the uploaded bytes (name → bytes), ``id`` is their SHA-256 (the cache key)
+``load_error``     the last upload/read error (one line), shown in the sidebar; ``None`` when the last one worked
+``uploader``       the file uploader widget (Test data)
+``channel``        channel analysed (Test data); reset to the file's default channel on a new test
+``time_unit``      ``"auto"`` or the time unit to assume when the file does not say (Test data)
+``accel_unit``     ``"auto"`` or the acceleration unit to assume when the file does not say (Test data)
+``mass_kg``        test mass [kg] (sidebar; prefilled from the file's metadata)
+``v0_kmh``         impact speed [km/h] (sidebar; prefilled from the file); crashdash gets v0 in m/s
+``cfc``            CFC class ``"60" | "180" | "600" | "1000" | "none"`` (sidebar)
+``remove_offset``  subtract the pre-contact mean (Pulse)
+``detect_contact`` find the contact instant in the data (Test data)
+``manual_contact`` use ``contact_time_ms`` instead (Test data); ``contact_time_ms`` [ms] in the file's time base
+``sign``           ``"auto" | "sae" | "decel_positive"`` (Test data)
+``route``          ``"cfc" | "gaussian"`` (Pulse); ``n_gaussians`` for the Gaussian route
+``slack_m``        occupant slack δ [m]; ``restraint_hz`` restraint natural frequency [Hz] (Occupant)
+``allowable_a0_g`` allowable occupant deceleration for the Fig. 8 contour [g]; ``t_star_method``,
+                   ``surface_kind`` (Occupant)
+``kelvin_zeta``    Kelvin slider ζ [-]; ``kelvin_f_hz`` slider f [Hz]; ``kelvin_for`` the analysis they were
+                   seeded for (a new test re-seeds them from method 1)
+``maxwell_zeta``   Maxwell slider ζ [-]; ``maxwell_f_hz`` [Hz]; ``maxwell_for`` as above
+=================  ============================================================================================
+"""
+
+from __future__ import annotations
+
+import streamlit as st
+
+from app_pages import _ui
+
+st.set_page_config(page_title="crashdash", page_icon=":material/car_crash:", layout="wide")
+
+# The navigation list: one line per page (add new pages here).
+PAGES = [
+    st.Page("app_pages/test_data.py", title="Test data", icon=":material/upload_file:", url_path="test-data",
+            default=True),
+    st.Page("app_pages/pulse.py", title="Pulse", icon=":material/show_chart:", url_path="pulse"),
+    st.Page("app_pages/kelvin.py", title="Kelvin model", icon=":material/tune:", url_path="kelvin"),
+    st.Page("app_pages/maxwell.py", title="Maxwell model", icon=":material/compare_arrows:", url_path="maxwell"),
+    st.Page("app_pages/occupant.py", title="Occupant", icon=":material/airline_seat_recline_normal:",
+            url_path="occupant"),
+]
+
+_ui.init_state()
+page = st.navigation(PAGES)
+_ui.sidebar()
+page.run()

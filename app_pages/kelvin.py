@@ -1,0 +1,132 @@
+"""Kelvin model: method 1 with its feasibility verdict, method 2 (least-squares fit), live ζ/f sliders, Figs. 2/4/10/11."""
+
+from __future__ import annotations
+
+import pandas as pd
+import streamlit as st
+
+from crashdash import figures, live
+from crashdash.models.kelvin import kelvin_design_chart, kelvin_timing_chart
+from app_pages import _ui
+
+ZETA_RANGE = (0.0, 1.5)
+F_RANGE_HZ = (0.2, 30.0)
+
+st.title("Kelvin model")
+st.caption("A mass on a spring k parallel to a damper c (Pawlus et al., section 2). Method 1 derives ζ and f from "
+           "v0, t_m, C and m; method 2 fits the model to the whole pulse by least squares. Move the sliders to see how "
+           "ζ and f shape the response against the measurement.")
+
+analysis = _ui.require_analysis()
+pulse, metrics = analysis.pulse, analysis.metrics
+m1, fit = analysis.kelvin_method1, analysis.kelvin_fit
+
+
+def _clip(value: float, bounds: tuple[float, float]) -> float:
+    return float(min(max(value, bounds[0]), bounds[1]))
+
+
+def _snap(zeta: float, f_hz: float) -> None:
+    st.session_state["kelvin_zeta"] = _clip(zeta, ZETA_RANGE)
+    st.session_state["kelvin_f_hz"] = _clip(f_hz, F_RANGE_HZ)
+
+
+key = _ui.analysis_key()
+if st.session_state["kelvin_for"] != key:  # a new test or new settings: start from method 1 (or the fit)
+    if m1 is not None:
+        _snap(m1.zeta, m1.f_hz)
+    elif fit is not None:
+        _snap(fit.zeta, fit.f_hz)
+    st.session_state["kelvin_for"] = key
+
+left, right = st.columns(2)
+with left:
+    st.subheader("Method 1 — analytical (eqs. 26–30)")
+    if m1 is None:
+        st.warning("No time of maximum crush in this pulse (the velocity never reaches zero), so method 1 needs "
+                   "t_m and C that this record does not have.")
+    else:
+        (st.success if m1.feasible and m1.zeta_source == "solved" else st.warning)(m1.message)
+        st.dataframe(pd.DataFrame([
+            ("t_c/t_m (measured)", f"{m1.ratio:.4f}"),
+            ("ζ", f"{m1.zeta:.4g} ({m1.zeta_source}, {m1.regime})"),
+            ("f", f"{m1.f_hz:.4g} Hz"),
+            ("k", f"{m1.k_n_per_m / 1000:.5g} kN/m"),
+            ("c", f"{m1.c_ns_per_m / 1000:.4g} kN·s/m"),
+            ("model C", f"{m1.model_crush_m:.4g} m ({m1.crush_error * 100:+.1f} %)"),
+        ], columns=["", "value"]), hide_index=True, width="stretch")
+with right:
+    st.subheader("Method 2 — least-squares fit")
+    if fit is None:
+        st.warning("The least-squares fit was not possible for this pulse (see the warnings on the Pulse page).")
+    else:
+        st.markdown(fit.message if getattr(fit, "message", "") else "Kelvin fitted to the measured acceleration.")
+        st.dataframe(pd.DataFrame([
+            ("ζ", f"{fit.zeta:.4g}"),
+            ("f", f"{fit.f_hz:.4g} Hz"),
+            ("k", f"{fit.k_n_per_m / 1000:.5g} kN/m"),
+            ("c", f"{fit.c_ns_per_m / 1000:.4g} kN·s/m"),
+            ("NRMSE (acceleration)", f"{fit.nrmse * 100:.2f} %"),
+        ], columns=["", "value"]), hide_index=True, width="stretch")
+
+
+@st.fragment
+def live_model() -> None:
+    st.subheader("Live model")
+    s1, s2 = st.columns(2)
+    s1.slider("Damping ratio ζ [-]", *ZETA_RANGE, step=0.005, format="%.3f", key="kelvin_zeta")
+    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", key="kelvin_f_hz")
+    b1, b2, _ = st.columns([1, 1, 3])
+    b1.button("Snap to method 1", disabled=m1 is None, on_click=_snap,
+              args=(m1.zeta, m1.f_hz) if m1 is not None else (0.0, 1.0), width="stretch")
+    b2.button("Snap to the fit", disabled=fit is None, on_click=_snap,
+              args=(fit.zeta, fit.f_hz) if fit is not None else (0.0, 1.0), width="stretch")
+    zeta, f_hz = float(st.session_state["kelvin_zeta"]), float(st.session_state["kelvin_f_hz"])
+    try:
+        trial = live.kelvin_trial(pulse, metrics, zeta=zeta, f_hz=f_hz)
+    except Exception as exc:  # noqa: BLE001 - CrashDataError for impossible settings
+        st.error(str(exc))
+        return
+    e = trial.errors
+    cols = st.columns(6)
+    cols[0].metric("k", f"{trial.k_n_per_m / 1000:.4g} kN/m")
+    cols[1].metric("c", f"{trial.c_ns_per_m / 1000:.4g} kN·s/m")
+    cols[2].metric("NRMSE acceleration", f"{e.nrmse_accel * 100:.2f} %")
+    cols[3].metric("NRMSE crush", f"{e.nrmse_crush * 100:.2f} %")
+    cols[4].metric("C error", _ui.pct(e.crush_error),
+                   help=f"model C = {e.model_crush_m:.3f} m")
+    cols[5].metric("t_m error", _ui.pct(e.tm_error),
+                   help=f"model t_m = {e.model_tm_s * 1000:.1f} ms")
+    sel = live.contact_window(pulse, metrics)
+    st.plotly_chart(figures.model_comparison_figure(
+        pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel], pulse.crush_m[sel],
+        models={f"Kelvin ζ={zeta:.3f}, f={f_hz:.2f} Hz": trial.response},
+        time_of_max_crush_s=metrics.time_of_max_crush_s), width="stretch", config={"displaylogo": False},
+        key="kelvin_live_figure")
+    c1, c2 = st.columns(2)
+    timing = kelvin_timing_chart(zeta)
+    c1.plotly_chart(figures.kelvin_principle_figure(timing.tau, timing.accel, timing.velocity, timing.crush,
+                                                    tau_m=timing.tau_m, tau_f=timing.tau_f, zeta=zeta),
+                    width="stretch", config={"displaylogo": False})
+    chart = kelvin_design_chart()
+    c2.plotly_chart(figures.restitution_chart_figure(chart.zeta, chart.cor, zeta_marked=min(zeta, 1.0),
+                                                     measured_restitution=metrics.restitution),
+                    width="stretch", config={"displaylogo": False})
+
+
+live_model()
+
+st.subheader("Design charts with this test")
+chart = kelvin_design_chart()
+c1, c2 = st.columns(2)
+c1.plotly_chart(figures.centroid_chart_figure(chart.zeta, chart.tc_over_tm, measured_tc_over_tm=metrics.tc_over_tm,
+                                              zeta_marked=None if m1 is None else min(m1.zeta, 1.0)),
+                width="stretch", config={"displaylogo": False})
+if m1 is not None and metrics.time_of_max_crush_s is not None:
+    fig11 = figures.frequency_chart_figure(chart.zeta, chart.f_tm, zeta_marked=m1.zeta,
+                                           f_tm_marked=m1.f_hz * metrics.time_of_max_crush_s)
+else:
+    fig11 = figures.frequency_chart_figure(chart.zeta, chart.f_tm)
+c2.plotly_chart(fig11, width="stretch", config={"displaylogo": False})
+st.caption("Fig. 10: the vertical line is this test's t_c/t_m; a line outside the curve's range (above 2/π ≈ 0.637) "
+           "means no Kelvin model reproduces both t_m and C. Fig. 11: this test's point is method 1's ζ and f·t_m.")

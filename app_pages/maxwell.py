@@ -1,0 +1,139 @@
+"""Maxwell model: its own sliders and fit against Kelvin and the measurement, transition damping, comparison."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import streamlit as st
+
+from crashdash import figures, live
+from crashdash.models.fit import compare_fits
+from crashdash.models.maxwell import maxwell_method1
+from app_pages import _ui
+
+ZETA_RANGE = (0.01, 3.0)
+F_RANGE_HZ = (0.2, 30.0)
+
+st.title("Maxwell model")
+st.caption("A mass hitting a spring k in series with a damper c (Pawlus et al., section 3), with ζ = k/(2cω): large "
+           "damping c means small ζ. At the transition damping c = √(km)/2 (ζ = 1) the time of maximum crush goes "
+           "to infinity; beyond it the crush creeps towards m·v0/c and never peaks. Suited to soft, localised impacts "
+           "(poles, offsets) with a long t_m.")
+
+analysis = _ui.require_analysis()
+pulse, metrics = analysis.pulse, analysis.metrics
+kfit, mfit = analysis.kelvin_fit, analysis.maxwell_fit
+mm1 = None
+if metrics.time_of_max_crush_s and metrics.max_crush_m and pulse.mass_kg:
+    mm1 = maxwell_method1(v0_mps=pulse.v0_mps, tm_s=metrics.time_of_max_crush_s, crush_m=metrics.max_crush_m,
+                          mass_kg=pulse.mass_kg)
+
+
+def _clip(value: float, bounds: tuple[float, float]) -> float:
+    return float(min(max(value, bounds[0]), bounds[1]))
+
+
+def _snap(zeta: float, f_hz: float) -> None:
+    st.session_state["maxwell_zeta"] = _clip(zeta, ZETA_RANGE)
+    st.session_state["maxwell_f_hz"] = _clip(f_hz, F_RANGE_HZ)
+
+
+key = _ui.analysis_key()
+if st.session_state["maxwell_for"] != key:
+    if mfit is not None:
+        _snap(mfit.zeta, mfit.f_hz)
+    elif mm1 is not None:
+        _snap(mm1.zeta, mm1.f_hz)
+    st.session_state["maxwell_for"] = key
+
+# The Kelvin reference drawn next to Maxwell: the Kelvin fit, else Kelvin method 1.
+kelvin_ref = None
+if kfit is not None:
+    kelvin_ref = live.kelvin_trial(pulse, metrics, zeta=kfit.zeta, f_hz=kfit.f_hz)
+    kelvin_label = "Kelvin (fit)"
+elif analysis.kelvin_method1 is not None:
+    m1 = analysis.kelvin_method1
+    kelvin_ref = live.kelvin_trial(pulse, metrics, zeta=m1.zeta, f_hz=m1.f_hz)
+    kelvin_label = "Kelvin (method 1)"
+
+left, right = st.columns(2)
+with left:
+    st.subheader("Least-squares fits")
+    if mfit is None or kfit is None:
+        st.warning("A fit was not possible for this pulse (see the warnings on the Pulse page).")
+    else:
+        comparison = compare_fits(pulse.time_s, pulse.accel_mps2, kfit, mfit, tm_s=metrics.time_of_max_crush_s)
+        rows = []
+        for name, f in (("Kelvin", kfit), ("Maxwell", mfit)):
+            rows.append({"model": name, "ζ": f"{f.zeta:.4g}", "f [Hz]": f"{f.f_hz:.4g}",
+                         "k [kN/m]": f"{f.k_n_per_m / 1000:.5g}", "c [kN·s/m]": f"{f.c_ns_per_m / 1000:.4g}",
+                         "NRMSE": f"{f.nrmse * 100:.2f} %",
+                         "loading": f"{comparison.loading_nrmse[f.model] * 100:.2f} %",
+                         "unloading": "—" if comparison.unloading_nrmse is None
+                         else f"{comparison.unloading_nrmse[f.model] * 100:.2f} %"})
+        st.dataframe(pd.DataFrame(rows), hide_index=True, width="stretch")
+        st.info(comparison.summary)
+        st.caption(mfit.message)
+with right:
+    st.subheader("Maxwell from t_m and C")
+    if mm1 is None:
+        st.warning("This pulse has no time of maximum crush, so ζ and f cannot be derived from t_m and C.")
+    else:
+        (st.success if mm1.feasible else st.warning)(mm1.message)
+
+
+@st.fragment
+def live_model() -> None:
+    st.subheader("Live model")
+    s1, s2 = st.columns(2)
+    s1.slider("Maxwell damping ratio ζ = k/(2cω) [-]", *ZETA_RANGE, step=0.005, format="%.3f", key="maxwell_zeta")
+    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", key="maxwell_f_hz")
+    b1, b2, _ = st.columns([1, 1, 3])
+    b1.button("Snap to the fit", disabled=mfit is None, on_click=_snap,
+              args=(mfit.zeta, mfit.f_hz) if mfit is not None else (0.5, 1.0), width="stretch")
+    b2.button("Snap to t_m and C", disabled=mm1 is None or not mm1.feasible, on_click=_snap,
+              args=(mm1.zeta, mm1.f_hz) if mm1 is not None else (0.5, 1.0), width="stretch")
+    zeta, f_hz = float(st.session_state["maxwell_zeta"]), float(st.session_state["maxwell_f_hz"])
+    try:
+        trial = live.maxwell_trial(pulse, metrics, zeta=zeta, f_hz=f_hz)
+        curve = live.maxwell_transition_curve(k_n_per_m=trial.k_n_per_m, mass_kg=float(pulse.mass_kg))
+    except Exception as exc:  # noqa: BLE001 - CrashDataError for impossible settings
+        st.error(str(exc))
+        return
+    e = trial.errors
+    cols = st.columns(6)
+    cols[0].metric("k", f"{trial.k_n_per_m / 1000:.4g} kN/m")
+    cols[1].metric("c", f"{trial.c_ns_per_m / 1000:.4g} kN·s/m",
+                   help=f"transition damping √(km)/2 = {curve.transition_c_ns_per_m / 1000:.4g} kN·s/m")
+    cols[2].metric("NRMSE acceleration", f"{e.nrmse_accel * 100:.2f} %")
+    cols[3].metric("NRMSE crush", f"{e.nrmse_crush * 100:.2f} %")
+    cols[4].metric("C error", _ui.pct(e.crush_error),
+                   help=f"model C = {e.model_crush_m:.3f} m")
+    cols[5].metric("t_m error", _ui.pct(e.tm_error),
+                   help="infinite at or beyond the transition damping" if not math.isfinite(e.model_tm_s)
+                   else f"model t_m = {e.model_tm_s * 1000:.1f} ms")
+    if zeta >= 1.0:
+        st.warning("ζ ≥ 1: the damping is at or below the transition damping, so the crush never reaches a maximum "
+                   "and the vehicle never separates from the barrier.")
+    if kelvin_ref is not None:
+        ke = kelvin_ref.errors
+        verdict = "Maxwell" if e.nrmse_accel < ke.nrmse_accel else "Kelvin"
+        st.markdown(f"**This Maxwell setting vs {kelvin_label}:** acceleration NRMSE {e.nrmse_accel * 100:.1f} % vs "
+                    f"{ke.nrmse_accel * 100:.1f} % → **{verdict}** is closer; C error "
+                    f"{_ui.pct(e.crush_error)} vs {_ui.pct(ke.crush_error)}.")
+    sel = live.contact_window(pulse, metrics)
+    models = {f"Maxwell ζ={zeta:.3f}, f={f_hz:.2f} Hz": trial.response}
+    if kelvin_ref is not None:
+        models[kelvin_label] = kelvin_ref.response
+    st.plotly_chart(figures.model_comparison_figure(
+        pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel], pulse.crush_m[sel], models=models,
+        time_of_max_crush_s=metrics.time_of_max_crush_s), width="stretch", config={"displaylogo": False},
+        key="maxwell_live_figure")
+    st.plotly_chart(figures.transition_damping_figure(
+        curve.c_ns_per_m, curve.time_of_max_crush_s, transition_c_ns_per_m=curve.transition_c_ns_per_m,
+        current_c_ns_per_m=trial.c_ns_per_m if math.isfinite(trial.c_ns_per_m) else None,
+        measured_time_of_max_crush_s=metrics.time_of_max_crush_s), width="stretch", config={"displaylogo": False})
+
+
+live_model()

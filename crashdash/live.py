@@ -1,0 +1,255 @@
+"""Live model trials behind the app's sliders: a Kelvin or Maxwell model with a chosen (ζ, f) against the pulse.
+
+Each trial derives (k, c) from (ζ, f, m), evaluates the closed-form response on the measured samples of the contact
+phase [contact, measured separation] and scores it the way :mod:`crashdash.models.fit` scores a fit: the model
+acceleration passes through the same CFC filter as the measurement (CFC route), then NRMSE of acceleration
+(:func:`crashdash.models.fit.nrmse`), so snapping the sliders to the fitted values shows the fit's own NRMSE. Also the
+NRMSE of velocity and crush and the errors of the maximum crush C and of its time t_m. Closed forms and one filter
+pass only, so a trial takes about a millisecond and a slider can redraw on every move.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from crashdash.errors import CrashDataError, require_positive
+from crashdash.filters import cfc_filter
+from crashdash.models.fit import FILTER_MARGIN_S, nrmse
+from crashdash.models.kelvin import kelvin_parameters, kelvin_properties, kelvin_response
+from crashdash.models.maxwell import (
+    maxwell_properties,
+    maxwell_response,
+    maxwell_tau_m,
+    maxwell_transition_damping,
+)
+from crashdash.models.response import Response
+from crashdash.pulse import ProcessedPulse, PulseMetrics
+
+
+@dataclass(frozen=True)
+class ModelErrors:
+    """How a model response matches the measured pulse over the contact phase.
+
+    Attributes
+    ----------
+    nrmse_accel : NRMSE of the acceleration (model filtered like the measurement) [-]
+    nrmse_velocity : NRMSE of the velocity [-]
+    nrmse_crush : NRMSE of the crush [-]
+    model_tm_s : the model's time of maximum crush [s]; ``inf`` when its crush never peaks
+    model_crush_m : the model's maximum crush [m] (its asymptote when it never peaks)
+    tm_error : (model t_m − measured t_m) / measured t_m [-]; ``None`` without a measured t_m or a model peak
+    crush_error : (model C − measured C) / measured C [-]; ``None`` without a measured C
+    filtered_cfc : CFC class the model acceleration was filtered with before the comparison, ``None`` for none
+    """
+
+    nrmse_accel: float
+    nrmse_velocity: float
+    nrmse_crush: float
+    model_tm_s: float
+    model_crush_m: float
+    tm_error: float | None
+    crush_error: float | None
+    filtered_cfc: int | None
+
+
+@dataclass(frozen=True)
+class ModelTrial:
+    """One slider setting of a model, its parameters, its response on the contact window and its errors.
+
+    Attributes
+    ----------
+    model : ``"kelvin"`` or ``"maxwell"``
+    zeta : damping ratio [-] (Kelvin ζ = c/(2mω); Maxwell ζ = k/(2cω))
+    f_hz : undamped natural frequency ω/(2π) [Hz]
+    k_n_per_m : spring stiffness [N/m]
+    c_ns_per_m : damping coefficient [N·s/m]
+    separation_time_s : model t_f [s]; ``inf`` when it never separates
+    response : the model on the measured contact-window samples
+    errors : how it matches the measurement
+    """
+
+    model: Literal["kelvin", "maxwell"]
+    zeta: float
+    f_hz: float
+    k_n_per_m: float
+    c_ns_per_m: float
+    separation_time_s: float
+    response: Response
+    errors: ModelErrors
+
+
+def contact_window(pulse: ProcessedPulse, metrics: PulseMetrics) -> NDArray[np.bool_]:
+    """Samples of the contact phase: from contact (t = 0) to separation t_f, or to the end of the record.
+
+    Parameters
+    ----------
+    pulse : the processed pulse (times from contact) [s]
+    metrics : its metrics (for t_f) [s]
+    """
+    t = pulse.time_s
+    end = metrics.separation_time_s if metrics.separation_time_s is not None else float(t[-1])
+    window = (t >= 0.0) & (t <= end)
+    if np.count_nonzero(window) < 3:
+        raise CrashDataError("The contact phase has fewer than 3 samples; check the contact instant and sample rate.")
+    return window
+
+
+def _relative(model: float, measured: float | None) -> float | None:
+    if measured is None or measured == 0 or not math.isfinite(model):
+        return None
+    return (model - measured) / measured
+
+
+def _compared_accel(pulse: ProcessedPulse, window: NDArray[np.bool_], model_fn, cfc: int | None):
+    """Model acceleration on the window, filtered like the measurement (as :mod:`crashdash.models.fit` does)."""
+    t = pulse.time_s
+    if cfc is None:
+        return model_fn(t[window]).accel_mps2
+    end = float(t[window][-1])
+    seg = (t >= -FILTER_MARGIN_S) & (t <= end + FILTER_MARGIN_S)
+    filtered = cfc_filter(model_fn(t[seg]).accel_mps2, fs_hz=pulse.sample_rate_hz, cfc=cfc)
+    return filtered[window[seg]]
+
+
+def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn, *, model_tm_s: float,
+                 model_crush_m: float) -> tuple[Response, ModelErrors]:
+    """Score a model against the measurement over the contact window (:func:`contact_window`).
+
+    Parameters
+    ----------
+    pulse : the processed pulse [SI]
+    metrics : its metrics (t_m, C, t_f) [SI]
+    model_fn : ``t_s -> Response`` of the model (closed form) [s → SI]
+    model_tm_s : the model's t_m [s] (closed form), ``inf`` when it never peaks
+    model_crush_m : the model's C [m] (closed form)
+
+    Returns
+    -------
+    (response on the window samples, errors)
+    """
+    window = contact_window(pulse, metrics)
+    response = model_fn(pulse.time_s[window])
+    cfc = pulse.settings.cfc if pulse.settings.route == "cfc" else None
+    accel = _compared_accel(pulse, window, model_fn, cfc)
+    tm = metrics.time_of_max_crush_s
+    errors = ModelErrors(
+        nrmse_accel=nrmse(accel, pulse.accel_mps2[window]),
+        nrmse_velocity=nrmse(response.velocity_mps, pulse.velocity_mps[window]),
+        nrmse_crush=nrmse(response.crush_m, pulse.crush_m[window]),
+        model_tm_s=model_tm_s,
+        model_crush_m=model_crush_m,
+        tm_error=_relative(model_tm_s, tm),
+        crush_error=_relative(model_crush_m, metrics.max_crush_m),
+        filtered_cfc=cfc,
+    )
+    return response, errors
+
+
+def _mass(pulse: ProcessedPulse) -> float:
+    if pulse.mass_kg is None:
+        raise CrashDataError("The pulse has no test mass; give the mass to compare a model with it.")
+    return float(pulse.mass_kg)
+
+
+def kelvin_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float) -> ModelTrial:
+    """A Kelvin model with damping ratio ζ and natural frequency f against the pulse.
+
+    Parameters
+    ----------
+    pulse : the processed pulse, with ``mass_kg`` [SI]
+    metrics : its metrics [SI]
+    zeta : damping ratio ζ = c/(2mω) [-], ≥ 0
+    f_hz : undamped natural frequency [Hz], > 0
+    """
+    mass = _mass(pulse)
+    k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass)
+    props = kelvin_properties(v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass)
+    response, errors = model_errors(
+        pulse, metrics, lambda t: kelvin_response(t, v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass),
+        model_tm_s=props.time_of_max_crush_s, model_crush_m=props.max_crush_m)
+    return ModelTrial(model="kelvin", zeta=float(zeta), f_hz=float(f_hz), k_n_per_m=k, c_ns_per_m=c,
+                      separation_time_s=response.separation_time_s, response=response, errors=errors)
+
+
+def maxwell_parameters(*, zeta: float, f_hz: float, mass_kg: float) -> tuple[float, float]:
+    """Maxwell spring and damper from ζ and f: k = m(2πf)², c = k/(2ζω) (ζ = 0 gives c = ∞, a pure spring).
+
+    Parameters
+    ----------
+    zeta : Maxwell damping ratio ζ = k/(2cω) [-], ≥ 0
+    f_hz : undamped natural frequency ω/(2π) [Hz], > 0
+    mass_kg : vehicle mass [kg], > 0
+
+    Returns
+    -------
+    (k_n_per_m, c_ns_per_m) : stiffness [N/m] and damping [N·s/m]
+    """
+    require_positive(f_hz=f_hz, mass_kg=mass_kg)
+    if not math.isfinite(zeta) or zeta < 0:
+        raise CrashDataError(f"zeta must be a finite number >= 0, got {zeta!r}.")
+    omega = 2.0 * math.pi * f_hz
+    k = mass_kg * omega**2
+    return k, (math.inf if zeta == 0 else k / (2.0 * zeta * omega))
+
+
+def maxwell_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float) -> ModelTrial:
+    """A Maxwell model with damping ratio ζ = k/(2cω) and natural frequency f against the pulse.
+
+    Parameters
+    ----------
+    pulse : the processed pulse, with ``mass_kg`` [SI]
+    metrics : its metrics [SI]
+    zeta : Maxwell damping ratio [-], ≥ 0 (ζ ≥ 1: beyond the transition damping, the crush never peaks)
+    f_hz : undamped natural frequency [Hz], > 0
+    """
+    mass = _mass(pulse)
+    k, c = maxwell_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass)
+    props = maxwell_properties(v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass)
+    response, errors = model_errors(
+        pulse, metrics, lambda t: maxwell_response(t, v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass),
+        model_tm_s=props.time_of_max_crush_s, model_crush_m=props.max_crush_m)
+    return ModelTrial(model="maxwell", zeta=float(zeta), f_hz=float(f_hz), k_n_per_m=k, c_ns_per_m=c,
+                      separation_time_s=response.separation_time_s, response=response, errors=errors)
+
+
+@dataclass(frozen=True)
+class TransitionCurve:
+    """Maxwell t_m against damping c at fixed k and m (t_m → ∞ at the transition damping √(km)/2).
+
+    Attributes
+    ----------
+    c_ns_per_m : damping coefficients [N·s/m], log-spaced
+    time_of_max_crush_s : t_m at each c [s]; ``inf`` at and beyond the transition (c ≤ √(km)/2)
+    transition_c_ns_per_m : √(km)/2 [N·s/m]
+    """
+
+    c_ns_per_m: NDArray[np.float64]
+    time_of_max_crush_s: NDArray[np.float64]
+    transition_c_ns_per_m: float
+
+
+def maxwell_transition_curve(*, k_n_per_m: float, mass_kg: float, n_points: int = 240,
+                             decades: tuple[float, float] = (-0.7, 1.7)) -> TransitionCurve:
+    """t_m(c) of a Maxwell model for the transition-damping chart.
+
+    Parameters
+    ----------
+    k_n_per_m : spring stiffness [N/m], > 0
+    mass_kg : vehicle mass [kg], > 0
+    n_points : number of c values [-], ≥ 2
+    decades : c range as log10 multiples of the transition damping [-]
+    """
+    require_positive(k_n_per_m=k_n_per_m, mass_kg=mass_kg)
+    if n_points < 2:
+        raise CrashDataError(f"n_points must be at least 2, got {n_points}.")
+    c_t = maxwell_transition_damping(k_n_per_m=k_n_per_m, mass_kg=mass_kg)
+    c = c_t * np.logspace(decades[0], decades[1], n_points)
+    omega = math.sqrt(k_n_per_m / mass_kg)
+    zeta = k_n_per_m / (2.0 * c * omega)
+    return TransitionCurve(c_ns_per_m=c, time_of_max_crush_s=np.asarray(maxwell_tau_m(zeta)) / omega,
+                           transition_c_ns_per_m=c_t)

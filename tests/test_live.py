@@ -1,0 +1,110 @@
+"""Tests of the live model trials behind the app's sliders (crashdash.live)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from crashdash import live
+from crashdash.errors import CrashDataError
+from crashdash.models.kelvin import kelvin_parameters, kelvin_response
+from crashdash.models.maxwell import maxwell_damping_ratio, maxwell_response, maxwell_transition_damping
+from crashdash.pulse import PulseSettings, process_pulse, pulse_metrics
+from crashdash.record import Signal
+
+MASS_KG, V0_MPS = 873.0, 11.0
+RAW = PulseSettings(cfc=None, remove_offset=False, detect_contact=False, sign="sae")
+
+
+def _pulse_from(response_fn, *, fs_hz=10_000.0, duration_s=0.4, settings=RAW):
+    t = np.arange(0.0, duration_s, 1.0 / fs_hz)
+    accel = response_fn(t).accel_mps2
+    signal = Signal(name="model", time_s=t, accel_mps2=accel, sample_rate_hz=fs_hz, unit_in_file="m/s^2")
+    pulse = process_pulse(signal, v0_mps=V0_MPS, mass_kg=MASS_KG, settings=settings)
+    return pulse, pulse_metrics(pulse)
+
+
+def _kelvin(zeta, f_hz):
+    k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=MASS_KG)
+    return lambda t: kelvin_response(t, v0_mps=V0_MPS, k_n_per_m=k, c_ns_per_m=c, mass_kg=MASS_KG)
+
+
+def test_kelvin_trial_at_the_true_parameters_matches():
+    pulse, metrics = _pulse_from(_kelvin(0.2, 5.0))
+    trial = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0)
+    # k = 4π²f²m, c = 4πfζm (Pawlus et al. eqs. 29-30), checked by hand for f = 5 Hz, ζ = 0.2, m = 873 kg
+    assert trial.k_n_per_m == pytest.approx(4 * math.pi**2 * 25 * 873)
+    assert trial.c_ns_per_m == pytest.approx(4 * math.pi * 5 * 0.2 * 873)
+    e = trial.errors
+    # the pulse is the model integrated numerically: only discretisation error remains
+    assert e.nrmse_accel < 1e-3 and e.nrmse_velocity < 1e-3 and e.nrmse_crush < 1e-3
+    assert abs(e.crush_error) < 1e-3 and abs(e.tm_error) < 1e-3
+    assert e.filtered_cfc is None
+
+
+def test_kelvin_trial_errors_grow_away_from_the_truth():
+    pulse, metrics = _pulse_from(_kelvin(0.2, 5.0))
+    near = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0).errors
+    stiff = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=6.0).errors
+    damped = live.kelvin_trial(pulse, metrics, zeta=0.4, f_hz=5.0).errors
+    assert stiff.nrmse_accel > 10 * near.nrmse_accel and damped.nrmse_accel > 10 * near.nrmse_accel
+    # a stiffer spring peaks earlier and crushes less
+    assert stiff.tm_error < 0 and stiff.crush_error < 0
+    # f → 6/5 f: the Kelvin t_m scales with 1/f at fixed ζ
+    assert stiff.model_tm_s == pytest.approx(metrics.time_of_max_crush_s * 5.0 / 6.0, rel=1e-3)
+
+
+def test_kelvin_trial_filters_the_model_like_the_measurement():
+    pulse, metrics = _pulse_from(_kelvin(0.2, 5.0), settings=PulseSettings(cfc=60, remove_offset=False,
+                                                                             detect_contact=False, sign="sae"))
+    trial = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0)
+    assert trial.errors.filtered_cfc == 60
+    # both sides see the same CFC 60 smoothing of the contact step, so the match stays close
+    assert trial.errors.nrmse_accel < 0.01
+    window = live.contact_window(pulse, metrics)
+    assert trial.response.t_s.size == np.count_nonzero(window)
+
+
+def test_maxwell_parameters_round_trip_and_transition():
+    k, c = live.maxwell_parameters(zeta=0.3, f_hz=4.0, mass_kg=MASS_KG)
+    assert k == pytest.approx(MASS_KG * (2 * math.pi * 4.0) ** 2)
+    assert maxwell_damping_ratio(k_n_per_m=k, c_ns_per_m=c, mass_kg=MASS_KG) == pytest.approx(0.3)
+    k1, c1 = live.maxwell_parameters(zeta=1.0, f_hz=4.0, mass_kg=MASS_KG)
+    # ζ = 1 is the transition damping c = √(km)/2 (paper section 3)
+    assert c1 == pytest.approx(maxwell_transition_damping(k_n_per_m=k1, mass_kg=MASS_KG))
+    assert live.maxwell_parameters(zeta=0.0, f_hz=4.0, mass_kg=MASS_KG)[1] == math.inf
+    with pytest.raises(CrashDataError, match="zeta"):
+        live.maxwell_parameters(zeta=-0.1, f_hz=4.0, mass_kg=MASS_KG)
+    with pytest.raises(CrashDataError, match="f_hz"):
+        live.maxwell_parameters(zeta=0.1, f_hz=0.0, mass_kg=MASS_KG)
+
+
+def test_maxwell_trial_at_the_true_parameters_matches():
+    k, c = live.maxwell_parameters(zeta=0.3, f_hz=3.0, mass_kg=MASS_KG)
+    pulse, metrics = _pulse_from(lambda t: maxwell_response(t, v0_mps=V0_MPS, k_n_per_m=k, c_ns_per_m=c,
+                                                            mass_kg=MASS_KG))
+    e = live.maxwell_trial(pulse, metrics, zeta=0.3, f_hz=3.0).errors
+    assert e.nrmse_accel < 1e-3 and abs(e.crush_error) < 1e-3 and abs(e.tm_error) < 1e-3
+    beyond = live.maxwell_trial(pulse, metrics, zeta=1.5, f_hz=3.0).errors
+    assert beyond.model_tm_s == math.inf and beyond.tm_error is None
+
+
+def test_transition_curve():
+    k = MASS_KG * (2 * math.pi * 3.0) ** 2
+    curve = live.maxwell_transition_curve(k_n_per_m=k, mass_kg=MASS_KG)
+    c_t = curve.transition_c_ns_per_m
+    assert c_t == pytest.approx(math.sqrt(k * MASS_KG) / 2)
+    tm = curve.time_of_max_crush_s
+    assert np.all(np.isinf(tm[curve.c_ns_per_m <= c_t]))
+    finite = curve.c_ns_per_m > c_t
+    assert np.all(np.isfinite(tm[finite])) and np.all(np.diff(tm[finite]) < 0)
+    # very large damping: a pure spring, t_m = quarter period π/(2ω) = 1/(4f)
+    assert tm[-1] == pytest.approx(1 / (4 * 3.0), rel=0.02)
+
+
+def test_contact_window_needs_samples():
+    pulse, metrics = _pulse_from(_kelvin(0.2, 5.0), fs_hz=40.0, duration_s=0.05)
+    with pytest.raises(CrashDataError, match="fewer than 3 samples"):
+        live.contact_window(pulse, metrics)
