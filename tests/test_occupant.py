@@ -128,3 +128,25 @@ def test_bad_method_and_arrays():
         simulate_occupant([0.0, 0.0, 1.0], [0.0, 1.0, 2.0], v0_mps=1.0, slack_m=0.1, restraint_hz=5.0)
     with pytest.raises(CrashDataError):
         a0_surface([-1.0], [1.0], restraint_hz=7.0)
+
+
+def test_simulation_matches_solve_ivp_on_kelvin_pulse_with_release():
+    # independent reference: scipy DOP853 on d'' = -(2 pi f)^2 max(d - delta, 0) - a_v(t), a_v linear between samples
+    from scipy.integrate import solve_ivp
+
+    from crashdash.models.kelvin import kelvin_parameters, kelvin_response
+
+    k, c = kelvin_parameters(zeta=0.2, f_hz=4.0, mass_kg=1200.0)
+    t = np.linspace(0.0, 0.4, 4001)
+    av = kelvin_response(t, v0_mps=15.0, k_n_per_m=k, c_ns_per_m=c, mass_kg=1200.0).accel_mps2
+    slack, f = 0.15, 8.0
+    w2 = (2 * math.pi * f) ** 2
+
+    def rhs(tt, y):
+        return [y[1], -w2 * max(y[0] - slack, 0.0) - np.interp(tt, t, av)]
+
+    ref = solve_ivp(rhs, (0, 0.4), [0.0, 0.0], t_eval=t, method="DOP853", rtol=1e-10, atol=1e-12, max_step=1e-4)
+    r = simulate_occupant(t, av, v0_mps=15.0, slack_m=slack, restraint_hz=f)
+    assert np.max(np.abs(r.relative_displacement_m - ref.y[0])) < 1e-6
+    assert np.max(np.abs(r.relative_velocity_mps - ref.y[1])) < 1e-5
+    assert np.any(np.diff((r.relative_displacement_m > slack).astype(int)) < 0)  # the restraint releases again

@@ -232,6 +232,20 @@ class OccupantResponse:
                 "engagement_time_s": self.engagement_time_s, "contact_velocity_mps": self.contact_velocity_mps}
 
 
+def _free(e: float, w: float, al: float, be: float, tau: float) -> tuple[float, float]:
+    """Free flight over τ: e'' = −(α + βτ)."""
+    return (e + w * tau - al * tau * tau / 2.0 - be * tau**3 / 6.0, w - al * tau - be * tau * tau / 2.0)
+
+
+def _engaged(e: float, w: float, al: float, be: float, tau: float, om: float) -> tuple[float, float]:
+    """Restrained over τ: e'' + ω² e = −(α + βτ)."""
+    w2 = om * om
+    a_ = e + al / w2
+    b_ = (w + be / w2) / om
+    c, s = math.cos(om * tau), math.sin(om * tau)
+    return (a_ * c + b_ * s - (al + be * tau) / w2, om * (b_ * c - a_ * s) - be / w2)
+
+
 def simulate_occupant(
     t_s: ArrayLike, vehicle_accel_mps2: ArrayLike, *, v0_mps: float, slack_m: float, restraint_hz: float
 ) -> OccupantResponse:
@@ -239,8 +253,7 @@ def simulate_occupant(
 
     The occupant starts with the vehicle (both at v0). Relative displacement d = x_occupant − x_vehicle obeys
     d'' = a_occupant − a_vehicle with a_occupant = −(2πf)² · max(d − δ, 0): the restraint pulls only when stretched
-    beyond the slack (no rebound contact with the seat back). Integrated with scipy's DOP853 (rtol 1e-9), the vehicle
-    pulse linearly interpolated between samples.
+    beyond the slack (no rebound contact with the seat back).
 
     Parameters
     ----------
@@ -250,8 +263,14 @@ def simulate_occupant(
         enters the checks)
     slack_m : restraint slack δ [m], > 0
     restraint_hz : restraint natural frequency f [Hz], > 0
+
+    Notes
+    -----
+    Exact for the vehicle pulse taken as linear between samples: in each sample interval the free phase is a cubic
+    and the restrained phase the closed-form solution of e'' + ω²e = −(α + βτ); the instant of engagement (or of
+    release) inside an interval is found with brentq on that closed form, and the step continues in the other phase.
     """
-    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
 
     require_positive(v0_mps=v0_mps, slack_m=slack_m, restraint_hz=restraint_hz)
     t = np.asarray(t_s, dtype=np.float64)
@@ -262,31 +281,53 @@ def simulate_occupant(
         raise CrashDataError("t_s and vehicle_accel_mps2 must be finite (no NaN/inf samples).")
     if np.any(np.diff(t) <= 0):
         raise CrashDataError("t_s must be strictly increasing.")
-    w2 = (2.0 * math.pi * restraint_hz) ** 2
-    dt = float(np.min(np.diff(t)))
-    slope = np.diff(av) / np.diff(t)
+    om = 2.0 * math.pi * restraint_hz
+    n = t.size
+    e_out = np.empty(n)
+    w_out = np.empty(n)
+    e, w = -float(slack_m), 0.0  # e = d − δ
+    engaged = False
+    t_star = v_star = None
+    e_out[0], w_out[0] = e, w
+    tl, al_l = t.tolist(), av.tolist()
+    for i in range(n - 1):
+        h = tl[i + 1] - tl[i]
+        al = al_l[i]
+        be = (al_l[i + 1] - al) / h
+        done = 0.0
+        for _ in range(4):  # at most a few phase changes inside one interval
+            rem = h - done
+            step = _engaged if engaged else _free
+            args = (om,) if engaged else ()
+            e1, w1 = step(e, w, al, be, rem, *args)
+            crossed = (e1 <= 0.0) if engaged else (e1 > 0.0)
+            if not crossed:
+                e, w = e1, w1
+                break
+            def gap(tau: float) -> float:
+                return step(e, w, al, be, tau, *args)[0]
 
-    def rhs(tt: float, y: NDArray[np.float64]) -> list[float]:
-        i = min(max(int(np.searchsorted(t, tt, side="right")) - 1, 0), t.size - 2)
-        a_v = av[i] + slope[i] * (tt - t[i])
-        a_o = -w2 * max(y[0] - slack_m, 0.0)
-        return [y[1], a_o - a_v]
-
-    def engage(tt: float, y: NDArray[np.float64]) -> float:
-        return y[0] - slack_m
-
-    engage.direction = 1
-    max_step = max(2.0 * dt, 1.0 / (restraint_hz * 200.0))
-    sol = solve_ivp(rhs, (t[0], t[-1]), [0.0, 0.0], method="DOP853", t_eval=t, rtol=1e-9, atol=1e-12,
-                    max_step=max_step, events=engage)
-    if not sol.success:  # pragma: no cover - a smooth, bounded RHS does not fail
-        raise CrashDataError(f"occupant simulation failed: {sol.message}")
-    d, w = sol.y
-    a_occ = -w2 * np.maximum(d - slack_m, 0.0)
+            lo = 0.0 if e != 0.0 else 1e-9 * rem  # starting exactly on the slack: look just after the start
+            if (gap(lo) > 0.0) == (e1 > 0.0):  # a sub-sample graze: no genuine phase change in this interval
+                e, w = e1, w1
+                break
+            tc = brentq(gap, lo, rem, xtol=1e-15, rtol=1e-14)
+            e, w = step(e, w, al, be, tc, *args)
+            e = 0.0
+            done += tc
+            if not engaged and t_star is None:
+                t_star, v_star = tl[i] + done, w
+            engaged = not engaged
+            if rem - tc <= 0.0:
+                break
+        else:
+            e, w = e1, w1
+        e_out[i + 1], w_out[i + 1] = e, w
+    d = e_out + slack_m
+    a_occ = -(om**2) * np.maximum(e_out, 0.0)
     i_peak = int(np.argmin(a_occ))
-    t_star = float(sol.t_events[0][0]) if sol.t_events[0].size else None
-    v_star = float(sol.y_events[0][0][1]) if sol.t_events[0].size else None
     a0 = float(-a_occ[i_peak])
-    return OccupantResponse(t_s=t, accel_mps2=a_occ, relative_displacement_m=d, relative_velocity_mps=w, a0_mps2=a0,
-                            a0_g=a0 / G_MPS2, peak_time_s=float(t[i_peak]), engagement_time_s=t_star,
-                            contact_velocity_mps=v_star)
+    return OccupantResponse(t_s=t, accel_mps2=a_occ, relative_displacement_m=d, relative_velocity_mps=w_out,
+                            a0_mps2=a0, a0_g=a0 / G_MPS2, peak_time_s=float(t[i_peak]),
+                            engagement_time_s=None if t_star is None else float(t_star),
+                            contact_velocity_mps=None if v_star is None else float(v_star))
