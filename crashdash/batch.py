@@ -425,17 +425,29 @@ def one_line(exc: BaseException) -> str:
 
 
 def read_test_files(path: str | os.PathLike[str]) -> dict[str, bytes]:
-    """The bytes of a test: ``{file name: bytes}`` for a file, or for every file of an EV5 folder (sorted).
+    """The bytes of a test: ``{name: bytes}`` for a file, or for every file of a test folder and its sub-folders (two
+    levels deep, as the readers look; names relative with ``/``, sorted).
 
     Parameters
     ----------
     path : file or EV5 folder
     """
     p = Path(path)
-    if p.is_dir():
-        return {c.name: c.read_bytes() for c in sorted(p.iterdir(), key=lambda c: c.name)
-                if c.is_file() and not c.name.startswith(".")}
-    return {p.name: p.read_bytes()}
+    if not p.is_dir():
+        return {p.name: p.read_bytes()}
+    out: dict[str, bytes] = {}
+
+    def walk(folder: Path, prefix: str, depth: int) -> None:
+        for child in sorted(folder.iterdir(), key=lambda c: c.name):
+            if child.name.startswith("."):
+                continue
+            if child.is_file():
+                out[prefix + child.name] = child.read_bytes()
+            elif child.is_dir() and depth < 2:
+                walk(child, f"{prefix}{child.name}/", depth + 1)
+
+    walk(p, "", 0)
+    return out
 
 
 def sha256_of(files: Mapping[str, bytes]) -> dict[str, str]:
@@ -459,6 +471,7 @@ class _Outcome:
     index: int
     row: dict[str, Any]
     report_html: str | None = None
+    signals_csv: str | None = None
 
 
 def _load_record(job: _Job):
@@ -477,7 +490,7 @@ def _run_job(job: _Job) -> _Outcome:
     test = job.test
     row: dict[str, Any] = {"file": test.name, "error": None, "mass_kg_given": test.mass_kg,
                            "v0_mps_given": test.v0_mps, "channel_given": test.channel}
-    html = None
+    html = signals = None
     try:
         if job.analyze_one is not None:
             result = job.analyze_one(test.path, test.mass_kg, test.v0_mps, test.channel)
@@ -498,10 +511,13 @@ def _run_job(job: _Job) -> _Outcome:
 
                 if files is None:
                     files = read_test_files(test.path)
-                html = build_report(analysis, files=files, title=test.name)
+                from crashdash.compare import signals_csv
+
+                html = build_report(analysis, record=record, files=files, title=test.name)
+                signals = signals_csv(analysis.pulse)
     except Exception as exc:  # noqa: BLE001 - one bad test must not stop the batch
         row["error"] = one_line(exc)
-    return _Outcome(index=job.index, row=row, report_html=html)
+    return _Outcome(index=job.index, row=row, report_html=html, signals_csv=signals)
 
 
 def _diagnosis_dict(analysis) -> dict[str, Any]:
@@ -602,6 +618,11 @@ def report_filename(name: str) -> str:
     return f"{safe}.html"
 
 
+def signals_filename(name: str) -> str:
+    """File name of a test's processed-signals CSV in the reports folder (next to its report)."""
+    return report_filename(name)[: -len(".html")] + ".signals.csv"
+
+
 def run_batch(
     inputs: Sequence[str | os.PathLike[str]],
     *,
@@ -623,7 +644,7 @@ def run_batch(
     manifest : CSV with ``file, mass_kg, v0_mps`` (or ``v0_kmh``) and optionally ``channel`` [kg, m/s, km/h]
     jobs : number of local worker processes (1 = run in this process)
     scheduler : Dask scheduler address (``tcp://host:8786``) or a ``distributed.Client``; None = local processes
-    reports_dir : folder for one HTML report per test (created if needed); None = no reports
+    reports_dir : folder for one HTML report and one processed-signals CSV per test (created if needed); None = none
     diagnose : add the model lab's diagnosis columns (``diagnosis.*``)
     progress : ``progress(done, total, name)`` after each finished test
     settings : :class:`crashdash.pulse.PulseSettings` for every test (default: the defaults)
@@ -669,6 +690,8 @@ def run_batch(
         if report and outcome.report_html is not None:
             target = out_dir / report_filename(outcome.row["file"])
             target.write_text(outcome.report_html, encoding="utf-8")
+            if outcome.signals_csv is not None:
+                (out_dir / signals_filename(outcome.row["file"])).write_text(outcome.signals_csv, encoding="utf-8")
             outcome.row["report"] = os.fspath(target)
             report_paths.append(os.fspath(target))
         else:
@@ -681,5 +704,5 @@ def run_batch(
 
 
 __all__ = ["BatchResult", "BatchTest", "ManifestEntry", "DATA_SUFFIXES", "LEADING_COLUMNS", "discover_tests",
-           "flatten", "plan_batch", "read_manifest", "read_test_files", "report_filename", "run_batch",
+           "flatten", "plan_batch", "read_manifest", "read_test_files", "report_filename", "run_batch", "signals_filename",
            "sha256_of"]

@@ -1,0 +1,142 @@
+"""``crashdash report`` (one self-contained HTML report) and ``crashdash batch`` (many tests → one CSV)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from crashdash.cli import (
+    _positive_float,
+    add_input_arguments,
+    print_json,
+    record_from_args,
+    settings_from_args,
+    v0_from_args,
+)
+from crashdash.errors import CrashDataError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``report`` and ``batch`` subcommands."""
+    r = sub.add_parser("report", help="write a self-contained HTML report of one test (opens offline, prints to PDF)",
+                       description="Analyse one test like `crashdash analyze` and write an HTML report with every "
+                       "setting, figure, metric, model and warning. It opens offline and prints to A4 PDF.")
+    add_input_arguments(r)
+    r.add_argument("--slack", type=_positive_float, default=None, metavar="M",
+                   help="occupant slack δ before the restraint engages [m] (default 0.3)")
+    r.add_argument("--restraint-hz", type=_positive_float, default=None, metavar="HZ",
+                   help="restraint natural frequency [Hz] (default 7, the paper's Fig. 8)")
+    r.add_argument("--no-fit", action="store_true", help="skip the least-squares Kelvin and Maxwell fits")
+    r.add_argument("-o", "--output", metavar="HTML", default=None,
+                   help="report file to write (default: FILE's name with .report.html, in the current folder)")
+    r.set_defaults(handler=_report)
+
+    b = sub.add_parser("batch", help="analyse many tests into one results CSV (parallel; optional Dask cluster)",
+                       description="Run the analyze pipeline over files and folders (an NHTSA EV5 folder is one "
+                       "test, any other folder contributes every crash-test file in it). One CSV row per test; a "
+                       "test that fails gets its one-line reason in the 'error' column and the batch goes on. "
+                       "Exit code 0 when every test ran, 1 when some failed, 2 for bad input.")
+    b.add_argument("inputs", metavar="INPUTS", nargs="*",
+                   help="crash-test files and folders (none: every file the manifest lists)")
+    b.add_argument("-o", "--output", metavar="CSV", required=True, help="results CSV to write")
+    b.add_argument("--manifest", metavar="CSV",
+                   help="per-test values: columns file, mass_kg, v0_mps or v0_kmh, optional channel "
+                        "(blank cells: from the file's metadata)")
+    b.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel local worker processes (default 1)")
+    b.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on an existing Dask distributed cluster, e.g. tcp://10.0.0.5:8786 (needs dask[distributed] "
+                        "here and crashdash on the workers)")
+    b.add_argument("--reports", metavar="DIR", help="also write one HTML report per test into DIR")
+    b.add_argument("--diagnose", action="store_true", help="add the model lab's diagnosis columns")
+    b.add_argument("--cfc", type=int, choices=(60, 180, 600, 1000), default=60,
+                   help="SAE J211-1 channel frequency class for every test (default: 60)")
+    b.add_argument("--no-filter", action="store_true", help="do not CFC-filter (overrides --cfc)")
+    b.add_argument("--sign", choices=("auto", "sae", "decel_positive"), default="auto",
+                   help="sign convention of the files (default: auto-detect per test)")
+    b.add_argument("--no-offset", action="store_true", help="keep the pre-trigger offsets")
+    b.add_argument("--json", action="store_true", help="print exactly one JSON object (summary and rows) on stdout")
+    b.set_defaults(handler=_batch)
+
+
+def _default_output(file: str) -> Path:
+    p = Path(file.rstrip("/\\"))
+    return Path(f"{p.stem if p.is_file() else p.name}.report.html")
+
+
+def _report(args: argparse.Namespace) -> int:
+    from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M, analyze_record
+    from crashdash.batch import read_test_files, sha256_of
+    from crashdash.report import write_report
+
+    target = Path(args.output) if args.output else _default_output(args.file)
+    if not target.parent.exists():
+        raise CrashDataError(f"Folder {target.parent} does not exist; create it or choose another -o path.")
+    record = record_from_args(args)
+    analysis = analyze_record(
+        record,
+        channel=args.channel,
+        mass_kg=args.mass,
+        v0_mps=v0_from_args(args),
+        settings=settings_from_args(args),
+        slack_m=args.slack if args.slack is not None else DEFAULT_SLACK_M,
+        restraint_hz=args.restraint_hz if args.restraint_hz is not None else DEFAULT_RESTRAINT_HZ,
+        fit_models=not args.no_fit,
+    )
+    files = read_test_files(args.file)
+    write_report(target, analysis, record=record, files=files)
+    data = analysis.to_dict()
+    if args.json:
+        print_json({"report": os.fspath(target), "bytes": target.stat().st_size, "files": sha256_of(files),
+                    "analysis": data})
+    else:
+        sys.stdout.write(f"wrote {target} ({target.stat().st_size / 1e6:.1f} MB): {data['source']}, "
+                         f"{len(data['warnings'])} warning(s)\n")
+    return 0
+
+
+class _ProgressBar:
+    """A one-line progress bar on a terminal's stderr."""
+
+    def __init__(self, stream) -> None:
+        self.stream = stream
+
+    def __call__(self, done: int, total: int, name: str) -> None:
+        width = 28
+        filled = int(width * done / max(total, 1))
+        label = name if len(name) <= 40 else "…" + name[-39:]
+        self.stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label:<40}")
+        if done == total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _batch(args: argparse.Namespace) -> int:
+    from crashdash.batch import run_batch
+    from crashdash.pulse import PulseSettings
+
+    if args.jobs < 1:
+        raise CrashDataError(f"--jobs must be 1 or more, got {args.jobs}.")
+    output = Path(args.output)
+    if not output.parent.exists():
+        raise CrashDataError(f"Folder {output.parent} does not exist; create it or choose another -o path.")
+    settings = PulseSettings(cfc=None if args.no_filter else args.cfc, remove_offset=not args.no_offset,
+                             sign=args.sign)
+    show = not args.json and sys.stderr.isatty()
+    result = run_batch(args.inputs, manifest=args.manifest, jobs=args.jobs, scheduler=args.scheduler,
+                       reports_dir=args.reports, diagnose=args.diagnose, settings=settings,
+                       progress=_ProgressBar(sys.stderr) if show else None, exclude=[output])
+    result.write_csv(output)
+    if args.json:
+        print_json({"output": os.fspath(output), **result.to_dict()})
+    else:
+        for w in result.warnings:
+            sys.stderr.write(f"warning: {w}\n")
+        for row in result.rows:
+            if row.get("error"):
+                sys.stdout.write(f"FAILED {row['file']}: {row['error']}\n")
+        sys.stdout.write(f"{len(result.rows)} test(s): {result.n_ok} analysed, {result.n_failed} failed; "
+                         f"wrote {output}" + (f" and {sum(1 for r in result.reports if r)} report(s) in "
+                                              f"{args.reports}" if args.reports else "") + "\n")
+    return 0 if result.n_failed == 0 else 1
