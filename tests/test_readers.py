@@ -24,7 +24,7 @@ A_G = -20.0 * np.sin(np.pi * T / 0.03) * (T < 0.03) + 0.5 * T  # a half-sine pul
 
 def rows(sep: str = ",", decimal: str = ".", *, t_scale: float = 1.0, a_scale: float = 1.0, channels: int = 1):
     out = []
-    for t, a in zip(T, A_G):
+    for t, a in zip(T, A_G, strict=True):
         vals = [f"{t * t_scale:.7g}"] + [f"{a * a_scale * (k + 1):.9g}" for k in range(channels)]
         if decimal == ",":
             vals = [v.replace(".", ",") for v in vals]
@@ -338,7 +338,8 @@ def test_non_uniform_sampling_resampled_to_median_rate():
     t = np.arange(200) * 1e-4 + rng.uniform(-2e-5, 2e-5, 200)  # ±20 % jitter on a 0.1 ms step
     t[0], t = 0.0, np.sort(t)
     a = 3.0 * t * 1000 + 1.0                                  # linear in t, so linear resampling is exact
-    text = "\n".join(["Time [s],Accel X [m/s^2]"] + [f"{x!r},{y!r}" for x, y in zip(t.tolist(), a.tolist())])
+    body = [f"{x!r},{y!r}" for x, y in zip(t.tolist(), a.tolist(), strict=True)]
+    text = "\n".join(["Time [s],Accel X [m/s^2]", *body])
     sig = read_text(text).signal()
     step = np.median(np.diff(t))
     assert sig.sample_rate_hz == pytest.approx(1 / step)
@@ -409,7 +410,7 @@ def test_xlsx_on_disk_refused(tmp_path):
 
 
 def _table(t, a, header="Time [s],Accel X [g]"):
-    return "\n".join([header] + [f"{x},{y}" for x, y in zip(t, a)])
+    return "\n".join([header] + [f"{x},{y}" for x, y in zip(t, a, strict=True)])
 
 
 @pytest.mark.parametrize("t, a, message", [

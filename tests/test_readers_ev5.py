@@ -83,8 +83,8 @@ def _ev5(instruments, weight=1500, speed=56.0, curves=None):
     n = curves if curves is not None else len(instruments)
     return "\n".join([
         "----- EV5 -----", "----- TEST -----",
-        f"V5|SYNTHETIC CAR INTO RIGID BARRIER|TEST OBJECTIVE|01/JAN/2020|LAB|X|1|NCAP|VTB|CON|DRY|8|DDA|TEL|{speed}"
-        f"|0|0|0|{n}|",
+        (f"V5|SYNTHETIC CAR INTO RIGID BARRIER|TEST OBJECTIVE|01/JAN/2020|LAB|X|1|NCAP|VTB|CON|DRY|8|DDA|TEL|{speed}"
+         f"|0|0|0|{n}|"),
         "----- VEHICLE -----",
         "1|02|08|2020||4S|VIN123|V6TF|3.0|AF|" + str(weight) + "|0" * 30 + f"|{speed}|0|0|DE",
         "----- INSTRUMENTATION -----", *instruments, "----- END -----"])

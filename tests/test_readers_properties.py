@@ -80,7 +80,7 @@ def test_numeric_table_round_trips_in_every_dialect(n, k, fs, dialect, header, c
     if header:
         names = ["Time [s]"] + [f"ch{c} [m/s^2]" for c in range(k)]
         lines += ["# synthetic table", sep.join(names)]
-    lines += [sep.join([fmt(ti)] + [fmt(v) for v in row]) for ti, row in zip(t, values)]
+    lines += [sep.join([fmt(ti)] + [fmt(v) for v in row]) for ti, row in zip(t, values, strict=True)]
     text = ("\r\n" if crlf else "\n").join(lines)
     data = (b"\xef\xbb\xbf" if bom else b"") + text.encode()
     kw = {} if header else {"time_unit": "s", "accel_unit": "m/s2"}

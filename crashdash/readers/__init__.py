@@ -13,16 +13,16 @@ from os import PathLike
 from pathlib import Path
 
 from crashdash.errors import CrashDataError
+
+# Importing a reader module registers it; its priority sets the sniffing order (delimited text, the catch-all, last).
+from crashdash.readers import delimited as _delimited  # noqa: F401  (registers "delimited")
+from crashdash.readers import ev5 as _ev5  # noqa: F401  (registers "nhtsa-ev5")
+from crashdash.readers import isomme as _isomme  # noqa: F401  (registers "iso-mme")
 from crashdash.readers._files import FileSet, binary_kind, expand_zip, is_zip_archive
 from crashdash.readers._registry import READERS, register_reader, supported_formats_text
 from crashdash.record import CrashRecord
 
-# Importing a reader module registers it; its priority sets the sniffing order (delimited text, the catch-all, last).
-from crashdash.readers import delimited as _delimited  # noqa: E402,F401  (registers "delimited")
-from crashdash.readers import ev5 as _ev5  # noqa: E402,F401  (registers "nhtsa-ev5")
-from crashdash.readers import isomme as _isomme  # noqa: E402,F401  (registers "iso-mme")
-
-__all__ = ["list_formats", "describe_formats", "read_crash_bytes", "read_crash_file", "register_reader"]
+__all__ = ["describe_formats", "list_formats", "read_crash_bytes", "read_crash_file", "register_reader"]
 
 
 def list_formats() -> list[str]:

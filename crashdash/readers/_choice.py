@@ -19,7 +19,7 @@ def location_rank(location: str, *, structure: bool) -> int:
     loc = location.upper()
     if not structure:
         return 9
-    is_sill = loc.startswith("DS") or loc.endswith("SL") or loc.startswith("SILL")
+    is_sill = loc.startswith(("DS", "SILL")) or loc.endswith("SL")
     if is_sill:
         left = (loc.startswith("DS") and "L" in loc[2:]) or (loc.endswith("SL") and loc.startswith("L")) \
             or loc.startswith("SILLLE")

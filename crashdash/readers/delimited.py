@@ -28,10 +28,18 @@ from numpy.typing import NDArray
 from crashdash.errors import CrashDataError
 from crashdash.readers._files import TEXT_SUFFIXES, FileSet, binary_kind, decode_text
 from crashdash.readers._registry import register_reader
-from crashdash.readers._signal import check_time, build_signal
+from crashdash.readers._signal import build_signal, check_time
 from crashdash.record import ChannelInfo, CrashRecord, Signal, TestMetadata
-from crashdash.units import (KMH_PER_MPS, LB_KG, MPH_MPS, TIME_UNITS, canonical_accel_unit, canonical_time_unit,
-                             parse_accel_unit, parse_time_unit)
+from crashdash.units import (
+    KMH_PER_MPS,
+    LB_KG,
+    MPH_MPS,
+    TIME_UNITS,
+    canonical_accel_unit,
+    canonical_time_unit,
+    parse_accel_unit,
+    parse_time_unit,
+)
 
 FORMAT = "delimited"
 MAX_PREAMBLE_LINES: int = 5000
