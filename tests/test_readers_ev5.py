@@ -182,3 +182,14 @@ def test_unit_arguments_ignored_with_warning(tmp_path):
     rec = read_crash_file(tmp_path / "v9.EV5", time_unit="ms", accel_unit="m/s2")
     assert any("ignored" in w for w in rec.warnings)
     assert rec.signal().unit_in_file == "G'S"
+
+
+@needs_taurus
+def test_channel_file_alone_or_channel_folder_points_to_the_ev5():
+    with pytest.raises(CrashDataError, match=r"--accel-unit.*read its .EV5 file"):
+        read_crash_file(TAURUS / "channels" / "v07292.149").signal()
+    with pytest.raises(CrashDataError, match="only NHTSA channel files"):
+        read_crash_file(TAURUS / "channels")
+    # with explicit units the bare channel file still reads, as headerless text
+    sig = read_crash_file(TAURUS / "channels" / "v07292.149", time_unit="s", accel_unit="g").signal()
+    assert sig.time_s.size == 4126 and sig.sample_rate_hz == pytest.approx(12_500.0)

@@ -8,9 +8,10 @@ Signals come back in SI (time in s, acceleration in m/s²), uniformly sampled, w
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from os import PathLike
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 from crashdash.errors import CrashDataError
 
@@ -21,6 +22,8 @@ from crashdash.readers import isomme as _isomme  # noqa: F401  (registers "iso-m
 from crashdash.readers._files import FileSet, binary_kind, expand_zip, is_zip_archive
 from crashdash.readers._registry import READERS, register_reader, supported_formats_text
 from crashdash.record import CrashRecord
+
+_EV5_CHANNEL = re.compile(r"[vV]\d{4,6}\.\d{3}")
 
 __all__ = ["describe_formats", "list_formats", "read_crash_bytes", "read_crash_file", "register_reader"]
 
@@ -45,6 +48,9 @@ def _dispatch(files: FileSet, *, time_unit: str | None, accel_unit: str | None) 
         raise CrashDataError(f"{files.label} {what} no crashdash reader recognises; supported formats: "
                              f"{supported_formats_text()}.")
     shown = ", ".join(files.names[:8]) + (" …" if len(files.names) > 8 else "")
+    if files.names and all(_EV5_CHANNEL.fullmatch(PurePosixPath(n).name) for n in files.names):
+        raise CrashDataError(f"{files.label} holds only NHTSA channel files ({shown}); read them through their "
+                             "vNNNNN.EV5 file (it gives units and sampling): point at the EV5 file or its folder.")
     raise CrashDataError(f"No crash-test file recognised in {files.label} ({shown or 'no files'}); give one text "
                          "file, an NHTSA .EV5 set or an ISO-MME folder. Supported formats: "
                          f"{supported_formats_text()}.")

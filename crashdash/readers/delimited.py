@@ -503,7 +503,9 @@ def read_delimited_text(text: str, *, label: str, time_unit: str | None = None,
         elif accel_unit is not None:
             unit_used = accel_unit
         else:
-            raise CrashDataError(f"{label}: the file does not give the unit of {key!r}; pass {_ACCEL_FLAG}.")
+            hint = (" (an NHTSA channel file: read its .EV5 file instead, it gives the units)"
+                    if re.search(r"[vV]\d{4,6}\.\d{3}$", label) else "")
+            raise CrashDataError(f"{label}: the file does not give the unit of {key!r}; pass {_ACCEL_FLAG}{hint}.")
         return build_signal(key, t_s, table.data[:, columns[key]], factor_to_mps2=parse_accel_unit(unit_used),
                             unit_in_file=unit_used, label=label, warnings=tuple(notes))
 
