@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from crashdash.batch import (
     read_manifest,
     report_filename,
     run_batch,
+    signals_filename,
 )
 from crashdash.errors import CrashDataError
 
@@ -233,3 +235,114 @@ def test_unreachable_scheduler_is_one_line(series: Path, monkeypatch: pytest.Mon
     monkeypatch.setattr("crashdash.batch.DASK_CONNECT_TIMEOUT_S", 1.0)
     with pytest.raises(CrashDataError, match="Cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
         run_batch([series], analyze_one=fake_analyze, scheduler="tcp://127.0.0.1:9")
+
+
+# --- the real pipeline --------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def lab_folder(tmp_path_factory) -> Path:
+    """Three synthetic Kelvin tests (crashdash.synth), one without mass/speed metadata, and a file that is no test."""
+    from crashdash.synth import kelvin_test_file
+
+    folder = tmp_path_factory.mktemp("lab") / "series"
+    folder.mkdir()
+    (folder / "a_pole.csv").write_text(kelvin_test_file(zeta=0.2, f_hz=5.0, seed=1))
+    (folder / "b_pole.csv").write_text(kelvin_test_file(zeta=0.35, f_hz=4.0, impact_speed_kmh=40.0, seed=2))
+    text = kelvin_test_file(zeta=0.1, f_hz=6.0, seed=3)
+    (folder / "c_nometa.csv").write_text("\n".join(ln for ln in text.splitlines()
+                                                  if not ln.startswith(("# mass_kg", "# impact_speed"))) + "\n")
+    (folder / "d_notes.txt").write_text("this is a lab note, not a crash test\n")
+    (folder.parent / "manifest.csv").write_text("file,mass_kg,v0_kmh\nseries/c_nometa.csv,900,35\n")
+    return folder
+
+
+def _analyze_json(path: Path, *extra: str) -> dict:
+    import contextlib
+    import json
+
+    from crashdash.cli import main
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["analyze", str(path), "--json", *extra]) == 0
+    return json.loads(buf.getvalue())
+
+
+def test_real_batch_rows_are_the_analyze_numbers(lab_folder: Path):
+    result = run_batch([lab_folder], manifest=lab_folder.parent / "manifest.csv")
+    names = [r["file"] for r in result.rows]
+    assert names == [f"{lab_folder}/{n}" for n in ("a_pole.csv", "b_pole.csv", "c_nometa.csv", "d_notes.txt")]
+    a, b, c, d = result.rows
+    assert a["error"] is None and b["error"] is None and c["error"] is None
+    assert d["error"] and "\n" not in d["error"] and "d_notes.txt" in d["error"]
+    for row, path, extra in ((a, lab_folder / "a_pole.csv", ()), (c, lab_folder / "c_nometa.csv",
+                                                                  ("--mass", "900", "--v0-kmh", "35"))):
+        expected = flatten(_analyze_json(path, *extra))
+        expected["source"] = row["file"]
+        assert {k: row[k] for k in expected} == expected
+    for column in ("kelvin_fit.k_n_per_m", "kelvin_fit.c_ns_per_m", "kelvin_method1.zeta", "maxwell_fit.nrmse",
+                   "occupant.a0_g", "max_crush_m", "time_of_max_crush_s"):
+        assert column in result.columns and isinstance(a[column], float)
+    assert c["mass_kg"] == 900.0 and c["mass_kg_given"] == 900.0 and a["mass_kg_given"] is None
+
+
+def test_real_batch_jobs_2_with_reports_equals_jobs_1(lab_folder: Path, tmp_path: Path):
+    from crashdash.compare import read_signals_csv
+
+    one = run_batch([lab_folder], manifest=lab_folder.parent / "manifest.csv", jobs=1)
+    two = run_batch([lab_folder], manifest=lab_folder.parent / "manifest.csv", jobs=2, reports_dir=tmp_path / "rep")
+    stripped = [{k: v for k, v in r.items() if k != "report"} for r in two.rows]
+    assert stripped == [dict(r) for r in one.rows]
+    assert two.reports[3] is None and all(two.reports[:3])
+    for row, report in zip(two.rows[:3], two.reports[:3]):
+        html = Path(report).read_text(encoding="utf-8")
+        source = Path(row["file"])
+        assert hashlib.sha256(source.read_bytes()).hexdigest() in html
+        signals = read_signals_csv((tmp_path / "rep" / signals_filename(row["file"])).read_text(), name="s")
+        assert signals["time_s"].size > 1000
+    assert sorted(p.name for p in (tmp_path / "rep").iterdir()) == sorted(
+        [report_filename(r["file"]) for r in two.rows[:3]] + [signals_filename(r["file"]) for r in two.rows[:3]])
+
+
+def test_real_batch_on_dask_ships_the_bytes_and_matches(lab_folder: Path):
+    distributed = pytest.importorskip("distributed")
+    local = run_batch([lab_folder / "a_pole.csv", lab_folder / "d_notes.txt"])
+    with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster:
+        remote = run_batch([lab_folder / "a_pole.csv", lab_folder / "d_notes.txt"],
+                           scheduler=cluster.scheduler_address)
+    assert remote.rows[0] == local.rows[0]
+    assert remote.rows[1]["error"] and local.rows[1]["error"]
+
+
+def test_batch_cli_writes_the_csv_and_json(lab_folder: Path, tmp_path: Path, capsys):
+    import json
+
+    from crashdash.cli import main
+
+    out = tmp_path / "results.csv"
+    code = main(["batch", str(lab_folder), "-o", str(out), "--manifest", str(lab_folder.parent / "manifest.csv"),
+                 "--json"])
+    assert code == 1  # one test failed; the others are in the CSV
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    assert captured.err == ""  # no progress bar off a terminal
+    assert (data["n_tests"], data["n_ok"], data["n_failed"]) == (4, 3, 1)
+    rows = list(csv.DictReader(io.StringIO(out.read_text())))
+    assert [r["file"] for r in rows] == [r["file"] for r in data["rows"]]
+    assert float(rows[0]["kelvin_fit.k_n_per_m"]) == data["rows"][0]["kelvin_fit.k_n_per_m"]
+    code = main(["batch", str(lab_folder / "a_pole.csv"), "-o", str(out)])
+    assert code == 0
+    assert "1 test(s): 1 analysed, 0 failed" in capsys.readouterr().out
+
+
+def test_batch_cli_bad_manifest_is_one_line(lab_folder: Path, tmp_path: Path, capsys):
+    from crashdash.cli import main
+
+    manifest = tmp_path / "m.csv"
+    manifest.write_text("file,mass\nx.csv,1\n")
+    assert main(["batch", str(lab_folder), "-o", str(tmp_path / "r.csv"), "--manifest", str(manifest)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "unknown column 'mass'" in err
+    assert main(["batch", str(lab_folder), "-o", str(tmp_path / "r.csv"), "--jobs", "0"]) == 2
+    assert main(["batch", str(lab_folder), "-o", str(tmp_path / "no" / "r.csv")]) == 2
