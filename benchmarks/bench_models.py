@@ -49,6 +49,19 @@ def main() -> None:
     ms = median_ms(lambda: fit_model_to_pulse(t, a, model="kelvin", **(common | dict(tm_s=None, crush_m=None))), 30)
     print(f"fit kelvin without a method-1 start (grid only): median {ms:.2f} ms")
 
+    # the pulse-level wrappers on a synthetic DAQ file (20 kHz, 0.35 s after contact: 7,401 samples)
+    from crashdash.models.fit import compare_models, fit_kelvin, fit_maxwell
+    from crashdash.pulse import PulseSettings, process_pulse
+    from crashdash.readers import read_crash_bytes
+    from crashdash.synth import kelvin_test_file
+
+    record = read_crash_bytes({"synthetic.csv": kelvin_test_file().encode()})
+    pulse = process_pulse(record.signal(), v0_mps=35.0 / 3.6, mass_kg=873.0, settings=PulseSettings(cfc=60))
+    print(f"pulse samples: {pulse.time_s.size}")
+    print(f"fit_kelvin(pulse): median {median_ms(lambda: fit_kelvin(pulse), 30):.2f} ms")
+    print(f"fit_maxwell(pulse): median {median_ms(lambda: fit_maxwell(pulse), 30):.2f} ms")
+    print(f"compare_models(pulse): median {median_ms(lambda: compare_models(pulse), 10):.2f} ms")
+
 
 if __name__ == "__main__":
     main()

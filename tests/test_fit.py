@@ -141,3 +141,20 @@ def test_contact_shift_recovered_on_clean_arrays():
     fit = fit_model_to_pulse(t, a, v0_mps=V0, mass_kg=M, model="kelvin", fit_shift=True, cfc=60, sample_rate_hz=1e4)
     assert fit.contact_shift_s == pytest.approx(0.0015, abs=1e-4)  # within a sample (a point-sampled step vs cell averages)
     assert fit.k_n_per_m == pytest.approx(k, rel=2e-3) and fit.c_ns_per_m == pytest.approx(c, rel=2e-3)
+
+
+@pytest.mark.parametrize("zeta,f_hz,seed", [(0.2, 5.0, 0), (0.4, 7.0, 5)])
+def test_acceptance_synth_file_to_fit(zeta, f_hz, seed):
+    # acceptance (issue 3): crashdash.synth file (0.3 g noise, 2 g ringing at 300 Hz, 20 kHz) -> reader ->
+    # process_pulse (CFC 60) -> fit_kelvin recovers k and c within 2 %
+    from crashdash.readers import read_crash_bytes
+    from crashdash.synth import kelvin_test_file
+
+    text = kelvin_test_file(mass_kg=873.0, impact_speed_kmh=35.0, zeta=zeta, f_hz=f_hz, seed=seed)
+    record = read_crash_bytes({"synthetic.csv": text.encode()})
+    v0 = 35.0 / 3.6
+    pulse = process_pulse(record.signal(), v0_mps=v0, mass_kg=873.0, settings=PulseSettings(cfc=60))
+    k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=873.0)
+    fit = fit_kelvin(pulse)
+    assert fit.k_n_per_m == pytest.approx(k, rel=0.02)
+    assert fit.c_ns_per_m == pytest.approx(c, rel=0.02)
