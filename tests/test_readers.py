@@ -644,3 +644,13 @@ def test_isomme_without_channel_files_refused(tmp_path):
     (tmp_path / "S002.mme").write_text("Title :x\n")
     with pytest.raises(CrashDataError, match="no channel files"):
         read_crash_file(tmp_path)
+
+
+def test_uniform_grid_printed_with_too_few_decimals_is_not_resampled():
+    # 30 kHz (33.3 µs) stamps printed to 10 µs: steps read 30 or 40 µs, yet the sampling is uniform
+    n = 300
+    lines = ["Time [s],Accel X [g]"] + [f"{i / 30000:.5f},{np.sin(i / 7):.6f}" for i in range(n)]
+    sig = read_text("\n".join(lines)).signal()
+    assert sig.warnings == ()
+    assert sig.sample_rate_hz == pytest.approx(30000, rel=2e-4)
+    np.testing.assert_allclose(sig.accel_mps2, [float(f"{np.sin(i / 7):.6f}") * G for i in range(n)], rtol=1e-15)

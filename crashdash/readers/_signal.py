@@ -137,13 +137,25 @@ def build_signal(name: str, t_s: NDArray[np.float64], values: NDArray[np.float64
                   unit_in_file=unit_in_file, warnings=tuple(notes))
 
 
+def _is_rounded_uniform(t_s: NDArray[np.float64], fitted: NDArray[np.float64], step: float) -> bool:
+    """True when ``t_s`` is the uniform ``fitted`` grid rounded to the decimals the stamps were printed with."""
+    scale = max(float(np.max(np.abs(t_s))), 1e-300)
+    for k in range(-int(np.floor(np.log10(scale))) - 1, 16):
+        quantum = 10.0 ** -k
+        scaled = t_s / quantum
+        if np.max(np.abs(scaled - np.round(scaled))) < 1e-6:
+            return quantum <= 0.5 * step and bool(np.max(np.abs(t_s - fitted)) <= 0.75 * quantum)
+    return False
+
+
 def make_uniform(t_s: NDArray[np.float64], y: NDArray[np.float64], *,
                  name: str) -> tuple[NDArray[np.float64], NDArray[np.float64], str]:
     """Put samples on an exactly uniform time grid.
 
-    When every step is within :data:`JITTER_TOLERANCE` of the median step the samples are kept and only the time
-    stamps are regularised (``t0 + i·(t_end - t0)/(n - 1)``, which removes the rounding of printed time stamps).
-    Otherwise the samples are resampled linearly at the median step and a warning says so.
+    When every step is within :data:`JITTER_TOLERANCE` of the median step, or when the time stamps are a uniform
+    grid printed with too few decimals (e.g. 30 kHz written as 0.00003, 0.00007, 0.00010 …: every stamp within
+    rounding of the least-squares uniform grid), the samples are kept and only the time stamps are regularised to
+    that grid (``t0 + i·(t_end - t0)/(n - 1)``, resp. the fitted grid). Otherwise the samples are resampled linearly at the median step with a warning.
 
     Parameters
     ----------
@@ -158,9 +170,14 @@ def make_uniform(t_s: NDArray[np.float64], y: NDArray[np.float64], *,
     dt = np.diff(t_s)
     step = float(np.median(dt))
     jitter = float(np.max(np.abs(dt - step))) / step
+    n = t_s.size
     if jitter <= JITTER_TOLERANCE:
-        n = t_s.size
         return t_s[0] + (t_s[-1] - t_s[0]) * (np.arange(n) / (n - 1)), y, ""
+    index = np.arange(n, dtype=np.float64)
+    slope = float(np.dot(index - index.mean(), t_s - t_s.mean()) / np.dot(index - index.mean(), index - index.mean()))
+    fitted = t_s.mean() + slope * (index - index.mean())
+    if _is_rounded_uniform(t_s, fitted, slope):
+        return fitted, y, ""
     n = int(np.floor((t_s[-1] - t_s[0]) / step * (1 + 1e-12))) + 1
     grid = t_s[0] + step * np.arange(n)
     note = (f"{name}: non-uniform sampling (steps deviate up to {100 * jitter:.1f} % from the median "
