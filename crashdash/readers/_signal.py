@@ -174,8 +174,9 @@ def make_uniform(t_s: NDArray[np.float64], y: NDArray[np.float64], *,
     if jitter <= JITTER_TOLERANCE:
         return t_s[0] + (t_s[-1] - t_s[0]) * (np.arange(n) / (n - 1)), y, ""
     index = np.arange(n, dtype=np.float64)
-    slope = float(np.dot(index - index.mean(), t_s - t_s.mean()) / np.dot(index - index.mean(), index - index.mean()))
-    fitted = t_s.mean() + slope * (index - index.mean())
+    centred = index - index.mean()
+    slope = float(np.dot(centred, t_s - t_s.mean()) / np.dot(centred, centred))
+    fitted = t_s.mean() + slope * centred
     if _is_rounded_uniform(t_s, fitted, slope):
         return fitted, y, ""
     n = int(np.floor((t_s[-1] - t_s[0]) / step * (1 + 1e-12))) + 1
