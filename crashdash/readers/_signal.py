@@ -155,7 +155,8 @@ def make_uniform(t_s: NDArray[np.float64], y: NDArray[np.float64], *,
     When every step is within :data:`JITTER_TOLERANCE` of the median step, or when the time stamps are a uniform
     grid printed with too few decimals (e.g. 30 kHz written as 0.00003, 0.00007, 0.00010 …: every stamp within
     rounding of the least-squares uniform grid), the samples are kept and only the time stamps are regularised to
-    that grid (``t0 + i·(t_end - t0)/(n - 1)``, resp. the fitted grid). Otherwise the samples are resampled linearly at the median step with a warning.
+    that grid (``t0 + i·(t_end - t0)/(n - 1)``, resp. the fitted grid). Otherwise the samples are resampled
+    linearly at the median step with a warning.
 
     Parameters
     ----------
