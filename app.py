@@ -8,12 +8,13 @@ The folder is deliberately not called ``pages/``: Streamlit treats a ``pages/`` 
 legacy (v1) multipage app, which wraps this script in its own navigation of every file there (helpers included) and
 makes ``AppTest.switch_page`` run a page without this script.
 
-Session-state keys (defaults in ``app_pages/_ui.py: STATE_DEFAULTS``; widget keys survive page switches):
+Session-state keys (defaults in ``app_pages/_ui.py: STATE_DEFAULTS``). Widgets bind to them with ``_ui.bind(name)``
+(widget key ``"w:" + name``), so a value survives page switches and fragment reruns:
 
 =================  ============================================================================================
 ``test``           the active test: ``{"kind": "sample"|"upload"|"folder", "id", "label", "files", "path"}``;
                    ``files`` holds the uploaded bytes (name → bytes), ``id`` is their SHA-256 (the cache key)
-``load_error``     the last upload/read error (one line), shown in the sidebar; ``None`` when the last one worked
+``load_error``     the last upload/read error (one line), shown on Test data; ``None`` when the last one worked
 ``uploader``       the file uploader widget (Test data)
 ``channel``        channel analysed (Test data); reset to the file's default channel on a new test
 ``time_unit``      ``"auto"`` or the time unit to assume when the file does not say (Test data)
@@ -29,8 +30,8 @@ Session-state keys (defaults in ``app_pages/_ui.py: STATE_DEFAULTS``; widget key
 ``slack_m``        occupant slack δ [m]; ``restraint_hz`` restraint natural frequency [Hz] (Occupant)
 ``allowable_a0_g`` allowable occupant deceleration for the Fig. 8 contour [g]; ``t_star_method``,
                    ``surface_kind`` (Occupant)
-``kelvin_zeta``    Kelvin slider ζ [-]; ``kelvin_f_hz`` slider f [Hz]; ``kelvin_for`` the analysis they were
-                   seeded for (a new test re-seeds them from method 1)
+``kelvin_zeta``    Kelvin slider ζ [-]; ``kelvin_f_hz`` slider f [Hz]; ``kelvin_for`` the test and channel they
+                   were seeded for (a new test or channel re-seeds them from method 1)
 ``maxwell_zeta``   Maxwell slider ζ [-]; ``maxwell_f_hz`` [Hz]; ``maxwell_for`` as above
 =================  ============================================================================================
 """

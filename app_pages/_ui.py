@@ -66,22 +66,39 @@ STATE_DEFAULTS: dict[str, Any] = {
     "maxwell_f_hz": 2.0,
     "maxwell_for": None,
 }
-"""Session-state keys and defaults. Widget keys among them are re-assigned every run so they survive page switches."""
+"""Session-state keys and defaults. Widgets bind to them with :func:`bind`, so values survive page switches."""
 
 
 def init_state() -> None:
-    """Create missing keys, keep widget values across page switches, load the first sample on a fresh session."""
+    """Create missing keys and load the first sample that reads on a fresh session."""
     for key, default in STATE_DEFAULTS.items():
         if key not in st.session_state:
             st.session_state[key] = default
-        else:
-            # Re-assigning interrupts Streamlit's clean-up of widgets not drawn on the current page.
-            st.session_state[key] = st.session_state[key]
     if st.session_state["test"] is None and not st.session_state.get("samples_tried"):
         st.session_state["samples_tried"] = True
         for sample in list_samples():  # the first sample that reads
             if activate_path(sample, kind="sample") is None:
                 break
+
+
+def widget_key(name: str) -> str:
+    """The widget key bound to the persistent session-state key ``name`` (see :func:`bind`)."""
+    return f"w:{name}"
+
+
+def _store(name: str) -> None:
+    st.session_state[name] = st.session_state[widget_key(name)]
+
+
+def bind(name: str) -> dict[str, Any]:
+    """Keyword arguments that bind a widget to the persistent key ``name``: ``st.slider(..., **bind("kelvin_zeta"))``.
+
+    Streamlit forgets a widget's state when a run does not draw it (another page, or a fragment-only rerun in between),
+    so the value lives in the plain key ``name`` and the widget (key ``"w:" + name``) is seeded from it each time it
+    is drawn and copies changes back in its ``on_change``. Callbacks (snap buttons, a new test) write ``name``.
+    """
+    st.session_state[widget_key(name)] = st.session_state[name]
+    return {"key": widget_key(name), "on_change": _store, "args": (name,)}
 
 
 # ---------------------------------------------------------------------------------------------------- parsing
@@ -319,6 +336,12 @@ def analysis_key() -> str:
     return "|".join(parts) + "|" + repr(pulse_settings())
 
 
+def test_key() -> str:
+    """Identity of the active test and channel (pages re-seed their sliders when it changes, not on settings)."""
+    s = st.session_state
+    return f"{s['test']['id'] if s['test'] else ''}|{s['channel']}"
+
+
 def current_analysis() -> Analysis | None:
     """The full analysis of the active test with the current settings (cached), or ``None`` after an error."""
     active = active_record()
@@ -382,14 +405,12 @@ def sidebar() -> None:
                            f"{duration_ms:.0f} ms")
             except CrashDataError as exc:
                 st.caption(f"cannot read: {exc}")
-        if st.session_state.get("load_error"):
-            st.error(st.session_state["load_error"])
-        st.number_input("Test mass [kg]", min_value=1.0, max_value=100_000.0, step=10.0, key="mass_kg",
+        st.number_input("Test mass [kg]", min_value=1.0, max_value=100_000.0, step=10.0, **bind("mass_kg"),
                         help="Vehicle test mass (with dummies and instrumentation); prefilled from the file.")
-        st.number_input("Impact speed v0 [km/h]", min_value=0.1, max_value=400.0, step=1.0, key="v0_kmh",
+        st.number_input("Impact speed v0 [km/h]", min_value=0.1, max_value=400.0, step=1.0, **bind("v0_kmh"),
                         help="Prefilled from the file. Used as the initial velocity of the integration.")
         st.caption(f"v0 = {v0_mps():.3f} m/s")
-        st.selectbox("Filter (SAE J211 CFC)", CFC_OPTIONS, key="cfc",
+        st.selectbox("Filter (SAE J211 CFC)", CFC_OPTIONS, **bind("cfc"),
                      format_func=lambda v: "no filter" if v == "none" else f"CFC {v}",
                      help="CFC 60 for whole-vehicle comparison and model fitting, CFC 180 for integration (J211).")
 

@@ -31,8 +31,8 @@ def _snap(zeta: float, f_hz: float) -> None:
     st.session_state["kelvin_f_hz"] = _clip(f_hz, F_RANGE_HZ)
 
 
-key = _ui.analysis_key()
-if st.session_state["kelvin_for"] != key:  # a new test or new settings: start from method 1 (or the fit)
+key = _ui.test_key()
+if st.session_state["kelvin_for"] != key:  # a new test: start from method 1 (or the fit)
     if m1 is not None:
         _snap(m1.zeta, m1.f_hz)
     elif fit is not None:
@@ -74,8 +74,8 @@ with right:
 def live_model() -> None:
     st.subheader("Live model")
     s1, s2 = st.columns(2)
-    s1.slider("Damping ratio ζ [-]", *ZETA_RANGE, step=0.005, format="%.3f", key="kelvin_zeta")
-    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", key="kelvin_f_hz")
+    s1.slider("Damping ratio ζ [-]", *ZETA_RANGE, step=0.005, format="%.3f", **_ui.bind("kelvin_zeta"))
+    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", **_ui.bind("kelvin_f_hz"))
     b1, b2, _ = st.columns([1, 1, 3])
     b1.button("Snap to method 1", disabled=m1 is None, on_click=_snap,
               args=(m1.zeta, m1.f_hz) if m1 is not None else (0.0, 1.0), width="stretch")

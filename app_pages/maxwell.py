@@ -39,7 +39,7 @@ def _snap(zeta: float, f_hz: float) -> None:
     st.session_state["maxwell_f_hz"] = _clip(f_hz, F_RANGE_HZ)
 
 
-key = _ui.analysis_key()
+key = _ui.test_key()
 if st.session_state["maxwell_for"] != key:
     if mfit is not None:
         _snap(mfit.zeta, mfit.f_hz)
@@ -87,8 +87,8 @@ with right:
 def live_model() -> None:
     st.subheader("Live model")
     s1, s2 = st.columns(2)
-    s1.slider("Maxwell damping ratio ζ = k/(2cω) [-]", *ZETA_RANGE, step=0.005, format="%.3f", key="maxwell_zeta")
-    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", key="maxwell_f_hz")
+    s1.slider("Maxwell damping ratio ζ = k/(2cω) [-]", *ZETA_RANGE, step=0.005, format="%.3f", **_ui.bind("maxwell_zeta"))
+    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", **_ui.bind("maxwell_f_hz"))
     b1, b2, _ = st.columns([1, 1, 3])
     b1.button("Snap to the fit", disabled=mfit is None, on_click=_snap,
               args=(mfit.zeta, mfit.f_hz) if mfit is not None else (0.5, 1.0), width="stretch")

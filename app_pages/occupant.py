@@ -29,13 +29,13 @@ if metrics.time_of_max_crush_s is None or metrics.max_crush_m is None:
 @st.fragment
 def occupant_view() -> None:
     c1, c2, c3, c4 = st.columns(4)
-    c1.slider("Restraint slack δ [m]", 0.02, 1.0, step=0.01, key="slack_m",
+    c1.slider("Restraint slack δ [m]", 0.02, 1.0, step=0.01, **_ui.bind("slack_m"),
               help="Free travel of the occupant before the restraint engages.")
-    c2.slider("Restraint frequency f [Hz]", 1.0, 20.0, step=0.1, key="restraint_hz",
+    c2.slider("Restraint frequency f [Hz]", 1.0, 20.0, step=0.1, **_ui.bind("restraint_hz"),
               help="Natural frequency of the restraint (belt, airbag) on the occupant; the paper's Fig. 8 uses 7 Hz.")
-    c3.slider("Allowable a0 [g]", 5.0, 120.0, step=1.0, key="allowable_a0_g",
+    c3.slider("Allowable a0 [g]", 5.0, 120.0, step=1.0, **_ui.bind("allowable_a0_g"),
               help="Drawn as a contour on the a0 surface: below it the occupant deceleration stays within the limit.")
-    c4.radio("t* from", ("ridedown", "square_wave"), key="t_star_method",
+    c4.radio("t* from", ("ridedown", "square_wave"), **_ui.bind("t_star_method"),
              format_func={"ridedown": "ridedown √(δ/C)·t_m", "square_wave": "square wave √(2δ/ESW)"}.get)
     slack, f_r = float(st.session_state["slack_m"]), float(st.session_state["restraint_hz"])
     allowable = float(st.session_state["allowable_a0_g"]) * G_MPS2
@@ -63,7 +63,7 @@ def occupant_view() -> None:
                          allowable_a0_mps2=allowable)
     left, right = st.columns([3, 2])
     with left:
-        kind = st.radio("Fig. 8 as", ("contour", "surface"), key="surface_kind", horizontal=True,
+        kind = st.radio("Fig. 8 as", ("contour", "surface"), **_ui.bind("surface_kind"), horizontal=True,
                         format_func={"contour": "contour map", "surface": "3-D surface"}.get)
         st.plotly_chart(figures.a0_surface_figure(
             surface.esw_mps2, surface.v_star_mps, surface.a0_mps2, restraint_hz=f_r, test_esw_mps2=occ.esw_mps2,

@@ -15,11 +15,11 @@ st.caption("Fitting and integrating: the acceleration is filtered (SAE J211 CFC,
            "t_m is when the velocity reaches zero; C is the crush then.")
 
 c1, c2, c3 = st.columns([1, 2, 2])
-c1.checkbox("Remove offset", key="remove_offset", help="Subtract the mean of the pre-contact samples.")
-c2.radio("Route", ("cfc", "gaussian"), key="route", horizontal=True,
+c1.checkbox("Remove offset", **_ui.bind("remove_offset"), help="Subtract the mean of the pre-contact samples.")
+c2.radio("Route", ("cfc", "gaussian"), **_ui.bind("route"), horizontal=True,
          format_func={"cfc": "CFC filter (J211)", "gaussian": "Gaussian approximation (paper)"}.get)
 if st.session_state["route"] == "gaussian":
-    c3.slider("Number of Gaussians", 1, 12, key="n_gaussians")
+    c3.slider("Number of Gaussians", 1, 12, **_ui.bind("n_gaussians"))
 else:
     c3.caption(f"Filter: {'no filter' if st.session_state['cfc'] == 'none' else 'CFC ' + st.session_state['cfc']} "
                "(change it in the sidebar).")

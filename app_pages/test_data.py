@@ -78,12 +78,12 @@ with left:
     if st.session_state["channel"] not in names:
         st.session_state["channel"] = record.default_channel if record.default_channel in names else names[0]
     described = {c.name: c.description for c in record.channels}
-    st.selectbox("Channel to analyse", names, key="channel",
+    st.selectbox("Channel to analyse", names, **_ui.bind("channel"),
                  format_func=lambda n: f"{n} — {described[n]}" if described.get(n) and described[n] != n else n,
                  help="Default: the longitudinal vehicle acceleration the reader picked.")
     u1, u2 = st.columns(2)
-    u1.selectbox("Time unit if the file does not say", _ui.TIME_UNITS, key="time_unit")
-    u2.selectbox("Acceleration unit if the file does not say", _ui.ACCEL_UNITS, key="accel_unit")
+    u1.selectbox("Time unit if the file does not say", _ui.TIME_UNITS, **_ui.bind("time_unit"))
+    u2.selectbox("Acceleration unit if the file does not say", _ui.ACCEL_UNITS, **_ui.bind("accel_unit"))
 
 signal = _ui.active_signal(active)
 if signal is None:
@@ -99,13 +99,13 @@ _ui.show_warnings(signal.warnings)
 
 s1, s2 = st.columns(2)
 with s1:
-    st.radio("Sign", _ui.SIGN_OPTIONS, key="sign", format_func=_ui.SIGN_LABELS.get, horizontal=True,
+    st.radio("Sign", _ui.SIGN_OPTIONS, **_ui.bind("sign"), format_func=_ui.SIGN_LABELS.get, horizontal=True,
              help="SAE J211: a frontal impact reads negative. Some labs export deceleration positive.")
 with s2:
-    st.checkbox("Detect the contact instant", key="detect_contact")
-    st.checkbox("Set the contact instant by hand", key="manual_contact")
+    st.checkbox("Detect the contact instant", **_ui.bind("detect_contact"))
+    st.checkbox("Set the contact instant by hand", **_ui.bind("manual_contact"))
     if st.session_state["manual_contact"]:
-        st.number_input("Contact instant [ms, file time]", step=0.1, format="%.2f", key="contact_time_ms")
+        st.number_input("Contact instant [ms, file time]", step=0.1, format="%.2f", **_ui.bind("contact_time_ms"))
 
 analysis = _ui.current_analysis()
 contact = None

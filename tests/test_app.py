@@ -1,0 +1,202 @@
+"""The Streamlit app under ``streamlit.testing.v1.AppTest``: pages render, uploads, errors, sliders, persistence."""
+
+from __future__ import annotations
+
+import io
+import zipfile
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+
+from crashdash.synth import kelvin_test_file
+
+pytest.importorskip("streamlit")
+from streamlit.testing.v1 import AppTest  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+APP = ROOT / "app.py"
+PAGES = ["app_pages/test_data.py", "app_pages/pulse.py", "app_pages/kelvin.py", "app_pages/maxwell.py",
+         "app_pages/occupant.py"]
+TAURUS = ROOT.parent / "shared" / "data" / "nhtsa-7292-taurus-oblique"
+needs_taurus = pytest.mark.skipif(not (TAURUS / "v07292.EV5").exists(),
+                                  reason=f"shared NHTSA EV5 data not found at {TAURUS}")
+
+
+def _fresh() -> AppTest:
+    at = AppTest.from_file(str(APP), default_timeout=120)
+    at.run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
+
+
+def _go(at: AppTest, page: str) -> AppTest:
+    at.switch_page(page).run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
+
+
+def _metrics(at: AppTest) -> dict[str, str]:
+    return {m.label: m.value for m in at.metric}
+
+
+@pytest.fixture(scope="module")
+def app() -> AppTest:
+    return _fresh()
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_every_page_renders_on_the_sample_from_a_fresh_start(page):
+    at = _fresh()
+    _go(at, page)
+    assert not at.error, [e.value for e in at.error]
+    assert at.session_state["test"]["kind"] == "sample"
+    assert at.title[0].value  # the page drew its title
+
+
+def test_fresh_start_prefills_mass_and_speed_from_the_sample(app):
+    # samples/synthetic_kelvin_pole_35kmh.csv states mass_kg: 873 and impact_speed_kmh: 35
+    assert at_value(app, "mass_kg") == pytest.approx(873.0)
+    assert at_value(app, "v0_kmh") == pytest.approx(35.0)
+
+
+def at_value(at: AppTest, key: str):
+    return at.number_input(key=f"w:{key}").value
+
+
+def _upload(at: AppTest, files) -> AppTest:
+    at.file_uploader(key="uploader").set_value(files)
+    at.run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
+
+
+def test_uploading_a_file_makes_it_the_active_test():
+    at = _fresh()
+    text = kelvin_test_file(mass_kg=1200.0, impact_speed_kmh=50.0, zeta=0.3, f_hz=4.0, seed=7)
+    _upload(at, ("my_test.csv", text.encode(), "text/csv"))
+    assert not at.error, [e.value for e in at.error]
+    test = at.session_state["test"]
+    assert test["kind"] == "upload" and test["label"] == "my_test.csv"
+    # the file's metadata prefills the sidebar
+    assert at_value(at, "mass_kg") == pytest.approx(1200.0)
+    assert at_value(at, "v0_kmh") == pytest.approx(50.0)
+    _go(at, "app_pages/kelvin.py")
+    assert not at.error
+    # method 1 on a ζ = 0.3, f = 4 Hz Kelvin pulse lands near the truth (noise and CFC 60 shift it a little)
+    assert at.slider(key="w:kelvin_zeta").value == pytest.approx(0.3, abs=0.06)
+    assert at.slider(key="w:kelvin_f_hz").value == pytest.approx(4.0, abs=0.4)
+
+
+def test_a_bad_file_shows_the_error_and_the_session_keeps_working():
+    at = _fresh()
+    before = at.session_state["test"]["id"]
+    _upload(at, ("garbage.bin", b"\x00\x01\x02 not a crash file \xff\xfe" * 50, "application/octet-stream"))
+    errors = [e.value for e in at.error]
+    assert errors and any("garbage.bin" in e for e in errors)
+    assert at.session_state["test"]["id"] == before  # the previous test stays active
+    for page in PAGES[1:]:
+        _go(at, page)
+        assert not at.error
+
+
+def test_handle_upload_directly_one_file_zip_and_nothing(app):
+    # The upload handler on its own, with objects shaped like Streamlit's UploadedFile.
+    from app_pages import _ui  # noqa: F401 - imported inside the app's script run too
+
+    text = kelvin_test_file(seed=3).encode()
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        zf.writestr("inner/test.csv", text)
+    uploads = [SimpleNamespace(name="pack.zip", getvalue=lambda: buf.getvalue())]
+    at = AppTest.from_string(
+        "import streamlit as st\n"
+        "from app_pages import _ui\n"
+        "_ui.init_state()\n"
+        "st.session_state['result'] = _ui.handle_upload(st.session_state.get('uploads'))\n",
+        default_timeout=60,
+    )
+    at.session_state["uploads"] = uploads
+    at.run()
+    assert at.session_state["result"] is None
+    assert at.session_state["test"]["label"] == "pack.zip"
+    at.session_state["uploads"] = []
+    at.run()
+    assert at.session_state["result"] is None and at.session_state["test"]["label"] == "pack.zip"
+    at.session_state["uploads"] = [SimpleNamespace(name="empty.csv", getvalue=lambda: b"")]
+    at.run()
+    assert at.session_state["result"] and at.session_state["test"]["label"] == "pack.zip"
+
+
+@needs_taurus
+def test_an_ev5_export_uploaded_as_several_files():
+    at = _fresh()
+    names = ["v07292.EV5", "channels/v07292.145", "channels/v07292.149"]
+    _upload(at, [(Path(n).name, (TAURUS / n).read_bytes(), "application/octet-stream") for n in names])
+    assert not at.error, [e.value for e in at.error]
+    assert at.session_state["test"]["label"].startswith("v07292.EV5")
+    assert at_value(at, "mass_kg") == pytest.approx(1735.0)  # NHTSA test 7292 test weight
+    _go(at, "app_pages/pulse.py")
+
+
+def test_moving_the_kelvin_sliders_changes_the_error_figures():
+    at = _go(_fresh(), "app_pages/kelvin.py")
+    start = _metrics(at)
+    assert {"k", "c", "NRMSE acceleration", "C error", "t_m error"} <= set(start)
+    at.slider(key="w:kelvin_zeta").set_value(0.6).run()
+    assert not at.exception
+    damped = _metrics(at)
+    assert damped["NRMSE acceleration"] != start["NRMSE acceleration"]
+    assert damped["c"] != start["c"] and damped["k"] == start["k"]  # ζ changes c only (c = 4πfζm)
+    at.slider(key="w:kelvin_f_hz").set_value(9.0).run()
+    stiff = _metrics(at)
+    assert stiff["k"] != damped["k"] and stiff["t_m error"] != damped["t_m error"]
+    # snapping back to method 1 restores the first figures
+    at.button[0].click().run()
+    assert _metrics(at)["NRMSE acceleration"] == start["NRMSE acceleration"]
+
+
+def test_moving_the_maxwell_sliders_changes_the_error_figures():
+    at = _go(_fresh(), "app_pages/maxwell.py")
+    start = _metrics(at)
+    at.slider(key="w:maxwell_zeta").set_value(1.5).run()
+    assert not at.exception
+    beyond = _metrics(at)
+    assert beyond["NRMSE acceleration"] != start["NRMSE acceleration"]
+    assert any("transition damping" in w.value for w in at.warning)
+
+
+def test_values_survive_page_switches():
+    at = _go(_fresh(), "app_pages/kelvin.py")
+    at.slider(key="w:kelvin_zeta").set_value(0.45).run()
+    at.number_input(key="w:mass_kg").set_value(950.0).run()
+    _go(at, "app_pages/test_data.py")
+    at.radio(key="w:sign").set_value("sae").run()
+    _go(at, "app_pages/occupant.py")
+    at.slider(key="w:slack_m").set_value(0.2).run()
+    _go(at, "app_pages/pulse.py")
+    at.checkbox(key="w:remove_offset").uncheck().run()
+    for page in PAGES:  # a round of every page, then every value is still there
+        _go(at, page)
+    _go(at, "app_pages/kelvin.py")
+    assert at.slider(key="w:kelvin_zeta").value == pytest.approx(0.45)
+    assert at.number_input(key="w:mass_kg").value == 950.0
+    _go(at, "app_pages/test_data.py")
+    assert at.radio(key="w:sign").value == "sae"
+    _go(at, "app_pages/occupant.py")
+    assert at.slider(key="w:slack_m").value == pytest.approx(0.2)
+    _go(at, "app_pages/pulse.py")
+    assert at.checkbox(key="w:remove_offset").value is False
+    assert at.session_state["test"]["kind"] == "sample"
+
+
+def test_pulse_page_switches_route_and_filter():
+    at = _go(_fresh(), "app_pages/pulse.py")
+    at.radio(key="w:route").set_value("gaussian").run()
+    assert not at.exception and not at.error
+    assert at.slider(key="w:n_gaussians").value == 3
+    at.selectbox(key="w:cfc").set_value("180").run()
+    at.radio(key="w:route").set_value("cfc").run()
+    assert not at.exception and not at.error
+    table = at.dataframe[0].value
+    assert "t_m" in list(table["symbol"]) and "ESW" in list(table["symbol"])
