@@ -249,6 +249,8 @@ def parse_table(text: str, *, label: str) -> Table:
         raise CrashDataError(f"{label} has a header but no numeric data rows.")
     if names is not None and len(names) != data.shape[1]:
         names = None
+    if units is not None and len(units) != data.shape[1]:
+        units = None
     return Table(names, units, data, tuple(text_lines), dict(_SEPARATORS)[sep], decimal, tuple(notes))
 
 
