@@ -78,7 +78,7 @@ def _initial_guess(t: NDArray[np.float64], y: NDArray[np.float64], n: int) -> ND
     """Amplitudes, centres, widths from the n most prominent peaks of y (a pulse made positive)."""
     dt = float(np.median(np.diff(t)))
     span = float(t[-1] - t[0])
-    width = max(1, int(round(0.002 / dt)))
+    width = max(1, min(int(round(0.002 / dt)), y.size))
     ys = np.convolve(y, np.ones(width) / width, mode="same") if width > 1 else y
     ymax = float(ys.max())
     peaks, props = find_peaks(ys, prominence=0.05 * ymax if ymax > 0 else None)

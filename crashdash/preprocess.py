@@ -181,6 +181,8 @@ class ContactDetection:
 
 
 def _moving_average(x: NDArray[np.float64], width: int) -> NDArray[np.float64]:
+    """Centred moving average, same length as ``x`` (the window is shortened to the data if need be)."""
+    width = min(width, x.size)
     if width <= 1:
         return x
     return np.convolve(x, np.ones(width) / width, mode="same")
@@ -277,7 +279,7 @@ def detect_contact(
     else:
         quiet_end = np.zeros(0, dtype=np.int64)
     if quiet_end.size:
-        index = min(int(quiet_end[-1]) + quiet_len + half, rise + half)
+        index = min(int(quiet_end[-1]) + quiet_len + half, rise + half, t.size - 1)
     else:
         index = 0
         if t[0] < 0.0 and rise > 0:
