@@ -26,6 +26,8 @@ TEXT_SUFFIXES: tuple[str, ...] = (".csv", ".tsv", ".txt", ".dat", ".asc", ".prn"
 _ZIP_MAGIC = b"PK\x03\x04"
 _EMPTY_ZIP_MAGIC = b"PK\x05\x06"
 _OLE_MAGIC = b"\xd0\xcf\x11\xe0\xa1\xb1\x1a\xe1"
+_CONTROL = frozenset((*range(1, 9), *range(14, 27), *range(28, 32)))
+_NOT_CONTROL = bytes(b for b in range(256) if b not in _CONTROL)
 
 
 class FileSet:
@@ -207,7 +209,7 @@ def binary_kind(data: bytes) -> str | None:
     head = data[:65536]
     if b"\x00" in head:
         return "binary data (it contains NUL bytes)"
-    controls = sum(head.count(bytes([c])) for c in (*range(1, 9), *range(14, 27), *range(28, 32)))
+    controls = len(head.translate(None, _NOT_CONTROL))
     if head and controls > 0.01 * len(head):
         return "binary data (it contains control characters)"
     return None
