@@ -435,8 +435,9 @@ def consistency_warnings(pulse: ProcessedPulse, metrics: PulseMetrics) -> tuple[
     if metrics.time_of_max_crush_s is None:
         out.append(
             f"The velocity never reaches zero: the pulse removes only {metrics.delta_v_mps * KMH_PER_MPS:.1f} km/h of "
-            f"the impact speed {v0 * KMH_PER_MPS:.1f} km/h. The impact speed is too high for this pulse, or the "
-            "units or sign of the data are wrong."
+            f"the impact speed {v0 * KMH_PER_MPS:.1f} km/h. The impact speed is too high for this pulse, the "
+            "units or sign of the data are wrong, or the vehicle does not stop (car-to-car or moving-barrier test: "
+            "the fixed-barrier figures t_m, C, COR do not apply)."
         )
     if metrics.restitution is not None and metrics.restitution > 1.0:
         out.append(
