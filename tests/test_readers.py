@@ -654,3 +654,9 @@ def test_uniform_grid_printed_with_too_few_decimals_is_not_resampled():
     assert sig.warnings == ()
     assert sig.sample_rate_hz == pytest.approx(30000, rel=2e-4)
     np.testing.assert_allclose(sig.accel_mps2, [float(f"{np.sin(i / 7):.6f}") * G for i in range(n)], rtol=1e-15)
+
+
+@pytest.mark.parametrize("name", ["data.xlsx", "data.zip"])
+def test_real_workbook_extension_refused_with_the_fix(name):
+    with pytest.raises(CrashDataError, match=r"Excel .xlsx workbook.*Save the sheet as CSV"):
+        read_crash_bytes({name: _xlsx_bytes()})

@@ -45,8 +45,9 @@ def _dispatch(files: FileSet, *, time_unit: str | None, accel_unit: str | None) 
     if files.primary is not None:
         kind = binary_kind(files.read(files.primary)[:65536])
         what = f"is {kind}, which" if kind else "is a file that"
+        fix = " Save the sheet as CSV and load that." if kind and ("sheet" in kind or "Excel" in kind) else ""
         raise CrashDataError(f"{files.label} {what} no crashdash reader recognises; supported formats: "
-                             f"{supported_formats_text()}.")
+                             f"{supported_formats_text()}.{fix}")
     shown = ", ".join(files.names[:8]) + (" …" if len(files.names) > 8 else "")
     if files.names and all(_EV5_CHANNEL.fullmatch(PurePosixPath(n).name) for n in files.names):
         raise CrashDataError(f"{files.label} holds only NHTSA channel files ({shown}); read them through their "
