@@ -53,6 +53,8 @@ PAGES = [
     st.Page("app_pages/maxwell.py", title="Maxwell model", icon=":material/compare_arrows:", url_path="maxwell"),
     st.Page("app_pages/occupant.py", title="Occupant", icon=":material/airline_seat_recline_normal:",
             url_path="occupant"),
+    st.Page("app_pages/report.py", title="Report", icon=":material/description:", url_path="report"),
+    st.Page("app_pages/compare.py", title="Compare tests", icon=":material/stacked_line_chart:", url_path="compare"),
 ]
 
 _ui.init_state()

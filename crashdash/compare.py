@@ -112,6 +112,19 @@ def signals_csv(pulse) -> str:
     return buf.getvalue()
 
 
+def signals_json(pulse) -> str:
+    """The processed signals of a pulse as a JSON object of arrays (keys :data:`SIGNAL_COLUMNS`, SI units).
+
+    Parameters
+    ----------
+    pulse : a :class:`crashdash.pulse.ProcessedPulse`
+    """
+    import json
+
+    return json.dumps({c: np.asarray(getattr(pulse, c), dtype=np.float64).tolist() for c in SIGNAL_COLUMNS},
+                      allow_nan=False) + "\n"
+
+
 def read_signals_csv(text: str, *, name: str) -> dict[str, NDArray[np.float64]]:
     """Parse a processed-signals CSV written by :func:`signals_csv`.
 
@@ -322,5 +335,5 @@ def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 2000, hei
 
 
 __all__ = ["COMPARED_METRICS", "ComparedTest", "DEFAULT_THRESHOLD", "MetricsComparison", "SIGNAL_COLUMNS",
-           "compare_metrics", "from_analysis", "overlay_figure", "read_signals_csv", "signals_csv",
+           "compare_metrics", "from_analysis", "overlay_figure", "read_signals_csv", "signals_csv", "signals_json",
            "read_results_csv"]

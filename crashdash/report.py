@@ -554,6 +554,28 @@ def _steps(pulse) -> str:
     return "<h3>Processing steps</h3><ol>" + "".join(f"<li>{_e(s)}</li>" for s in steps) + "</ol>"
 
 
+def analysis_csv(analysis, *, name: str | None = None) -> str:
+    """The ``analyze`` figures of one test as a one-row CSV, with the same columns a batch results row has.
+
+    Parameters
+    ----------
+    analysis : :class:`crashdash.analysis.Analysis`
+    name : the ``file`` cell (default: the analysis source)
+    """
+    from crashdash.batch import BatchResult, flatten
+
+    row = {"file": name or analysis.source, "error": None}
+    row.update(flatten(analysis.to_dict()))
+    return BatchResult(columns=tuple(row), rows=(row,)).to_csv()
+
+
+def analysis_json(analysis) -> str:
+    """The ``crashdash analyze --json`` object of one test as JSON text (sorted keys)."""
+    from crashdash.cli import to_jsonable
+
+    return json.dumps(to_jsonable(analysis.to_dict()), indent=2, sort_keys=True, allow_nan=False) + "\n"
+
+
 def write_report(path: str | os.PathLike[str], analysis, **kwargs: Any) -> Path:
     """Build the report (:func:`build_report` keywords) and write it to ``path`` (UTF-8); returns the path."""
     target = Path(path)
@@ -561,4 +583,5 @@ def write_report(path: str | os.PathLike[str], analysis, **kwargs: Any) -> Path:
     return target
 
 
-__all__ = ["FIGURE_WIDTH_PX", "PLOTLY_CONFIG", "TIMESTAMP_ID", "build_report", "write_report"]
+__all__ = ["FIGURE_WIDTH_PX", "PLOTLY_CONFIG", "TIMESTAMP_ID", "analysis_csv", "analysis_json", "build_report",
+           "write_report"]

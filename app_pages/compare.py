@@ -1,0 +1,155 @@
+"""Compare tests: overlay pulses, velocities and crush of a test series; metrics side by side, differences marked."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import streamlit as st
+
+from crashdash.analysis import analyze_record
+from crashdash.batch import read_test_files
+from crashdash.compare import (
+    DEFAULT_THRESHOLD,
+    ComparedTest,
+    compare_metrics,
+    from_analysis,
+    overlay_figure,
+    read_results_csv,
+)
+from crashdash.errors import CrashDataError
+from crashdash.pulse import PulseSettings
+from crashdash.readers import read_crash_bytes, read_crash_file
+from app_pages import _ui
+
+st.title("Compare tests")
+st.caption("Pick several tests — uploaded files, the bundled samples, the active test, or a batch result folder "
+           "(its results CSV and the *.signals.csv files `crashdash batch --reports` writes) — to overlay their "
+           "pulses, velocities and crush and see their metrics side by side. Each test is processed with the current "
+           "filter setting; mass and speed come from each file (tests without them take the sidebar values).")
+
+
+@st.cache_resource(max_entries=32, show_spinner="Analysing…")
+def _analyse_files(digest: str, settings_key: str, mass_kg: float, v0_mps: float, *, _files: Mapping[str, bytes],
+                   _settings: PulseSettings) -> ComparedTest | str:
+    try:
+        record = read_crash_bytes(dict(_files))
+        meta = record.metadata
+        analysis = analyze_record(record, mass_kg=None if meta.mass_kg else mass_kg,
+                                  v0_mps=None if meta.impact_speed_mps else v0_mps, settings=_settings)
+    except CrashDataError as exc:
+        return str(exc)
+    return from_analysis(record.metadata.title or record.source, analysis)
+
+
+def _analyse(label: str, files: Mapping[str, bytes], settings: PulseSettings) -> ComparedTest | str:
+    result = _analyse_files(_ui.files_digest(files), repr(settings), float(st.session_state["mass_kg"]),
+                            _ui.v0_mps(), _files=files, _settings=settings)
+    if isinstance(result, ComparedTest):
+        return ComparedTest(name=label, metrics=result.metrics, time_s=result.time_s, accel_mps2=result.accel_mps2,
+                            velocity_mps=result.velocity_mps, crush_m=result.crush_m)
+    return result
+
+
+settings = _ui.pulse_settings()
+tests: list[ComparedTest] = []
+problems: list[str] = []
+
+src_tests, src_batch = st.tabs(["Test files", "Batch result folder"])
+with src_tests:
+    uploads = st.file_uploader("Crash-test files (one test per file; zip an EV5 set)", accept_multiple_files=True,
+                               key="compare_uploads")
+    samples = _ui.list_samples()
+    chosen_samples = st.multiselect("Bundled samples", [p.name for p in samples], key="compare_samples")
+    include_active = st.checkbox("Include the active test", value=True, key="compare_active")
+    if include_active:
+        current = _ui.current_analysis()
+        if current is not None:
+            tests.append(from_analysis(f"active: {st.session_state['test']['label']}", current))
+    for up in uploads or []:
+        result = _analyse(up.name, {up.name: up.getvalue()}, settings)
+        (tests.append if isinstance(result, ComparedTest) else problems.append)(
+            result if isinstance(result, ComparedTest) else f"{up.name}: {result}")
+    for path in samples:
+        if path.name in chosen_samples:
+            result = _analyse(path.name, read_test_files(path), settings)
+            (tests.append if isinstance(result, ComparedTest) else problems.append)(
+                result if isinstance(result, ComparedTest) else f"{path.name}: {result}")
+with src_batch:
+    batch_files = st.file_uploader("results CSV and its *.signals.csv files", accept_multiple_files=True,
+                                   type=["csv"], key="compare_batch")
+    if batch_files:
+        by_name = {f.name: f.getvalue().decode("utf-8", "replace") for f in batch_files}
+        results = [n for n in by_name if not n.endswith(".signals.csv")]
+        signals = {n: t for n, t in by_name.items() if n.endswith(".signals.csv")}
+        if len(results) != 1:
+            problems.append("Upload exactly one results CSV (plus any *.signals.csv files).")
+        else:
+            try:
+                from crashdash.batch import signals_filename
+
+                rows = read_results_csv(by_name[results[0]])
+                by_signals = {r.name: signals[signals_filename(r.name)] for r in rows
+                              if signals_filename(r.name) in signals}
+                tests += read_results_csv(by_name[results[0]], signals=by_signals)
+            except CrashDataError as exc:
+                problems.append(f"{results[0]}: {exc}")
+
+for line in problems:
+    st.error(line)
+names = [t.name for t in tests]
+if len(set(names)) != len(names):
+    seen: dict[str, int] = {}
+    renamed = []
+    for t in tests:
+        seen[t.name] = seen.get(t.name, 0) + 1
+        suffix = f" ({seen[t.name]})" if seen[t.name] > 1 else ""
+        renamed.append(ComparedTest(name=t.name + suffix, metrics=t.metrics, time_s=t.time_s,
+                                    accel_mps2=t.accel_mps2, velocity_mps=t.velocity_mps, crush_m=t.crush_m))
+    tests = renamed
+if len(tests) < 2:
+    st.info("Add at least two tests to compare: upload files, pick samples, or upload a batch result folder.")
+    st.stop()
+
+c1, c2 = st.columns([2, 1])
+reference_name = c1.selectbox("Reference test (differences are relative to it)", [t.name for t in tests],
+                              key="compare_reference")
+threshold_pct = c2.slider("Highlight differences above [%]", 1.0, 50.0, value=DEFAULT_THRESHOLD * 100, step=1.0,
+                          key="compare_threshold")
+reference = [t.name for t in tests].index(reference_name)
+comparison = compare_metrics(tests, reference=reference, threshold=threshold_pct / 100.0)
+
+drawable = [t for t in tests if t.has_signals]
+if drawable:
+    try:
+        st.plotly_chart(overlay_figure(drawable[:10]), width="stretch", key="compare_overlay")
+    except CrashDataError as exc:
+        st.error(str(exc))
+    if len(drawable) > 10:
+        st.caption("Only the first 10 tests are overlaid.")
+missing = [t.name for t in tests if not t.has_signals]
+if missing:
+    st.caption("No processed signals for: " + ", ".join(missing) + " (metrics only).")
+
+st.subheader("Metrics")
+frame = comparison.to_frame()
+names = list(comparison.names)
+
+
+def _style(df):
+    styles = df.copy().astype(object)
+    styles.loc[:, :] = ""
+    for i, flags in enumerate(comparison.highlight):
+        for j, flag in enumerate(flags):
+            if flag:
+                styles.loc[i, names[j]] = "background-color: #fde2c8; font-weight: 600"
+                delta = f"Δ {names[j]} [%]"
+                if delta in styles.columns:
+                    styles.loc[i, delta] = "background-color: #fde2c8; font-weight: 600"
+    return styles
+
+
+st.dataframe(frame.style.apply(_style, axis=None).format(precision=4, na_rep="—"), width="stretch",
+             hide_index=True)
+n_flagged = sum(any(row) for row in comparison.highlight)
+st.caption(f"{n_flagged} metric(s) differ from {reference_name} by more than {threshold_pct:.0f} % "
+           f"(highlighted). Δ = (test − reference)/|reference|.")

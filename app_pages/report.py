@@ -1,0 +1,68 @@
+"""Report: the active test's self-contained HTML report (preview, download built on click) and data downloads."""
+
+from __future__ import annotations
+
+import streamlit as st
+
+from crashdash.batch import read_test_files
+from crashdash.compare import signals_csv, signals_json
+from crashdash.errors import CrashDataError
+from crashdash.report import analysis_csv, analysis_json, build_report
+from app_pages import _ui
+
+st.title("Report")
+st.caption("One self-contained HTML file per test: every setting, figure, metric, model and warning, the input files' "
+           "SHA-256 and the crashdash version. It opens offline (Plotly is embedded) and prints to A4 PDF from the "
+           "browser (File → Print). The same file and settings give the same report apart from its time stamp.")
+
+analysis = _ui.require_analysis()
+active = _ui.active_record()
+if active is None:
+    st.stop()
+record, test = active.record, active.test
+try:
+    files = dict(test["files"]) if test.get("files") else read_test_files(test["path"])
+except OSError as exc:
+    st.error(f"Cannot read the input files for their SHA-256: {exc}")
+    files = {}
+label = str(test.get("label") or analysis.source)
+stem = "".join(ch if ch.isalnum() or ch in "._-" else "_" for ch in label).strip("._") or "test"
+
+
+def make_report() -> str:
+    """The report HTML (runs when a download or the preview asks for it)."""
+    return build_report(analysis, record=record, files=files, title=label)
+
+
+st.download_button("Download the HTML report", data=make_report, file_name=f"{stem}.report.html",
+                   mime="text/html", icon=":material/description:", type="primary", key="report_download",
+                   on_click="ignore")
+
+st.subheader("Data")
+c1, c2, c3, c4 = st.columns(4)
+c1.download_button("Results (CSV)", data=lambda: analysis_csv(analysis, name=label),
+                   file_name=f"{stem}.results.csv", mime="text/csv", key="results_csv", on_click="ignore",
+                   help="The analyze figures as one row, the same columns as a batch results CSV.")
+c2.download_button("Results (JSON)", data=lambda: analysis_json(analysis), file_name=f"{stem}.results.json",
+                   mime="application/json", key="results_json", on_click="ignore",
+                   help="Exactly the `crashdash analyze --json` object.")
+c3.download_button("Processed signals (CSV)", data=lambda: signals_csv(analysis.pulse),
+                   file_name=f"{stem}.signals.csv", mime="text/csv", key="signals_csv", on_click="ignore",
+                   help="time from contact, raw and processed acceleration, velocity, crush (SI units).")
+c4.download_button("Processed signals (JSON)", data=lambda: signals_json(analysis.pulse),
+                   file_name=f"{stem}.signals.json", mime="application/json", key="signals_json",
+                   on_click="ignore")
+
+st.subheader("Preview")
+key = _ui.analysis_key() + f"|{analysis.slack_m}|{analysis.restraint_hz}"
+if st.button("Show the report here", icon=":material/visibility:", key="report_preview_button"):
+    try:
+        st.session_state["report_preview"] = (key, make_report())
+    except CrashDataError as exc:
+        st.error(str(exc))
+preview = st.session_state.get("report_preview")
+if preview is not None and preview[0] == key:
+    st.iframe(preview[1], height=900)  # the report escapes every file-supplied text
+elif preview is not None:
+    st.info("The settings changed since the preview was built: show it again.")
+_ui.show_warnings(analysis.warnings)

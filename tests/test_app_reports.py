@@ -1,0 +1,121 @@
+"""Report and Compare pages under ``streamlit.testing.v1.AppTest``."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+
+from crashdash.synth import kelvin_test_file
+
+pytest.importorskip("streamlit")
+from streamlit.testing.v1 import AppTest  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+APP = ROOT / "app.py"
+SAMPLE = ROOT / "samples" / "synthetic_kelvin_pole_35kmh.csv"
+
+
+def _page(page: str) -> AppTest:
+    at = AppTest.from_file(str(APP), default_timeout=120)
+    at.run()
+    at.switch_page(page).run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
+
+
+def _iframe_html(at: AppTest) -> str:
+    frames = at.get("iframe")
+    assert len(frames) == 1
+    proto = frames[0].proto
+    return proto.srcdoc
+
+
+def test_report_page_offers_the_report_and_the_data_downloads():
+    at = _page("app_pages/report.py")
+    assert not at.error, [e.value for e in at.error]
+    labels = [b.label for b in at.get("download_button")]
+    assert labels == ["Download the HTML report", "Results (CSV)", "Results (JSON)", "Processed signals (CSV)",
+                      "Processed signals (JSON)"]
+    assert at.get("iframe") == [] or len(at.get("iframe")) == 0  # the preview is built on click only
+
+
+def test_report_preview_is_the_report_of_the_active_test():
+    at = _page("app_pages/report.py")
+    at.button(key="report_preview_button").click().run()
+    assert not at.exception
+    html = _iframe_html(at)
+    assert html.startswith("<!DOCTYPE html>")
+    assert hashlib.sha256(SAMPLE.read_bytes()).hexdigest() in html  # the bundled sample is the active test
+    start = html.index('<script type="application/json" id="crashdash-analysis">') + len(
+        '<script type="application/json" id="crashdash-analysis">')
+    data = json.loads(html[start:html.index("</script>", start)])
+    # the sample states mass 873 kg and 35 km/h (samples/synthetic_kelvin_pole_35kmh.csv), used by the sidebar
+    assert data["analysis"]["mass_kg"] == pytest.approx(873.0)
+    assert data["analysis"]["impact_speed_mps"] == pytest.approx(35.0 / 3.6)
+    # a new setting makes the preview stale instead of showing an outdated report
+    [cfc] = [box for box in at.selectbox if box.label.startswith("Filter (SAE J211 CFC)")]
+    cfc.set_value("180").run()
+    assert len(at.get("iframe")) == 0
+    assert any("settings changed" in i.value for i in at.info)
+
+
+def _upload(at: AppTest, key: str, files) -> AppTest:
+    at.file_uploader(key=key).set_value(files)
+    at.run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
+
+
+def test_compare_page_needs_two_tests():
+    at = _page("app_pages/compare.py")
+    assert any("at least two tests" in i.value for i in at.info)
+
+
+def test_compare_page_overlays_uploaded_tests_and_marks_differences():
+    at = _page("app_pages/compare.py")
+    soft = kelvin_test_file(zeta=0.2, f_hz=4.0, seed=11).encode()
+    stiff = kelvin_test_file(zeta=0.2, f_hz=6.0, seed=12).encode()
+    _upload(at, "compare_uploads", [("soft.csv", soft, "text/csv"), ("stiff.csv", stiff, "text/csv"),
+                                    ("junk.csv", b"not,a\ncrash,test\n", "text/csv")])
+    assert any(e.value.startswith("junk.csv: ") for e in at.error)  # one line per bad file; the page goes on
+    assert at.selectbox(key="compare_reference").options == ["active: synthetic_kelvin_pole_35kmh.csv", "soft.csv",
+                                                             "stiff.csv"]
+    [chart] = at.get("plotly_chart")
+    figure = json.loads(chart.proto.spec)
+    assert [t["name"] for t in figure["data"]].count("stiff.csv") == 3  # acceleration, velocity, crush panels
+    [table] = at.dataframe
+    frame = table.value
+    assert list(frame.columns[:5]) == ["metric", "unit", "active: synthetic_kelvin_pole_35kmh.csv", "soft.csv",
+                                       "stiff.csv"]
+    crush = frame[frame["metric"] == "max dynamic crush C"].iloc[0]
+    # f = 4 Hz vs 6 Hz at the same speed: crush scales about with 1/f, so the two differ by far more than 5 %
+    assert abs(crush["Δ stiff.csv [%]"] - 100.0 * (crush["stiff.csv"] - crush["active: synthetic_kelvin_pole_35kmh.csv"])
+               / crush["active: synthetic_kelvin_pole_35kmh.csv"]) < 1e-9
+    assert any("differ from" in c.value for c in at.caption)
+
+
+def test_compare_page_reads_a_batch_result_folder(tmp_path: Path):
+    from crashdash.batch import run_batch
+
+    folder = tmp_path / "series"
+    folder.mkdir()
+    (folder / "t1.csv").write_text(kelvin_test_file(zeta=0.1, f_hz=5.0, seed=21))
+    (folder / "t2.csv").write_text(kelvin_test_file(zeta=0.4, f_hz=5.0, seed=22))
+    result = run_batch([folder], reports_dir=tmp_path / "reports")
+    (tmp_path / "results.csv").write_text(result.to_csv())
+    uploads = [("results.csv", (tmp_path / "results.csv").read_bytes(), "text/csv")]
+    uploads += [(p.name, p.read_bytes(), "text/csv") for p in sorted((tmp_path / "reports").glob("*.signals.csv"))]
+    at = _page("app_pages/compare.py")
+    at.checkbox(key="compare_active").uncheck().run()
+    _upload(at, "compare_batch", uploads)
+    assert not at.error, [e.value for e in at.error]
+    names = [r["file"] for r in result.rows]
+    assert at.selectbox(key="compare_reference").options == names
+    [chart] = at.get("plotly_chart")
+    assert sorted({t["name"] for t in json.loads(chart.proto.spec)["data"]}) == sorted(names)
+    frame = at.dataframe[0].value
+    row = frame[frame["metric"] == "coefficient of restitution"].iloc[0]
+    assert row[names[0]] == pytest.approx(result.rows[0]["restitution"])
