@@ -45,7 +45,7 @@ FORMAT = "delimited"
 MAX_PREAMBLE_LINES: int = 5000
 """Lines searched for the start of the numeric table."""
 _CONFIRM_ROWS = 5
-_TIME_FLAG = "--time-unit s|ms|us (time_unit= in Python)"
+_TIME_FLAG = "--time-unit s|ms (time_unit= in Python)"
 _ACCEL_FLAG = "--accel-unit g|m/s2|ft/s2 (accel_unit= in Python)"
 
 _NUMBER = re.compile(r"[+-]?(?:\d+(?:[.,]\d*)?|[.,]\d+)(?:[eE][+-]?\d+)?")
