@@ -269,3 +269,31 @@ def test_report_cli_errors_are_one_line(tmp_path: Path, capsys):
     assert main(["report", str(bad), "-o", str(tmp_path / "nope" / "r.html")]) == 2
     assert capsys.readouterr().err.count("\n") == 1
     assert not (tmp_path / "r.html").exists()
+
+
+def test_results_and_signals_downloads(sample: Path, cli_runs):
+    import csv
+    import io
+
+    import numpy as np
+
+    from crashdash.analysis import analyze_record
+    from crashdash.batch import run_batch
+    from crashdash.compare import SIGNAL_COLUMNS, read_signals_csv, signals_csv, signals_json
+    from crashdash.readers import read_crash_file
+    from crashdash.report import analysis_csv, analysis_json
+
+    analysis = analyze_record(read_crash_file(sample))
+    assert json.loads(analysis_json(analysis)) == cli_runs["analyze"]
+    [row] = list(csv.DictReader(io.StringIO(analysis_csv(analysis, name="pole"))))
+    batch = run_batch([sample])
+    given = {"mass_kg_given", "v0_mps_given", "channel_given"}
+    assert list(row) == [c for c in batch.columns if c not in given]  # the batch results columns
+    assert row["file"] == "pole" and row["error"] == ""
+    assert float(row["kelvin_fit.k_n_per_m"]) == cli_runs["analyze"]["kelvin_fit"]["k_n_per_m"]
+    arrays = json.loads(signals_json(analysis.pulse))
+    assert list(arrays) == list(SIGNAL_COLUMNS)
+    back = read_signals_csv(signals_csv(analysis.pulse), name="s")
+    for col in SIGNAL_COLUMNS:
+        np.testing.assert_array_equal(np.asarray(arrays[col]), getattr(analysis.pulse, col))
+        np.testing.assert_array_equal(back[col], getattr(analysis.pulse, col))
