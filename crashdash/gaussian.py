@@ -102,6 +102,19 @@ def _initial_guess(t: NDArray[np.float64], y: NDArray[np.float64], n: int) -> ND
     return np.concatenate((amps, centers, sigmas))
 
 
+FIT_POINTS: int = 400
+"""Longer records are block-averaged to about this many points before fitting (the Gaussians are far wider than
+the blocks; the residual is reported on every sample)."""
+
+
+def _block_average(t: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    block = int(math.ceil(t.size / FIT_POINTS))
+    if block <= 1:
+        return t, y
+    m = t.size // block
+    return (t[: m * block].reshape(m, block).mean(axis=1), y[: m * block].reshape(m, block).mean(axis=1))
+
+
 def fit_gaussian_sum(t_s: ArrayLike, a_mps2: ArrayLike, n: int = 3) -> GaussianSum:
     """Least-squares approximation of a pulse by a sum of ``n`` Gaussians (the paper's route).
 
@@ -117,7 +130,9 @@ def fit_gaussian_sum(t_s: ArrayLike, a_mps2: ArrayLike, n: int = 3) -> GaussianS
 
     Notes
     -----
-    Bounds: 0 ≤ |A_i| ≤ 5·max|a|, t_0 − span/2 ≤ μ_i ≤ t_end, 2Δt ≤ σ_i ≤ span. The Jacobian is analytic.
+    Bounds: 0 ≤ |A_i| ≤ 5·max|a|, t_0 − span/2 ≤ μ_i ≤ t_end, 2Δt ≤ σ_i ≤ span (Δt of the fitted points). Records
+    longer than :data:`FIT_POINTS` samples are fitted on block averages (e.g. 5 samples = 0.25 ms at 20 kHz). The
+    Jacobian is analytic.
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= MAX_GAUSSIANS:
         raise CrashDataError(f"n (number of Gaussians) must be an integer from 1 to {MAX_GAUSSIANS}, got {n!r}.")
@@ -130,7 +145,9 @@ def fit_gaussian_sum(t_s: ArrayLike, a_mps2: ArrayLike, n: int = 3) -> GaussianS
     scale = float(np.max(np.abs(y)))
     if scale == 0.0:
         raise CrashDataError("The pulse is all zeros; there is nothing to approximate with Gaussians.")
-    yn = y / scale
+    yn_full = y / scale
+    t_full = t
+    t, yn = _block_average(t_full, yn_full)
     dt = float(np.median(np.diff(t)))
     span = float(t[-1] - t[0])
     p0 = _initial_guess(t, yn, n)
@@ -162,5 +179,6 @@ def fit_gaussian_sum(t_s: ArrayLike, a_mps2: ArrayLike, n: int = 3) -> GaussianS
     amp = sign * scale * p[:n][order]
     mu = p[n : 2 * n][order]
     sig = p[2 * n :][order]
-    rmse = float(np.sqrt(np.mean((result.fun * scale) ** 2)))
+    fitted = GaussianSum(amplitudes_mps2=amp, centers_s=mu, widths_s=sig, rmse_mps2=0.0)
+    rmse = float(np.sqrt(np.mean((fitted(t_full) - a) ** 2)))
     return GaussianSum(amplitudes_mps2=amp, centers_s=mu, widths_s=sig, rmse_mps2=rmse)

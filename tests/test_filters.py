@@ -61,8 +61,8 @@ def test_coefficients_by_hand_cfc60_10khz():
 
 
 @pytest.mark.parametrize("cfc", CFC_CLASSES)
-def test_gain_on_sinusoids_matches_the_analytic_response(cfc):
-    fs = 20_000.0
+@pytest.mark.parametrize("fs", [10_000.0, 20_000.0])
+def test_gain_on_sinusoids_matches_the_analytic_response(cfc, fs):
     for ratio in (0.1, 0.5, 1.0, 1.65, 2.0775, 3.0):
         f = ratio * cfc
         measured = _measured_gain(f, fs, cfc)

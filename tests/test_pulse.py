@@ -154,6 +154,19 @@ def test_kelvin_pulse_against_the_closed_forms(zeta, f_hz, cfc):
     assert p.warnings == ()
 
 
+@pytest.mark.parametrize("cfc", [None, 180])
+def test_manual_contact_between_samples(cfc):
+    # square pulse starting between two samples; with the contact time given by hand, t_m = v0 / A, C = v0^2 / (2A)
+    amp, v0, fs, start = 20 * G, 10.0, 10_000.0, 0.01234
+    t = _grid(fs)
+    a = np.where((t >= start) & (t < start + 0.08), -amp, 0.0)
+    p = process_pulse(_signal(t, a, fs), v0_mps=v0, settings=PulseSettings(cfc=cfc, contact_time_s=start))
+    m = pulse_metrics(p)
+    assert p.contact_time_s == start
+    assert m.time_of_max_crush_s == pytest.approx(v0 / amp, rel=0.005)
+    assert m.max_crush_m == pytest.approx(v0**2 / (2 * amp), rel=0.005)
+
+
 def test_paper_fiesta_kelvin_parameters_reproduce_tm_and_c():
     # formulas.md section 2 (paper section 6.3): k = 166,809 N/m, c = 1,207 N s/m, m = 873 kg, v0 = 11 m/s give
     # t_m = 0.110 s and C = 0.737 m.
