@@ -1,0 +1,53 @@
+"""Shared Playwright helpers for the e2e tests and the browser benchmark (Streamlit's ``data-testid`` hooks)."""
+
+from __future__ import annotations
+
+from playwright.sync_api import Locator, Page, expect
+
+PAGE_TITLES = {"test-data": "Test data", "pulse": "Pulse", "kelvin": "Kelvin model", "maxwell": "Maxwell model",
+               "occupant": "Occupant"}
+"""url path → page title (and sidebar link text) of every page the e2e tests visit."""
+
+EXCEPTION = '[data-testid="stException"]'
+
+
+def wait_idle(page: Page, timeout_ms: float = 60_000) -> None:
+    """Wait until the script run is over (Streamlit marks the app root with its script state)."""
+    expect(page.locator('[data-testid="stApp"]')).to_have_attribute("data-test-script-state", "notRunning",
+                                                                    timeout=timeout_ms)
+
+
+def open_app(page: Page, url: str) -> None:
+    """Open the app on a fresh session and wait for the first page."""
+    page.goto(url)
+    expect(page.get_by_role("heading", name="Test data", level=1)).to_be_visible()
+    wait_idle(page)
+
+
+def go_to(page: Page, url_path: str) -> None:
+    """Open a page through the sidebar navigation and wait until it has drawn."""
+    title = PAGE_TITLES[url_path]
+    page.locator('[data-testid="stSidebarNavLink"]').filter(has_text=title).first.click()
+    expect(page.get_by_role("heading", name=title, level=1)).to_be_visible()
+    wait_idle(page)
+
+
+def metric_value(page: Page, label: str) -> Locator:
+    """The value element of the ``st.metric`` with this label."""
+    return page.locator('[data-testid="stMetric"]').filter(has_text=label).locator(
+        '[data-testid="stMetricValue"]').first
+
+
+def slider(page: Page, label: str) -> Locator:
+    """The draggable thumb of the ``st.slider`` with this label."""
+    return page.locator('[data-testid="stSlider"]').filter(has_text=label).get_by_role("slider").first
+
+
+def plotly_rendered(page: Page) -> Locator:
+    """Plotly charts that have drawn their SVG."""
+    return page.locator('[data-testid="stPlotlyChart"] .main-svg')
+
+
+def assert_no_exception(page: Page) -> None:
+    """No ``st.exception`` box anywhere on the page."""
+    expect(page.locator(EXCEPTION)).to_have_count(0)

@@ -1,0 +1,102 @@
+"""End to end in a real browser: upload, every page, a slider, no exception anywhere; a screenshot of each page."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from crashdash.synth import kelvin_test_file
+
+pytestmark = pytest.mark.e2e
+playwright_sync = pytest.importorskip("playwright.sync_api", reason="playwright (python) is not installed")
+expect = playwright_sync.expect
+
+from tests.e2e.browser_helpers import (  # noqa: E402
+    PAGE_TITLES,
+    assert_no_exception,
+    go_to,
+    metric_value,
+    open_app,
+    plotly_rendered,
+    slider,
+    wait_idle,
+)
+
+TAURUS = Path(__file__).resolve().parents[3] / "shared" / "data" / "nhtsa-7292-taurus-oblique"
+
+
+def _upload(page, paths: list[Path]) -> None:
+    page.locator('[data-testid="stFileUploaderDropzoneInput"]').set_input_files([str(p) for p in paths])
+    wait_idle(page)
+
+
+def test_every_page_on_the_sample_with_screenshots(app_url, page, artifacts):
+    open_app(page, app_url)
+    for url_path, title in PAGE_TITLES.items():
+        go_to(page, url_path)
+        expect(plotly_rendered(page).first).to_be_visible()
+        assert_no_exception(page)
+        page.screenshot(path=str(artifacts / f"page-{url_path}.png"))
+
+
+def test_upload_a_file_then_visit_every_page(app_url, page, tmp_path):
+    csv = tmp_path / "uploaded_kelvin_test.csv"
+    csv.write_text(kelvin_test_file(mass_kg=1100.0, impact_speed_kmh=48.0, zeta=0.25, f_hz=4.5, seed=11))
+    open_app(page, app_url)
+    _upload(page, [csv])
+    sidebar = page.locator('[data-testid="stSidebar"]')
+    expect(sidebar).to_contain_text("uploaded_kelvin_test.csv")
+    expect(sidebar.get_by_role("spinbutton", name="Test mass [kg]")).to_have_value("1100.00")
+    assert_no_exception(page)
+    for url_path in PAGE_TITLES:
+        go_to(page, url_path)
+        assert_no_exception(page)
+        expect(sidebar).to_contain_text("uploaded_kelvin_test.csv")  # the active test persists across pages
+
+
+@pytest.mark.skipif(not (TAURUS / "v07292.EV5").exists(), reason=f"shared NHTSA EV5 data not found at {TAURUS}")
+def test_upload_an_ev5_export_as_several_files(app_url, page):
+    open_app(page, app_url)
+    _upload(page, [TAURUS / "v07292.EV5", TAURUS / "channels" / "v07292.145", TAURUS / "channels" / "v07292.149"])
+    expect(page.locator('[data-testid="stSidebar"]')).to_contain_text("v07292.EV5")
+    expect(page.get_by_text("nhtsa-ev5").first).to_be_visible()
+    assert_no_exception(page)
+    go_to(page, "pulse")
+    assert_no_exception(page)
+
+
+def test_a_bad_file_shows_an_error_and_the_app_keeps_working(app_url, page, tmp_path):
+    bad = tmp_path / "not_a_crash_file.bin"
+    bad.write_bytes(b"\x00\x01\x02\xff\xfe garbage " * 100)
+    open_app(page, app_url)
+    _upload(page, [bad])
+    expect(page.locator('[data-testid="stAlertContentError"]').filter(has_text="not_a_crash_file.bin")).to_be_visible()
+    assert_no_exception(page)
+    go_to(page, "pulse")
+    expect(plotly_rendered(page).first).to_be_visible()
+    assert_no_exception(page)
+
+
+def test_moving_the_kelvin_slider_redraws_the_errors(app_url, page, artifacts):
+    open_app(page, app_url)
+    go_to(page, "kelvin")
+    nrmse = metric_value(page, "NRMSE acceleration")
+    expect(nrmse).to_be_visible()
+    before = nrmse.inner_text()
+    thumb = slider(page, "Damping ratio")
+    thumb.focus()
+    for _ in range(10):
+        page.keyboard.press("ArrowRight")
+    expect(nrmse).not_to_have_text(before)
+    wait_idle(page)
+    assert_no_exception(page)
+    page.screenshot(path=str(artifacts / "kelvin-after-slider.png"))
+    go_to(page, "maxwell")
+    thumb = slider(page, "Maxwell damping ratio")
+    before = metric_value(page, "NRMSE acceleration").inner_text()
+    thumb.focus()
+    page.keyboard.press("End")
+    expect(metric_value(page, "NRMSE acceleration")).not_to_have_text(before)
+    expect(page.get_by_text("transition damping, so the crush never").first).to_be_visible()
+    assert_no_exception(page)
