@@ -161,8 +161,11 @@ def cfc_filter(x: ArrayLike, *, fs_hz: float, cfc: float, extend_s: float = 0.01
             "Load a longer record or switch the filter off."
         )
     if not np.all(np.isfinite(data)):
-        raise CrashDataError("The channel contains NaN or infinite values; remove or interpolate them before filtering.")
-    n_ext = min(int(math.ceil(extend_s * fs_hz)), data.size - 1)
+        raise CrashDataError(
+            "The channel contains NaN or infinite values; remove or interpolate them before filtering."
+        )
+    n_ext = int(math.ceil(min(extend_s * float(fs_hz), float(data.size))))
+    n_ext = min(n_ext, data.size - 1)
     ext = _odd_extension(data, n_ext) if n_ext > 0 else data
     zi = lfilter_zi(b, a)
     forward, _ = lfilter(b, a, ext, zi=zi * ext[0])

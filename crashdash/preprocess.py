@@ -231,8 +231,8 @@ def detect_contact(
     2. The deviation d = a − μ is smoothed by a centred moving average of ``smooth_s`` (odd number of samples).
     3. Departure: the first sample from which |d| > max(n_sigma·σ, min_threshold) for ``sustain_s``.
     4. Walk back from there to the end of the last stretch of ``quiet_s`` in which |d| ≤ 3σ_smoothed (σ of the
-       smoothed pre-trigger noise, robust estimate); the contact instant is the next sample, moved later by half the smoothing
-       window (the centred average starts to rise that much before the data do), and never later than the
+       smoothed pre-trigger noise, robust estimate); the contact instant is the next sample, moved later by half the
+       smoothing window (the centred average starts to rise that much before the data do), and never later than the
        departure sample moved by the same half window.
     """
     t, a = validate_series(time_s, accel_mps2)
