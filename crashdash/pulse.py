@@ -195,7 +195,8 @@ def integrate(
 
 
 INTEGRATION_LEAD_S: float = 0.010
-""":func:`process_pulse` starts integrating this long before the contact instant (or at the first sample) [s]."""
+""":func:`process_pulse` integrates CFC-filtered data from this long before the contact instant (or from the first
+sample when the record starts later) [s]."""
 
 
 def _integrate_from_contact(
