@@ -378,6 +378,14 @@ def occupant_response(pulse: ProcessedPulse, *, slack_m: float, restraint_hz: fl
     return _occupant_response(analysis_key(), slack_m, restraint_hz, _pulse=pulse)
 
 
+def pulse_view_range(pulse: ProcessedPulse, metrics) -> tuple[float, float]:
+    """Time span worth showing [s]: a little before contact to 1.5 × t_f (the whole record without a separation)."""
+    start = max(float(pulse.time_s[0]), -0.02)
+    if metrics.separation_time_s is None:
+        return start, float(pulse.time_s[-1])
+    return start, min(float(pulse.time_s[-1]), 1.5 * metrics.separation_time_s)
+
+
 def show_warnings(warnings: Iterable[str]) -> None:
     """Each warning in its own ``st.warning`` box."""
     for line in warnings:

@@ -103,8 +103,8 @@ def live_model() -> None:
         return
     e = trial.errors
     cols = st.columns(6)
-    cols[0].metric("k", f"{trial.k_n_per_m / 1000:.4g} kN/m")
-    cols[1].metric("c", f"{trial.c_ns_per_m / 1000:.4g} kN·s/m",
+    cols[0].metric("k [kN/m]", f"{trial.k_n_per_m / 1000:.4g}")
+    cols[1].metric("c [kN·s/m]", f"{trial.c_ns_per_m / 1000:.4g}",
                    help=f"transition damping √(km)/2 = {curve.transition_c_ns_per_m / 1000:.4g} kN·s/m")
     cols[2].metric("NRMSE acceleration", f"{e.nrmse_accel * 100:.2f} %")
     cols[3].metric("NRMSE crush", f"{e.nrmse_crush * 100:.2f} %")

@@ -37,7 +37,8 @@ with left:
     st.plotly_chart(
         figures.pulse_figure(pulse.time_s, pulse.raw_accel_mps2, pulse.accel_mps2, pulse.velocity_mps, pulse.crush_m,
                              time_of_max_crush_s=m.time_of_max_crush_s, max_crush_m=m.max_crush_m,
-                             separation_time_s=m.separation_time_s, filter_label=label),
+                             separation_time_s=m.separation_time_s, filter_label=label,
+                             time_range_s=_ui.pulse_view_range(pulse, m)),
         width="stretch", config={"displaylogo": False})
 with right:
     rows = [

@@ -99,11 +99,13 @@ def _axis_ref(i: int) -> str:
     return "y" if i == 0 else f"y{i + 1}"
 
 
-def _vline(fig: go.Figure, x: float, *, label: str, color: str = MARK_COLOR, dash: str = "dash") -> None:
+def _vline(fig: go.Figure, x: float, *, label: str, color: str = MARK_COLOR, dash: str = "dash",
+           side: str = "center") -> None:
     fig.add_shape(type="line", xref="x", yref="paper", x0=x, x1=x, y0=0.0, y1=1.0,
                   line=dict(color=color, width=1.2, dash=dash))
+    anchor = {"center": "center", "left": "right", "right": "left"}[side]
     fig.add_annotation(x=x, y=1.0, xref="x", yref="paper", text=label, showarrow=False, yanchor="bottom",
-                       font=dict(color=color, size=12))
+                       xanchor=anchor, font=dict(color=color, size=12))
 
 
 def _hline(fig: go.Figure, y: float, *, yref: str, label: str, color: str = MARK_COLOR, dash: str = "dot") -> None:
@@ -124,6 +126,7 @@ def pulse_figure(
     max_crush_m: float | None = None,
     separation_time_s: float | None = None,
     filter_label: str = "filtered",
+    time_range_s: tuple[float, float] | None = None,
     max_points: int = DEFAULT_MAX_POINTS,
     height: int = 720,
 ) -> go.Figure:
@@ -140,6 +143,8 @@ def pulse_figure(
     max_crush_m : C [m], marked on the crush panel when given
     separation_time_s : t_f [s], marked when given
     filter_label : legend name of the processed trace (e.g. ``"CFC 60"``)
+    time_range_s : (start, end) of the samples shown [s]; all when ``None`` (the free flight long after separation
+        would otherwise dwarf the crush panel)
     max_points : points per trace sent to the browser [-]
     height : figure height [px]
     """
@@ -147,6 +152,10 @@ def pulse_figure(
     raw, acc = _arr(raw_accel_mps2, "raw_accel_mps2"), _arr(accel_mps2, "accel_mps2")
     vel, crush = _arr(velocity_mps, "velocity_mps"), _arr(crush_m, "crush_m")
     _same_length(time_s=t, raw_accel_mps2=raw, accel_mps2=acc, velocity_mps=vel, crush_m=crush)
+    if time_range_s is not None:
+        shown = (t >= time_range_s[0]) & (t <= time_range_s[1])
+        if np.count_nonzero(shown) >= 2:
+            t, raw, acc, vel, crush = t[shown], raw[shown], acc[shown], vel[shown], crush[shown]
     fig = go.Figure(layout=_stacked_layout(["a [g]", "v [m/s]", "x [m]"], x_title="time since contact [s]",
                                            height=height))
     fig.add_trace(_gl(t, raw / G_MPS2, name="raw", color=RAW_COLOR, width=1.0, max_points=max_points))
@@ -156,9 +165,9 @@ def pulse_figure(
     fig.add_trace(_gl(t, crush, name="crush", color=MEASURED_COLOR, yaxis="y3", max_points=max_points,
                       showlegend=False))
     if time_of_max_crush_s is not None:
-        _vline(fig, time_of_max_crush_s, label=f"t_m = {time_of_max_crush_s * 1000:.1f} ms")
+        _vline(fig, time_of_max_crush_s, label=f"t_m = {time_of_max_crush_s * 1000:.1f} ms", side="left")
     if separation_time_s is not None:
-        _vline(fig, separation_time_s, label=f"t_f = {separation_time_s * 1000:.1f} ms", dash="dot")
+        _vline(fig, separation_time_s, label=f"t_f = {separation_time_s * 1000:.1f} ms", dash="dot", side="right")
     if max_crush_m is not None:
         _hline(fig, max_crush_m, yref="y3", label=f"C = {max_crush_m:.3f} m")
     return fig
@@ -395,8 +404,8 @@ def kelvin_principle_figure(
     for values, name, color in ((a, "acceleration / peak", MODEL_COLORS[0]), (v, "velocity / v0", MEASURED_COLOR),
                                 (x, "displacement / max", MODEL_COLORS[1])):
         fig.add_trace(_svg(t, values, name=name, color=color, max_points=MODEL_POINTS))
-    _vline(fig, tau_m, label="ω·t_m")
-    _vline(fig, tau_f, label="ω·t_f", dash="dot")
+    _vline(fig, tau_m, label="ω·t_m", side="left")
+    _vline(fig, tau_f, label="ω·t_f", dash="dot", side="right")
     return fig
 
 

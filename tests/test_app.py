@@ -142,15 +142,16 @@ def test_an_ev5_export_uploaded_as_several_files():
 def test_moving_the_kelvin_sliders_changes_the_error_figures():
     at = _go(_fresh(), "app_pages/kelvin.py")
     start = _metrics(at)
-    assert {"k", "c", "NRMSE acceleration", "C error", "t_m error"} <= set(start)
+    assert {"k [kN/m]", "c [kN·s/m]", "NRMSE acceleration", "C error", "t_m error"} <= set(start)
     at.slider(key="w:kelvin_zeta").set_value(0.6).run()
     assert not at.exception
     damped = _metrics(at)
     assert damped["NRMSE acceleration"] != start["NRMSE acceleration"]
-    assert damped["c"] != start["c"] and damped["k"] == start["k"]  # ζ changes c only (c = 4πfζm)
+    # ζ changes c only (c = 4πfζm)
+    assert damped["c [kN·s/m]"] != start["c [kN·s/m]"] and damped["k [kN/m]"] == start["k [kN/m]"]
     at.slider(key="w:kelvin_f_hz").set_value(9.0).run()
     stiff = _metrics(at)
-    assert stiff["k"] != damped["k"] and stiff["t_m error"] != damped["t_m error"]
+    assert stiff["k [kN/m]"] != damped["k [kN/m]"] and stiff["t_m error"] != damped["t_m error"]
     # snapping back to method 1 restores the first figures
     at.button[0].click().run()
     assert _metrics(at)["NRMSE acceleration"] == start["NRMSE acceleration"]
