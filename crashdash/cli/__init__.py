@@ -18,7 +18,8 @@ from crashdash import __version__
 from crashdash.errors import CrashDataError
 
 # Each module defines register(subparsers); its handlers are set with parser.set_defaults(handler=...).
-_COMMAND_MODULES: tuple[str, ...] = ("crashdash.cli.core", "crashdash.cli.models", "crashdash.cli.lab_reports")
+_COMMAND_MODULES: tuple[str, ...] = ("crashdash.cli.core", "crashdash.cli.models", "crashdash.cli.lab",
+                                     "crashdash.cli.lab_reports")
 
 
 def to_jsonable(value: Any) -> Any:

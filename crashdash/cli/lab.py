@@ -1,0 +1,186 @@
+"""``crashdash diagnose`` and ``crashdash fit``: the model lab on the command line."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from typing import Any
+
+import numpy as np
+
+from crashdash.cli import _positive_float, add_input_arguments, print_json, record_from_args, settings_from_args
+from crashdash.cli import v0_from_args
+from crashdash.errors import CrashDataError
+from crashdash.lab.effects import EFFECTS
+from crashdash.units import G_MPS2
+
+CSV_COLUMNS: tuple[str, ...] = ("time_s", "measured_accel_mps2", "model_accel_mps2", "model_velocity_mps",
+                                "model_crush_m")
+"""Columns of ``crashdash fit --out``."""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``diagnose`` and ``fit`` subcommands."""
+    effects = ", ".join(EFFECTS)
+    d = sub.add_parser("diagnose", help="where the model fails and which physical effect is missing",
+                       description="Fit the current model (Kelvin plus effects), compare it with the noise floor, fit "
+                       f"every missing effect ({effects}) and rank them by how much of the misfit they explain, "
+                       "penalised for their extra parameters (BIC with the effective sample count).")
+    add_input_arguments(d)
+    d.add_argument("--base", default="kelvin", metavar="MODEL",
+                   help="current model, e.g. kelvin or kelvin+plastic_unloading (default: kelvin)")
+    d.set_defaults(handler=_diagnose)
+
+    f = sub.add_parser("fit", help="fit Kelvin plus effects to a crash pulse; what-if at another speed or mass",
+                       description="Fit a composite model (Kelvin plus effects, bounded least squares against the "
+                       "CFC-filtered pulse) and report its parameters, error and C, t_m, COR; optionally predict "
+                       "the pulse at another impact speed or test mass.")
+    add_input_arguments(f)
+    f.add_argument("--model", default="kelvin", metavar="MODEL",
+                   help=f"kelvin[+EFFECT...], effects: {effects} (default: kelvin)")
+    f.add_argument("--out", metavar="PRED.csv", help="write measured and model histories as CSV (" +
+                   ", ".join(CSV_COLUMNS) + ")")
+    f.add_argument("--predict-v0", type=_positive_float, metavar="M_S",
+                   help="what-if: run the fitted model at this impact speed [m/s]")
+    f.add_argument("--predict-mass", type=_positive_float, metavar="KG",
+                   help="what-if: run the fitted model at this test mass [kg] (default: the test's)")
+    f.add_argument("--slack", type=_positive_float, default=None, metavar="M",
+                   help="occupant slack δ for the what-if a0 [m] (default 0.3)")
+    f.add_argument("--restraint-hz", type=_positive_float, default=None, metavar="HZ",
+                   help="restraint natural frequency for the what-if a0 [Hz] (default 7)")
+    f.set_defaults(handler=_fit)
+
+
+def _pulse_from_args(args: argparse.Namespace):
+    from crashdash.analysis import resolve_test_inputs
+    from crashdash.pulse import process_pulse
+
+    record = record_from_args(args)
+    signal = record.signal(args.channel)
+    mass_kg, v0_mps = resolve_test_inputs(record, mass_kg=args.mass, v0_mps=v0_from_args(args))
+    settings = settings_from_args(args)
+    if settings.route != "cfc":
+        raise CrashDataError("The model lab compares with the CFC-filtered pulse; drop --gaussian.")
+    return process_pulse(signal, v0_mps=v0_mps, mass_kg=mass_kg, settings=settings)
+
+
+def _pct(x: float | None) -> str:
+    return "—" if x is None else f"{100.0 * x:.2f} %"
+
+
+def _num(x: float | None, spec: str = ".4g", unit: str = "") -> str:
+    return "—" if x is None else f"{x:{spec}}{(' ' + unit) if unit else ''}"
+
+
+def _diagnose(args: argparse.Namespace) -> int:
+    from crashdash.lab.diagnose import diagnose
+    from crashdash.lab.effects import parse_model
+
+    base = parse_model(args.base)
+    pulse = _pulse_from_args(args)
+    result = diagnose(pulse, base)
+    out = result.to_dict()
+    if args.json:
+        print_json(out)
+        return 0
+    r = result.rating
+    lines = [
+        f"model               {result.baseline.model}",
+        f"nrmse               {_pct(result.baseline.nrmse)}   (window {_pct(result.baseline.window_nrmse)}, "
+        f"noise floor {_pct(result.noise_floor_nrmse)}, limit {_pct(result.threshold_nrmse)})",
+        f"ISO/TS 18571        {r.overall:.3f} {r.grade}  (corridor {r.corridor:.3f}, phase {r.phase:.3f}, "
+        f"magnitude {r.magnitude:.3f}, slope {r.slope:.3f})",
+        f"verdict             {result.verdict}" + (f": add {result.suggested_effect}" if result.suggested_effect else ""),
+        "",
+        f"{'candidate':22s} {'nrmse':>9s} {'explains':>9s} {'ΔBIC':>8s}  pays",
+    ]
+    for c in result.candidates:
+        lines.append(f"{c.effect:22s} {_pct(c.nrmse):>9s} {_pct(c.improvement):>9s} {c.delta_bic:8.1f}  "
+                     f"{'yes' if c.pays else 'no'}")
+    lines += ["", result.explanation, ""]
+    sys.stdout.write("\n".join(lines))
+    return 0
+
+
+def _write_csv(path: str, pulse, fit) -> None:
+    hist = fit.history
+    t_end = float(hist.t_s[-1])
+    keep = (pulse.time_s >= 0.0) & (pulse.time_s <= t_end)
+    t = pulse.time_s[keep]
+    cols = (t, pulse.accel_mps2[keep], np.interp(t, hist.t_s, hist.measured_model_mps2),
+            np.interp(t, hist.t_s, hist.velocity_mps), np.interp(t, hist.t_s, hist.crush_m))
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(CSV_COLUMNS)
+        for row in zip(*cols, strict=True):
+            w.writerow([f"{row[0]:.7g}", *(f"{v:.6g}" for v in row[1:])])
+
+
+def fit_result_dict(fit, adequate: bool, rating, prediction=None) -> dict[str, Any]:
+    """The ``crashdash fit --json`` object."""
+    out = fit.to_dict()
+    out["adequate"] = adequate
+    out["iso18571"] = rating.to_dict()
+    ordered = {k: out[k] for k in ("model", "parameters", "nrmse", "adequate", "max_crush_m", "time_of_max_crush_s",
+                                   "restitution", "iso18571")}
+    if prediction is not None:
+        ordered["prediction"] = prediction.to_dict()
+    return ordered
+
+
+def _fit(args: argparse.Namespace) -> int:
+    from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M
+    from crashdash.lab.composite import fit_stepwise, predict, prepare
+    from crashdash.lab.diagnose import is_adequate
+    from crashdash.lab.effects import parse_model
+    from crashdash.lab.iso18571 import iso18571_rating
+
+    effects = parse_model(args.model)
+    pulse = _pulse_from_args(args)
+    data = prepare(pulse)
+    fit = fit_stepwise(data, effects)
+    core = data.core_mask
+    rating = iso18571_rating(data.t_s[core], data.accel_mps2[core], fit.history.measured_model_mps2[core])
+    prediction = None
+    if args.predict_v0 is not None or args.predict_mass is not None:
+        prediction = predict(
+            fit.effects, fit.parameters,
+            v0_mps=args.predict_v0 if args.predict_v0 is not None else data.v0_mps,
+            mass_kg=args.predict_mass if args.predict_mass is not None else data.mass_kg,
+            slack_m=args.slack if args.slack is not None else DEFAULT_SLACK_M,
+            restraint_hz=args.restraint_hz if args.restraint_hz is not None else DEFAULT_RESTRAINT_HZ,
+        )
+    if args.out:
+        _write_csv(args.out, pulse, fit)
+    out = fit_result_dict(fit, is_adequate(data, fit), rating, prediction)
+    if args.json:
+        print_json(out)
+        return 0
+    lines = [f"model               {fit.model}"]
+    for name, value in fit.parameters.items():
+        lines.append(f"  {name:18s}{value:.6g}")
+    lines += [
+        f"nrmse               {_pct(fit.nrmse)}   ({'adequate' if out['adequate'] else 'not adequate'}: "
+        "residual vs noise floor)",
+        f"ISO/TS 18571        {rating.overall:.3f} {rating.grade}",
+        f"max crush C         {_num(fit.max_crush_m, '.3f', 'm')}",
+        f"time of max crush   {_num(None if fit.time_of_max_crush_s is None else 1e3 * fit.time_of_max_crush_s, '.1f', 'ms')}",
+        f"restitution         {_num(fit.restitution, '.3f')}",
+    ]
+    if prediction is not None:
+        p = prediction
+        a0 = None if p.occupant is None else p.occupant.a0_mps2 / G_MPS2
+        lines += [
+            "",
+            f"what-if at v0 = {p.v0_mps:.3g} m/s, mass = {p.mass_kg:.4g} kg:",
+            f"  C                 {_num(p.max_crush_m, '.3f', 'm')}",
+            f"  t_m               {_num(None if p.time_of_max_crush_s is None else 1e3 * p.time_of_max_crush_s, '.1f', 'ms')}",
+            f"  COR               {_num(p.restitution, '.3f')}",
+            f"  ESW               {_num(None if p.esw_mps2 is None else p.esw_mps2 / G_MPS2, '.2f', 'g')}",
+            f"  occupant a0       {_num(a0, '.1f', 'g')}",
+        ]
+    if args.out:
+        lines.append(f"\nwrote {args.out}")
+    sys.stdout.write("\n".join(lines) + "\n")
+    return 0
