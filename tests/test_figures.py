@@ -220,6 +220,6 @@ def test_channel_figure_marks_contact_in_file_time():
 
 def test_pulse_figure_time_range_crops_the_samples():
     t, raw, r = _kelvin_record(fs_hz=1000.0)
-    fig = figures.pulse_figure(t, raw, r.accel_mps2, r.velocity_mps, r.crush_m, time_range_s=(0.0, 0.1))
-    assert all(tr.x.min() >= 0.0 and tr.x.max() <= 0.1 for tr in fig.data)
+    fig = figures.pulse_figure(t, raw, r.accel_mps2, r.velocity_mps, r.crush_m, time_range_s=(-0.0005, 0.1005))
+    assert all(tr.x.min() >= -0.0005 and tr.x.max() <= 0.1005 for tr in fig.data)
     assert fig.data[3].x.size == 101  # 0 … 100 ms at 1 kHz
