@@ -1,0 +1,64 @@
+"""Benchmark the model lab on a synthetic 20 kHz × 0.3 s record (20 ms pre-trigger + 0.28 s after contact).
+
+- ``diagnose`` with all candidates (Kelvin baseline plus the five library effects, each fitted): goal ≤ 2 s;
+- one composite fit (Kelvin, then + the effect, warm-started): goal ≤ 0.5 s, for each effect.
+
+The record is the hidden-effect case ``nonlinear+plastic`` of :mod:`crashdash.lab.hidden` (a truth with two effects,
+DAQ noise and ringing), read and processed once; the timings cover the lab only.
+
+Run: ``.venv/bin/python benchmarks/bench_lab.py [--repeat 5]``; prints medians.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # run from a source checkout without installing
+
+from crashdash.lab.composite import fit_stepwise, prepare  # noqa: E402
+from crashdash.lab.diagnose import diagnose  # noqa: E402
+from crashdash.lab.effects import EFFECTS  # noqa: E402
+from crashdash.lab.hidden import case_file_text, standard_cases  # noqa: E402
+from crashdash.pulse import process_pulse  # noqa: E402
+from crashdash.readers import read_crash_bytes  # noqa: E402
+
+
+def median_time(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    case = next(c for c in standard_cases() if c.name == "nonlinear+plastic")
+    case = dataclasses.replace(case, fs_hz=20_000.0, pre_trigger_s=0.020, duration_s=0.280)
+    record = read_crash_bytes({"bench.csv": case_file_text(case).encode()})
+    pulse = process_pulse(record.signal(), v0_mps=case.v0_mps, mass_kg=case.mass_kg)
+    print(f"record: {pulse.time_s.size} samples at {pulse.sample_rate_hz:g} Hz "
+          f"({pulse.time_s[-1] - pulse.time_s[0]:.3f} s)")
+    d = diagnose(pulse)
+    print(f"diagnose: verdict {d.verdict}, suggestion {d.suggested_effect}")
+    print(f"diagnose, all {len(EFFECTS)} candidates: median {median_time(lambda: diagnose(pulse), args.repeat):.2f} s "
+          "(goal ≤ 2 s)")
+    data = prepare(pulse)
+    kelvin = median_time(lambda: fit_stepwise(data, ()), args.repeat)
+    print(f"fit kelvin (closed form): median {kelvin:.3f} s")
+    for name in EFFECTS:
+        t = median_time(lambda: fit_stepwise(data, (name,)), args.repeat)
+        print(f"fit kelvin+{name}: median {t:.3f} s (goal ≤ 0.5 s)")
+
+
+if __name__ == "__main__":
+    main()
