@@ -523,8 +523,11 @@ def _run_job(job: _Job) -> _Outcome:
 def _diagnosis_dict(analysis) -> dict[str, Any]:
     from crashdash.lab import diagnose
 
-    result = diagnose(analysis.pulse)
-    return result.to_dict() if hasattr(result, "to_dict") else dict(result)
+    result = diagnose(analysis.pulse).to_dict()
+    best = result.get("candidates") or [{}]
+    result["best_effect"] = best[0].get("effect")
+    result["best_nrmse"] = best[0].get("nrmse")
+    return result
 
 
 # ----------------------------------------------------------------------------------------------------------------------

@@ -22,6 +22,7 @@ import math
 import os
 import platform
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from string import Template
 from typing import Any
@@ -436,21 +437,94 @@ def _figures_occupant(analysis, data: Mapping[str, Any]) -> str:
     return out
 
 
-def _lab_section(lab_result: Any) -> str:
-    """The model lab's result: final model, parameters, error history (any object with ``to_dict()`` or a dict)."""
+@dataclass(frozen=True)
+class ModelLabResult:
+    """The model lab's final model for a test, with the error after each step (Kelvin, then each effect added).
+
+    Attributes
+    ----------
+    model : model string, e.g. ``"kelvin+plastic_unloading"``
+    parameters : fitted values, name → value [SI units as in the names]
+    nrmse : RMS(model − measured)/max|measured| over [contact, separation] [-]
+    max_crush_m : model C [m] (None when the model never stops)
+    time_of_max_crush_s : model t_m [s] (None when the model never stops)
+    restitution : model COR [-] (None without separation)
+    error_history : one entry per step: ``{"model", "nrmse", "window_nrmse", "n_parameters"}``
+    response : the final model's histories as a :class:`~crashdash.models.response.Response` (acceleration as the
+        sensor would read it after the same processing), for the figure; None when not kept
+    """
+
+    model: str
+    parameters: Mapping[str, float]
+    nrmse: float
+    max_crush_m: float | None
+    time_of_max_crush_s: float | None
+    restitution: float | None
+    error_history: tuple[Mapping[str, Any], ...]
+    response: Any = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dict (parameters sorted by name)."""
+        return {"model": self.model, "parameters": {k: self.parameters[k] for k in sorted(self.parameters)},
+                "nrmse": self.nrmse, "max_crush_m": self.max_crush_m,
+                "time_of_max_crush_s": self.time_of_max_crush_s, "restitution": self.restitution,
+                "error_history": [dict(h) for h in self.error_history]}
+
+
+def model_lab_result(pulse, model: str, *, mass_kg: float | None = None) -> ModelLabResult:
+    """Fit a model-lab model (``"kelvin+EFFECT+…"``) to a processed pulse, keeping the error after each step.
+
+    The steps are the model lab's own: Kelvin first, then each effect added and refitted from the previous fit
+    (:func:`crashdash.lab.composite.fit_composite`, :func:`~crashdash.lab.composite.extend_fit`).
+
+    Parameters
+    ----------
+    pulse : processed pulse (CFC route)
+    model : model string, e.g. ``"kelvin+plastic_unloading"``
+    mass_kg : test mass [kg]; default ``pulse.mass_kg``
+
+    Raises
+    ------
+    CrashDataError
+        For an unknown effect or a pulse the lab cannot fit.
+    """
+    import math as _math
+
+    from crashdash.lab.composite import extend_fit, fit_composite, prepare
+    from crashdash.lab.effects import parse_model
+    from crashdash.models.response import Response
+
+    effects = parse_model(model)
+    data = prepare(pulse, mass_kg=mass_kg)
+    fit = fit_composite(data, ())
+    steps = [fit]
+    for effect in effects:
+        fit = extend_fit(data, fit, effect)
+        steps.append(fit)
+    history = tuple({"model": f.model, "nrmse": f.nrmse, "window_nrmse": f.window_nrmse,
+                     "n_parameters": f.n_parameters} for f in steps)
+    h = fit.history
+    response = Response(t_s=h.t_s, crush_m=h.crush_m, velocity_mps=h.velocity_mps, accel_mps2=h.measured_model_mps2,
+                        separation_time_s=_math.inf if fit.separation_time_s is None else fit.separation_time_s)
+    return ModelLabResult(model=fit.model, parameters=dict(fit.parameters), nrmse=fit.nrmse,
+                          max_crush_m=fit.max_crush_m, time_of_max_crush_s=fit.time_of_max_crush_s,
+                          restitution=fit.restitution, error_history=history, response=response)
+
+
+def _lab_section(lab_result: Any, analysis) -> str:
+    """The model lab's result: final model, parameters, error history (a :class:`ModelLabResult` or a dict)."""
     if lab_result is None:
         return ""
     data = lab_result.to_dict() if hasattr(lab_result, "to_dict") else dict(lab_result)
     out = "<h2>Model lab</h2>"
-    scalars = [(k, _num(v, ".6g")) for k, v in sorted(data.items())
-               if not isinstance(v, (Mapping, list, tuple))]
+    scalars = [(k, _num(v, ".6g")) for k, v in data.items() if not isinstance(v, (Mapping, list, tuple))]
     if scalars:
         out += _table(scalars)
-    for key in sorted(k for k, v in data.items() if isinstance(v, Mapping)):
+    for key in [k for k, v in data.items() if isinstance(v, Mapping)]:
         rows = [(k, _num(v, ".6g")) for k, v in sorted(data[key].items()) if not isinstance(v, (Mapping, list, tuple))]
         if rows:
             out += f"<h3>{_e(key.replace('_', ' '))}</h3>" + _table(rows)
-    for key in sorted(k for k, v in data.items() if isinstance(v, (list, tuple)) and v):
+    for key in [k for k, v in data.items() if isinstance(v, (list, tuple)) and v]:
         items = data[key]
         if all(isinstance(i, Mapping) for i in items):
             cols = list(dict.fromkeys(c for i in items for c in i if not isinstance(i[c], (Mapping, list, tuple))))
@@ -459,6 +533,16 @@ def _lab_section(lab_result: Any) -> str:
         elif all(not isinstance(i, (Mapping, list, tuple)) for i in items):
             out += f"<h3>{_e(key.replace('_', ' '))}</h3><ul>" + "".join(f"<li>{_num(i, '.6g')}</li>"
                                                                         for i in items) + "</ul>"
+    response = getattr(lab_result, "response", None)
+    if response is not None:
+        from crashdash import figures
+
+        p = analysis.pulse
+        fig = figures.model_comparison_figure(p.time_s, p.accel_mps2, p.velocity_mps, p.crush_m,
+                                              models={str(data.get("model", "lab model")): response},
+                                              time_of_max_crush_s=analysis.metrics.time_of_max_crush_s, height=560)
+        out += _figure_html(fig, "fig-model-lab", "The model lab's final model against the measurement (model "
+                                                  "acceleration as the sensor reads it after the same processing).")
     return out
 
 
@@ -487,7 +571,8 @@ def build_report(
     record : the :class:`crashdash.record.CrashRecord` it came from (for the file's metadata); optional
     files : the input file(s) as ``{name: bytes}`` for the SHA-256 table (an EV5 test has several); optional
     title : report heading (default: the metadata title, else the source name)
-    lab_result : the model lab's result for the test (``to_dict()`` or a dict), shown when given
+    lab_result : the model lab's result (:func:`model_lab_result`, or any ``to_dict()`` object or dict), shown when
+        given
     generated_at : time stamp to print (default: now, UTC, to the second)
 
     Raises
@@ -526,7 +611,7 @@ def build_report(
         _occupant_table(data.get("occupant")),
         _figures_occupant(analysis, data),
         "</section>",
-        _lab_section(lab_result),
+        _lab_section(lab_result, analysis),
         _warnings(data.get("warnings") or ()),
         _steps(analysis.pulse),
     ])
@@ -583,5 +668,5 @@ def write_report(path: str | os.PathLike[str], analysis, **kwargs: Any) -> Path:
     return target
 
 
-__all__ = ["FIGURE_WIDTH_PX", "PLOTLY_CONFIG", "TIMESTAMP_ID", "analysis_csv", "analysis_json", "build_report",
-           "write_report"]
+__all__ = ["FIGURE_WIDTH_PX", "PLOTLY_CONFIG", "TIMESTAMP_ID", "ModelLabResult", "analysis_csv", "analysis_json",
+           "build_report", "model_lab_result", "write_report"]

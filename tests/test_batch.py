@@ -346,3 +346,19 @@ def test_batch_cli_bad_manifest_is_one_line(lab_folder: Path, tmp_path: Path, ca
     assert err.count("\n") == 1 and "unknown column 'mass'" in err
     assert main(["batch", str(lab_folder), "-o", str(tmp_path / "r.csv"), "--jobs", "0"]) == 2
     assert main(["batch", str(lab_folder), "-o", str(tmp_path / "no" / "r.csv")]) == 2
+
+
+def test_batch_diagnosis_columns_are_the_lab_diagnosis(lab_folder: Path):
+    from crashdash.analysis import analyze_record
+    from crashdash.lab import diagnose
+    from crashdash.readers import read_crash_file
+
+    result = run_batch([lab_folder / "a_pole.csv", lab_folder / "d_notes.txt"], diagnose=True)
+    row = result.rows[0]
+    expected = diagnose(analyze_record(read_crash_file(lab_folder / "a_pole.csv")).pulse).to_dict()
+    assert row["diagnosis.verdict"] == expected["verdict"]
+    assert row["diagnosis.baseline.nrmse"] == expected["baseline"]["nrmse"]
+    assert row["diagnosis.baseline.iso18571.grade"] == expected["baseline"]["iso18571"]["grade"]
+    assert row["diagnosis.best_effect"] == expected["candidates"][0]["effect"]
+    assert row["diagnosis.suggested_effect"] == expected["suggested_effect"]
+    assert result.rows[1]["error"] and result.rows[1].get("diagnosis.verdict") is None

@@ -297,3 +297,29 @@ def test_results_and_signals_downloads(sample: Path, cli_runs):
     for col in SIGNAL_COLUMNS:
         np.testing.assert_array_equal(np.asarray(arrays[col]), getattr(analysis.pulse, col))
         np.testing.assert_array_equal(back[col], getattr(analysis.pulse, col))
+
+
+def test_report_with_a_model_lab_model_shows_final_model_parameters_and_error_history(tmp_path: Path, capsys):
+    from crashdash.lab.hidden import case_file_text, standard_cases
+
+    # A synthetic test whose truth hides elasto-plastic unloading (unloading 8x stiffer than loading,
+    # crashdash.lab.hidden): Kelvin alone misses the fast collapse after t_m, adding the effect must lower the error.
+    [case] = [c for c in standard_cases() if c.name == "plastic_unloading"]
+    path = tmp_path / "hidden_plastic.csv"
+    path.write_text(case_file_text(case))
+    out = tmp_path / "lab.html"
+    assert main(["report", str(path), "--model", "kelvin+plastic_unloading", "-o", str(out), "--json"]) == 0
+    lab = json.loads(capsys.readouterr().out)["model_lab"]
+    assert lab["model"] == "kelvin+plastic_unloading"
+    assert [h["model"] for h in lab["error_history"]] == ["kelvin", "kelvin+plastic_unloading"]
+    assert [h["n_parameters"] for h in lab["error_history"]] == [3, 4]
+    assert lab["error_history"][1]["nrmse"] < 0.5 * lab["error_history"][0]["nrmse"]
+    assert lab["parameters"]["unloading_ratio"] > 2.0  # the truth is 8
+    html = out.read_text(encoding="utf-8")
+    checker = _check(html)
+    assert checker.problems == [] and "fig-model-lab" in checker.ids
+    assert _embedded(checker)["model_lab"] == lab
+    text = " ".join(" ".join(checker.text).split())
+    assert "Model lab" in text and f"unloading_ratio {lab['parameters']['unloading_ratio']:.6g}" in text
+    assert main(["report", str(path), "--model", "kelvin+warp_drive", "-o", str(out)]) == 2
+    assert "Unknown effect 'warp_drive'" in capsys.readouterr().err

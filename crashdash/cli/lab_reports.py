@@ -29,6 +29,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--restraint-hz", type=_positive_float, default=None, metavar="HZ",
                    help="restraint natural frequency [Hz] (default 7, the paper's Fig. 8)")
     r.add_argument("--no-fit", action="store_true", help="skip the least-squares Kelvin and Maxwell fits")
+    r.add_argument("--model", metavar="kelvin+EFFECT", default=None,
+                   help="also fit this model-lab model and show it with its error history, e.g. "
+                        "kelvin+plastic_unloading (effects: `crashdash fit --help`)")
     r.add_argument("-o", "--output", metavar="HTML", default=None,
                    help="report file to write (default: FILE's name with .report.html, in the current folder)")
     r.set_defaults(handler=_report)
@@ -85,11 +88,16 @@ def _report(args: argparse.Namespace) -> int:
         fit_models=not args.no_fit,
     )
     files = read_test_files(args.file)
-    write_report(target, analysis, record=record, files=files)
+    lab_result = None
+    if args.model:
+        from crashdash.report import model_lab_result
+
+        lab_result = model_lab_result(analysis.pulse, args.model)
+    write_report(target, analysis, record=record, files=files, lab_result=lab_result)
     data = analysis.to_dict()
     if args.json:
         print_json({"report": os.fspath(target), "bytes": target.stat().st_size, "files": sha256_of(files),
-                    "analysis": data})
+                    "analysis": data, "model_lab": None if lab_result is None else lab_result.to_dict()})
     else:
         sys.stdout.write(f"wrote {target} ({target.stat().st_size / 1e6:.1f} MB): {data['source']}, "
                          f"{len(data['warnings'])} warning(s)\n")
