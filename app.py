@@ -55,6 +55,7 @@ PAGES = [
             url_path="occupant"),
     st.Page("app_pages/report.py", title="Report", icon=":material/description:", url_path="report"),
     st.Page("app_pages/compare.py", title="Compare tests", icon=":material/stacked_line_chart:", url_path="compare"),
+    st.Page("app_pages/model_lab.py", title="Model lab", icon=":material/science:", url_path="model-lab"),
 ]
 
 _ui.init_state()

@@ -1,0 +1,124 @@
+"""Plotly figures of the model lab (the Model lab page only draws these).
+
+Presentation only: arrays in SI in, figures out (accelerations in g, forces in kN, crush in m). Measured traces are
+WebGL and min–max decimated with :mod:`crashdash.downsample`, like :mod:`crashdash.figures`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import plotly.graph_objects as go
+
+from crashdash.downsample import minmax_downsample
+from crashdash.figures import MARK_COLOR, MEASURED_COLOR, MODEL_COLORS
+from crashdash.lab.composite import LabData, LabFit, Prediction
+from crashdash.lab.diagnose import Candidate, Evidence
+from crashdash.units import G_MPS2
+
+MAX_POINTS: int = 2000
+"""Points per measured trace."""
+BAND_COLOR = "rgba(31, 78, 121, 0.15)"
+OUT_COLOR = "rgba(214, 39, 40, 0.12)"
+_FONT = dict(family="Inter, Segoe UI, Helvetica, Arial, sans-serif", size=13)
+
+
+def _layout(*, x_title: str, y_title: str, height: int = 360, title: str | None = None) -> dict:
+    return dict(height=height, margin=dict(l=60, r=20, t=40 if title else 20, b=50), font=_FONT,
+                title=dict(text=title) if title else None, template="plotly_white",
+                xaxis=dict(title=x_title), yaxis=dict(title=y_title),
+                legend=dict(orientation="h", yanchor="bottom", y=1.02, x=0))
+
+
+def _line(x, y, *, name: str, color: str, gl: bool = True, dash: str | None = None, width: float = 1.8,
+          mode: str = "lines"):
+    xs, ys = minmax_downsample(np.asarray(x, float), np.asarray(y, float), max_points=MAX_POINTS)
+    cls = go.Scattergl if gl else go.Scatter
+    return cls(x=xs, y=ys, name=name, mode=mode, line=dict(color=color, width=width, dash=dash),
+               hovertemplate=f"{name}: %{{y:.3g}}<extra></extra>")
+
+
+def residual_figure(evidence: Evidence) -> go.Figure:
+    """Residual (model − measured, both filtered) over time with the noise band and the out-of-band windows."""
+    t_ms = evidence.t_s * 1e3
+    band_g = evidence.band_mps2 / G_MPS2
+    fig = go.Figure()
+    fig.add_trace(go.Scatter(x=[t_ms[0], t_ms[-1], t_ms[-1], t_ms[0]], y=[band_g, band_g, -band_g, -band_g],
+                             fill="toself", fillcolor=BAND_COLOR, line=dict(width=0), name="noise band",
+                             hoverinfo="skip"))
+    fig.add_trace(_line(t_ms, evidence.residual_mps2 / G_MPS2, name="residual", color=MODEL_COLORS[0]))
+    for start, end in evidence.out_of_band_s:
+        fig.add_vrect(x0=start * 1e3, x1=end * 1e3, fillcolor=OUT_COLOR, line_width=0)
+    fig.update_layout(**_layout(x_title="time from contact [ms]", y_title="model − measured [g]",
+                                title="Residual and noise band (shaded red: outside the band)"))
+    return fig
+
+
+def residual_against_figure(x, residual_mps2, *, x_title: str, title: str) -> go.Figure:
+    """Residual [g] against another quantity (crush [m], velocity [m/s]) as a line in time order."""
+    fig = go.Figure(_line(x, np.asarray(residual_mps2) / G_MPS2, name="residual", color=MODEL_COLORS[0]))
+    fig.add_hline(y=0.0, line=dict(color=MARK_COLOR, width=1, dash="dot"))
+    fig.update_layout(**_layout(x_title=x_title, y_title="model − measured [g]", height=300, title=title))
+    return fig
+
+
+def force_deflection_lab_figure(evidence: Evidence, *, model_label: str) -> go.Figure:
+    """Measured force m·(−a) against measured crush, and the model's against its own crush [kN vs m]."""
+    fig = go.Figure()
+    fig.add_trace(_line(evidence.measured_crush_m, evidence.measured_force_n / 1e3, name="measured",
+                        color=MEASURED_COLOR))
+    fig.add_trace(_line(evidence.model_crush_m, evidence.model_force_n / 1e3, name=model_label,
+                        color=MODEL_COLORS[0], gl=False, dash="dash"))
+    fig.update_layout(**_layout(x_title="crush [m]", y_title="force m·|a| [kN]", title="Force–deflection"))
+    return fig
+
+
+def lab_fit_figure(data: LabData, fits: Mapping[str, LabFit]) -> go.Figure:
+    """Measured (processed) acceleration and each model's modelled measurement over the lab window [g]."""
+    fig = go.Figure(_line(data.measured_time_s * 1e3, data.measured_full_mps2 / G_MPS2, name="measured",
+                          color=MEASURED_COLOR))
+    for i, (label, fit) in enumerate(fits.items()):
+        fig.add_trace(_line(fit.history.t_s * 1e3, fit.history.measured_model_mps2 / G_MPS2, name=label,
+                            color=MODEL_COLORS[i % len(MODEL_COLORS)], gl=False, dash="dash" if i else None))
+    fig.update_layout(**_layout(x_title="time from contact [ms]", y_title="acceleration [g]",
+                                title="Measured and modelled acceleration (same CFC filter)"))
+    return fig
+
+
+def error_history_figure(models: Sequence[str], nrmse: Sequence[float], *, floor: float) -> go.Figure:
+    """The error of every model tried, step by step, with the noise floor [%]."""
+    steps = list(range(1, len(models) + 1))
+    fig = go.Figure(go.Scatter(x=steps, y=[100.0 * e for e in nrmse], mode="lines+markers+text", name="nrmse",
+                               text=list(models), textposition="top center", line=dict(color=MODEL_COLORS[0]),
+                               hovertemplate="%{text}: %{y:.2f} %<extra></extra>"))
+    fig.add_hline(y=100.0 * floor, line=dict(color=MARK_COLOR, dash="dot"), annotation_text="noise floor")
+    fig.update_layout(**_layout(x_title="step", y_title="nrmse [%]", height=320, title="Error history"))
+    fig.update_xaxes(tickmode="array", tickvals=steps)
+    fig.update_yaxes(rangemode="tozero")
+    return fig
+
+
+def candidates_figure(candidates: Sequence[Candidate]) -> go.Figure:
+    """How much of the misfit each candidate explains [%], paying ones highlighted."""
+    names = [c.effect for c in candidates][::-1]
+    values = [100.0 * max(c.improvement, 0.0) for c in candidates][::-1]
+    colors = [MODEL_COLORS[1] if c.pays else "#bbbbbb" for c in candidates][::-1]
+    fig = go.Figure(go.Bar(x=values, y=names, orientation="h", marker_color=colors,
+                           hovertemplate="%{y}: explains %{x:.1f} %<extra></extra>"))
+    fig.update_layout(**_layout(x_title="misfit explained [%] (green: pays for its parameters)", y_title="",
+                                height=60 + 40 * max(len(names), 1)))
+    fig.update_xaxes(range=[0, 100])
+    return fig
+
+
+def what_if_figure(data: LabData, prediction: Prediction, *, measured_label: str = "measured test") -> go.Figure:
+    """The predicted (unfiltered, physical) pulse next to the measured test [g]."""
+    fig = go.Figure(_line(data.measured_time_s * 1e3, data.measured_full_mps2 / G_MPS2, name=measured_label,
+                          color=MEASURED_COLOR))
+    end = np.searchsorted(prediction.t_s, max(float(data.t_s[-1]), 1.2 * (prediction.time_of_max_crush_s or 0.0)))
+    fig.add_trace(_line(prediction.t_s[: end + 1] * 1e3, prediction.accel_mps2[: end + 1] / G_MPS2,
+                        name=f"predicted at {prediction.v0_mps:.3g} m/s, {prediction.mass_kg:.4g} kg",
+                        color=MODEL_COLORS[2], gl=False))
+    fig.update_layout(**_layout(x_title="time from contact [ms]", y_title="acceleration [g]", title="What-if"))
+    return fig
