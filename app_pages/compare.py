@@ -18,7 +18,7 @@ from crashdash.compare import (
 )
 from crashdash.errors import CrashDataError
 from crashdash.pulse import PulseSettings
-from crashdash.readers import read_crash_bytes, read_crash_file
+from crashdash.readers import read_crash_bytes
 from app_pages import _ui
 
 st.title("Compare tests")

@@ -707,5 +707,6 @@ def run_batch(
 
 
 __all__ = ["BatchResult", "BatchTest", "ManifestEntry", "DATA_SUFFIXES", "LEADING_COLUMNS", "discover_tests",
-           "flatten", "plan_batch", "read_manifest", "read_test_files", "report_filename", "run_batch", "signals_filename",
+           "flatten", "plan_batch", "read_manifest", "read_test_files", "report_filename", "run_batch",
+           "signals_filename",
            "sha256_of"]

@@ -88,7 +88,8 @@ _PAGE = Template("""<!DOCTYPE html>
 <body>
 <header>
 <h1>$title</h1>
-<p>Crash-test report &middot; crashdash $version &middot; generated <time id="$timestamp_id" datetime="$stamp">$stamp</time></p>
+<p>Crash-test report &middot; crashdash $version &middot; generated
+<time id="$timestamp_id" datetime="$stamp">$stamp</time></p>
 </header>
 $body
 <script type="application/json" id="crashdash-analysis">$data</script>

@@ -92,8 +92,9 @@ def test_compare_page_overlays_uploaded_tests_and_marks_differences():
                                        "stiff.csv"]
     crush = frame[frame["metric"] == "max dynamic crush C"].iloc[0]
     # f = 4 Hz vs 6 Hz at the same speed: crush scales about with 1/f, so the two differ by far more than 5 %
-    assert abs(crush["Δ stiff.csv [%]"] - 100.0 * (crush["stiff.csv"] - crush["active: synthetic_kelvin_pole_35kmh.csv"])
-               / crush["active: synthetic_kelvin_pole_35kmh.csv"]) < 1e-9
+    ref = crush["active: synthetic_kelvin_pole_35kmh.csv"]
+    assert abs(crush["Δ stiff.csv [%]"] - 100.0 * (crush["stiff.csv"] - ref) / ref) < 1e-9
+    assert abs(crush["stiff.csv"] - crush["soft.csv"]) > 0.05 * crush["soft.csv"]
     assert any("differ from" in c.value for c in at.caption)
 
 

@@ -222,7 +222,8 @@ def test_report_filenames_are_safe_and_distinct():
 def test_dask_local_cluster_gives_the_same_rows(series: Path):
     distributed = pytest.importorskip("distributed")
     local = run_batch([series], analyze_one=fake_analyze)
-    with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=2,
+                                  dashboard_address=None) as cluster:
         seen: list[int] = []
         remote = run_batch([series], analyze_one=fake_analyze, scheduler=cluster.scheduler_address,
                            progress=lambda d, t, n: seen.append(d))
@@ -308,7 +309,8 @@ def test_real_batch_jobs_2_with_reports_equals_jobs_1(lab_folder: Path, tmp_path
 def test_real_batch_on_dask_ships_the_bytes_and_matches(lab_folder: Path):
     distributed = pytest.importorskip("distributed")
     local = run_batch([lab_folder / "a_pole.csv", lab_folder / "d_notes.txt"])
-    with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
         remote = run_batch([lab_folder / "a_pole.csv", lab_folder / "d_notes.txt"],
                            scheduler=cluster.scheduler_address)
     assert remote.rows[0] == local.rows[0]

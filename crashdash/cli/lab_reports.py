@@ -49,8 +49,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(blank cells: from the file's metadata)")
     b.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel local worker processes (default 1)")
     b.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run on an existing Dask distributed cluster, e.g. tcp://10.0.0.5:8786 (needs dask[distributed] "
-                        "here and crashdash on the workers)")
+                   help="run on an existing Dask distributed cluster, e.g. tcp://10.0.0.5:8786 (needs "
+                        "dask[distributed] here and crashdash on the workers)")
     b.add_argument("--reports", metavar="DIR", help="also write one HTML report per test into DIR")
     b.add_argument("--diagnose", action="store_true", help="add the model lab's diagnosis columns")
     b.add_argument("--cfc", type=int, choices=(60, 180, 600, 1000), default=60,
