@@ -7,7 +7,8 @@ import streamlit as st
 from crashdash.batch import read_test_files
 from crashdash.compare import signals_csv, signals_json
 from crashdash.errors import CrashDataError
-from crashdash.report import analysis_csv, analysis_json, build_report
+from crashdash.lab.effects import model_name
+from crashdash.report import analysis_csv, analysis_json, build_report, model_lab_result
 from app_pages import _ui
 
 st.title("Report")
@@ -29,9 +30,23 @@ label = str(test.get("label") or analysis.source)
 stem = "".join(ch if ch.isalnum() or ch in "._-" else "_" for ch in label).strip("._") or "test"
 
 
+# The model lab's current model for this test and these settings (Model lab page state), when there is one.
+lab_model = None
+if st.session_state.get("lab_for") == _ui.analysis_key() and st.session_state.get("lab_effects"):
+    lab_model = model_name(st.session_state["lab_effects"])
+if lab_model is not None:
+    st.checkbox(f"Include the model lab's current model, `{lab_model}` (final model, parameters, error history)",
+                value=True, key="report_include_lab")
+    include_lab = bool(st.session_state.get("report_include_lab", True))
+else:
+    include_lab = False
+    st.caption("Add an effect on **Model lab** to include the lab's model in the report.")
+
+
 def make_report() -> str:
     """The report HTML (runs when a download or the preview asks for it)."""
-    return build_report(analysis, record=record, files=files, title=label)
+    lab = model_lab_result(analysis.pulse, lab_model) if include_lab and lab_model else None
+    return build_report(analysis, record=record, files=files, title=label, lab_result=lab)
 
 
 st.download_button("Download the HTML report", data=make_report, file_name=f"{stem}.report.html",
@@ -54,7 +69,7 @@ c4.download_button("Processed signals (JSON)", data=lambda: signals_json(analysi
                    on_click="ignore")
 
 st.subheader("Preview")
-key = _ui.analysis_key() + f"|{analysis.slack_m}|{analysis.restraint_hz}"
+key = _ui.analysis_key() + f"|{analysis.slack_m}|{analysis.restraint_hz}|{lab_model if include_lab else ''}"
 if st.button("Show the report here", icon=":material/visibility:", key="report_preview_button"):
     try:
         st.session_state["report_preview"] = (key, make_report())

@@ -120,3 +120,18 @@ def test_compare_page_reads_a_batch_result_folder(tmp_path: Path):
     frame = at.dataframe[0].value
     row = frame[frame["metric"] == "coefficient of restitution"].iloc[0]
     assert row[names[0]] == pytest.approx(result.rows[0]["restitution"])
+
+
+def test_report_takes_the_model_lab_model_in():
+    at = _page("app_pages/report.py")
+    assert not [c for c in at.checkbox if c.key == "report_include_lab"]
+    at.switch_page("app_pages/model_lab.py").run()  # the lab page keys its state to this test and settings
+    assert not at.exception, [e.value for e in at.exception]
+    at.session_state["lab_effects"] = ["sensor_offset"]
+    at.switch_page("app_pages/report.py").run()
+    assert at.checkbox(key="report_include_lab").value is True
+    at.button(key="report_preview_button").click().run()
+    html = _iframe_html(at)
+    assert "Model lab" in html and "kelvin+sensor_offset" in html and 'id="fig-model-lab"' in html
+    at.checkbox(key="report_include_lab").uncheck().run()
+    assert any("settings changed" in i.value for i in at.info)
