@@ -513,7 +513,7 @@ def _run_job(job: _Job) -> _Outcome:
                     files = read_test_files(test.path)
                 from crashdash.compare import signals_csv
 
-                html = build_report(analysis, record=record, files=files, title=test.name)
+                html = build_report(analysis, record=record, files=files)
                 signals = signals_csv(analysis.pulse)
     except Exception as exc:  # noqa: BLE001 - one bad test must not stop the batch
         row["error"] = one_line(exc)

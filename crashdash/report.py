@@ -295,9 +295,11 @@ def _fits(data: Mapping[str, Any]) -> str:
             "Maxwell (spring in series with damper)": data.get("maxwell_fit")}
     out = "<h2>Kelvin and Maxwell fits (least squares)</h2>"
     present = {name: fit for name, fit in fits.items() if fit is not None}
+    why = ("the pulse has no time of maximum crush" if data.get("time_of_max_crush_s") is None
+           else "see the warnings")
     for name in fits:
         if name not in present:
-            out += f"<p>{_e(name)}: not fitted (see the warnings).</p>"
+            out += f"<p>{_e(name)}: not fitted ({why}).</p>"
     if not present:
         return out
     known = {row[0] for row in _FIT_ROWS}

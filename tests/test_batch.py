@@ -364,3 +364,19 @@ def test_batch_diagnosis_columns_are_the_lab_diagnosis(lab_folder: Path):
     assert row["diagnosis.best_effect"] == expected["candidates"][0]["effect"]
     assert row["diagnosis.suggested_effect"] == expected["suggested_effect"]
     assert result.rows[1]["error"] and result.rows[1].get("diagnosis.verdict") is None
+
+
+TAURUS = Path(__file__).resolve().parents[2] / "shared" / "data" / "nhtsa-7292-taurus-oblique"
+
+
+@pytest.mark.skipif(not (TAURUS / "v07292.EV5").exists(), reason=f"shared NHTSA EV5 data not found at {TAURUS}")
+def test_an_nhtsa_ev5_folder_is_one_test_with_its_metadata(tmp_path: Path):
+    single = _write_test(tmp_path / "other.csv", 1.0)
+    result = run_batch([TAURUS, single], analyze_one=fake_analyze)
+    assert [r["file"] for r in result.rows] == [str(TAURUS), str(single)]  # the 29 files of the folder: one test
+    real = run_batch([TAURUS]).rows[0]
+    # SOURCE.md of NHTSA test 7292: vehicle 1 test weight 1735 kg, speed 113.4 km/h; a car-to-car oblique pulse that
+    # does not stop the bullet car within the record (no t_m), so the barrier-model columns stay empty.
+    assert real["error"] is None and real["format"] == "nhtsa-ev5"
+    assert real["mass_kg"] == 1735.0 and real["impact_speed_mps"] == pytest.approx(113.4 / 3.6, rel=1e-3)
+    assert real["time_of_max_crush_s"] is None and "never reaches zero" in real["warnings"]
