@@ -12,7 +12,6 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import lfilter, lfilter_zi
 
 from crashdash.errors import CrashDataError, require_positive
 
@@ -116,6 +115,58 @@ def _odd_extension(x: NDArray[np.float64], n_ext: int) -> NDArray[np.float64]:
     return np.concatenate((left, x, right))
 
 
+BLOCK: int = 128
+"""Block length of the vectorised evaluation of the recursion in :func:`j211_pass`."""
+
+
+def j211_pass(x: NDArray[np.float64], b: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """One pass of J211's difference equation, started in the steady state of the first sample.
+
+    ``Y[n] = a0 X[n] + a1 X[n−1] + a2 X[n−2] + b1 Y[n−1] + b2 Y[n−2]`` with X[−1] = X[−2] = Y[−1] = Y[−2] = X[0]
+    (the filter's state after a long constant input X[0]; its DC gain is exactly 1). Same result as
+    ``scipy.signal.lfilter(b, a, x, zi=lfilter_zi(b, a) * x[0])`` to rounding, without importing ``scipy.signal``
+    (whose import costs more than the whole analysis).
+
+    Parameters
+    ----------
+    x : samples [any unit], 1-D, at least 1
+    b : ``[a0, a1, a2]`` of :func:`cfc_coefficients`
+    a : ``[1, −b1, −b2]`` of :func:`cfc_coefficients`
+
+    Notes
+    -----
+    The moving-average part is a 3-tap convolution. The recursive part is evaluated block by block (``BLOCK``
+    samples): inside a block, the response to the block's inputs is a product with the lower-triangular Toeplitz
+    matrix of the impulse response h (h[0] = 1, h[1] = b1, h[m] = b1 h[m−1] + b2 h[m−2]); the two output samples
+    that end the previous block add g1[j] = h[j+1] and g2[j] = b2 h[j] times themselves. This is the same recursion,
+    exactly, in another order of summation; only the loop over blocks is in Python.
+    """
+    b1, b2 = -float(a[1]), -float(a[2])
+    x0 = float(x[0])
+    padded = np.concatenate(([x0, x0], x))
+    w = b[0] * padded[2:] + b[1] * padded[1:-1] + b[2] * padded[:-2]
+    n = w.size
+    block = max(2, min(BLOCK, n))
+    h = np.empty(block + 1)
+    h[0], h[1] = 1.0, b1
+    for m in range(2, block + 1):
+        h[m] = b1 * h[m - 1] + b2 * h[m - 2]
+    j = np.arange(block)
+    lag = j[:, None] - j[None, :]
+    toeplitz = np.where(lag >= 0, h[np.clip(lag, 0, block)], 0.0)
+    g1, g2 = h[1 : block + 1], b2 * h[:block]
+    n_blocks = -(-n // block)
+    w_blocks = np.zeros(n_blocks * block)
+    w_blocks[:n] = w
+    particular = w_blocks.reshape(n_blocks, block) @ toeplitz.T
+    y1 = y2 = x0
+    for k in range(n_blocks):
+        row = particular[k]
+        row += g1 * y1 + g2 * y2
+        y1, y2 = row[-1], row[-2]
+    return particular.reshape(-1)[:n]
+
+
 def cfc_filter(x: ArrayLike, *, fs_hz: float, cfc: float, extend_s: float = 0.010) -> NDArray[np.float64]:
     """Filter a uniformly sampled channel with the SAE J211-1 CFC filter (phaseless, forward then backward).
 
@@ -142,7 +193,8 @@ def cfc_filter(x: ArrayLike, *, fs_hz: float, cfc: float, extend_s: float = 0.01
     and slope continuous (a pulse that starts or ends on a slope gets no artificial step). Each pass starts from the
     filter's steady state for its first input sample (as ``scipy.signal.filtfilt`` does) so that the end transient is
     already small before the extension is cut off. The passes themselves are exactly J211-1's difference equations
-    (``scipy.signal.lfilter`` with the coefficients of :func:`cfc_coefficients`).
+    with the coefficients of :func:`cfc_coefficients` (:func:`j211_pass`, equal to ``scipy.signal.lfilter`` to
+    rounding).
     """
     if not isinstance(extend_s, (int, float)) or not math.isfinite(extend_s) or extend_s < 0:
         raise CrashDataError(f"extend_s must be a finite number >= 0 s, got {extend_s!r}.")
@@ -167,8 +219,6 @@ def cfc_filter(x: ArrayLike, *, fs_hz: float, cfc: float, extend_s: float = 0.01
     n_ext = int(math.ceil(min(extend_s * float(fs_hz), float(data.size))))
     n_ext = min(n_ext, data.size - 1)
     ext = _odd_extension(data, n_ext) if n_ext > 0 else data
-    zi = lfilter_zi(b, a)
-    forward, _ = lfilter(b, a, ext, zi=zi * ext[0])
-    backward, _ = lfilter(b, a, forward[::-1], zi=zi * forward[-1])
-    y = backward[::-1]
+    forward = j211_pass(ext, b, a)
+    y = j211_pass(forward[::-1], b, a)[::-1]
     return np.ascontiguousarray(y[n_ext : n_ext + data.size])

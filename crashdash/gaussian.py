@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
-from scipy.signal import find_peaks, peak_widths
 
 from crashdash.errors import CrashDataError
 from crashdash.preprocess import validate_series
@@ -76,6 +75,8 @@ class GaussianSum:
 
 def _initial_guess(t: NDArray[np.float64], y: NDArray[np.float64], n: int) -> NDArray[np.float64]:
     """Amplitudes, centres, widths from the n most prominent peaks of y (a pulse made positive)."""
+    from scipy.signal import find_peaks, peak_widths  # heavy import, needed only on the Gaussian route
+
     dt = float(np.median(np.diff(t)))
     span = float(t[-1] - t[0])
     width = max(1, min(int(round(0.002 / dt)), y.size))

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.signal import butter
+from scipy.signal import butter, lfilter, lfilter_zi
 
 from crashdash.errors import CrashDataError
-from crashdash.filters import CFC_CLASSES, cfc_coefficients, cfc_filter, cfc_frequency_response
+from crashdash.filters import CFC_CLASSES, cfc_coefficients, cfc_filter, cfc_frequency_response, j211_pass
 
 # SAE J211-1 nominal -3 dB frequencies of the classes [Hz] (J211-1 table 1 / formulas.md section 5).
 NOMINAL_3DB_HZ = {60: 100.0, 180: 300.0, 600: 1000.0, 1000: 1650.0}
@@ -45,6 +45,16 @@ def test_coefficients_equal_an_independent_bilinear_butterworth(cfc, fs_hz):
     b_ref, a_ref = butter(2, 2.0775 * cfc, fs=fs_hz)
     np.testing.assert_allclose(b, b_ref, rtol=1e-10)
     np.testing.assert_allclose(a, a_ref, rtol=1e-10, atol=1e-14)
+
+
+@pytest.mark.parametrize("fs_hz, cfc", [(20_000.0, 60), (10_000.0, 1000), (100_000.0, 180), (1_000.0, 60)])
+@pytest.mark.parametrize("n", [1, 2, 127, 128, 129, 9000])
+def test_pass_is_the_difference_equation_as_scipy_lfilter_runs_it(fs_hz, cfc, n):
+    # independent implementation of the same recursion: scipy.signal.lfilter from the steady state of x[0]
+    b, a = cfc_coefficients(fs_hz=fs_hz, cfc=cfc)
+    x = 3.0 + 10.0 * np.random.default_rng(n).standard_normal(n)
+    ref, _ = lfilter(b, a, x, zi=lfilter_zi(b, a) * x[0])
+    np.testing.assert_allclose(j211_pass(x, b, a), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
 
 
 def test_coefficients_by_hand_cfc60_10khz():
