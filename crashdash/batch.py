@@ -13,6 +13,7 @@ existing Dask distributed cluster (Dask is imported only then). Rows come back i
 from __future__ import annotations
 
 import csv
+import dataclasses
 import hashlib
 import io
 import math
@@ -464,6 +465,8 @@ class _Job:
     report: bool
     diagnose: bool
     files: Mapping[str, bytes] | None = None  # shipped to remote (Dask) workers, who may not see the paths
+    time_unit: str | None = None
+    accel_unit: str | None = None
 
 
 @dataclass(frozen=True)
@@ -477,12 +480,13 @@ class _Outcome:
 def _load_record(job: _Job):
     from crashdash.readers import read_crash_bytes, read_crash_file
 
+    units = {"time_unit": job.time_unit, "accel_unit": job.accel_unit}
     if job.files is not None:
-        return read_crash_bytes(job.files), job.files
+        return read_crash_bytes(job.files, **units), job.files
     path = Path(job.test.path)
     if not path.exists():
         raise CrashDataError(f"No such file or folder: {job.test.name}.")
-    return read_crash_file(path), None
+    return read_crash_file(path, **units), None
 
 
 def _run_job(job: _Job) -> _Outcome:
@@ -593,8 +597,7 @@ def _run_dask(jobs_list: list[_Job], scheduler: Any, progress: ProgressCallback 
                 files = read_test_files(job.test.path) if job.analyze_one is None else None
             except OSError:
                 files = None  # the worker reports the missing file as the row's error
-            shipped.append(_Job(job.index, job.test, job.analyze_one, job.settings, job.report, job.diagnose,
-                                files))
+            shipped.append(dataclasses.replace(job, files=files))
         outcomes: list[_Outcome | None] = [None] * len(shipped)
         with client.as_current():
             futures = client.map(_run_job, shipped, pure=False)
@@ -638,6 +641,8 @@ def run_batch(
     settings: Any = None,
     analyze_one: AnalyzeOne | None = None,
     exclude: Iterable[str | os.PathLike[str]] = (),
+    time_unit: str | None = None,
+    accel_unit: str | None = None,
 ) -> BatchResult:
     """Analyse every test named by INPUTS; one row per test, in input order.
 
@@ -654,6 +659,8 @@ def run_batch(
     analyze_one : replace the built-in per-test analysis by ``analyze_one(path, mass_kg, v0_mps, channel) -> dict``
         (must be picklable for ``jobs > 1``); reports and diagnosis need the built-in one
     exclude : files a folder scan must skip (e.g. the results CSV being written)
+    time_unit : time unit for files that do not state it (``s``, ``ms``, ``us``; see the readers)
+    accel_unit : acceleration unit for files that do not state it (``g``, ``m/s^2``, ``ft/s^2``)
 
     Raises
     ------
@@ -679,7 +686,8 @@ def run_batch(
 
         settings = PulseSettings()
     report = reports_dir is not None
-    jobs_list = [_Job(i, t, analyze_one, settings, report, diagnose) for i, t in enumerate(tests)]
+    jobs_list = [_Job(i, t, analyze_one, settings, report, diagnose, time_unit=time_unit, accel_unit=accel_unit)
+                 for i, t in enumerate(tests)]
     if scheduler is not None:
         outcomes = _run_dask(jobs_list, scheduler, progress)
     else:

@@ -380,3 +380,24 @@ def test_an_nhtsa_ev5_folder_is_one_test_with_its_metadata(tmp_path: Path):
     assert real["error"] is None and real["format"] == "nhtsa-ev5"
     assert real["mass_kg"] == 1735.0 and real["impact_speed_mps"] == pytest.approx(113.4 / 3.6, rel=1e-3)
     assert real["time_of_max_crush_s"] is None and "never reaches zero" in real["warnings"]
+
+
+def test_units_for_files_that_do_not_state_them(tmp_path: Path, capsys):
+    from crashdash.cli import main
+    from crashdash.synth import kelvin_test_file
+
+    text = kelvin_test_file(time_unit="ms", accel_unit="g", seed=5)
+    rows = [ln.split(",")[:2] for ln in text.splitlines() if ln and not ln.startswith("#")][1:]
+    bare = tmp_path / "bare.txt"  # headerless two columns: time [ms], acceleration [g]
+    bare.write_text("\n".join(f"{t} {a}" for t, a in rows) + "\n")
+    manifest = tmp_path / "m.csv"
+    manifest.write_text("file,mass_kg,v0_kmh\nbare.txt,873,35\n")
+    out = tmp_path / "r.csv"
+    assert main(["batch", str(bare), "-o", str(out), "--manifest", str(manifest), "--time-unit", "ms",
+                 "--accel-unit", "g"]) == 0
+    capsys.readouterr()
+    [row] = list(csv.DictReader(io.StringIO(out.read_text())))
+    expected = flatten(_analyze_json(bare, "--time-unit", "ms", "--accel-unit", "g", "--mass", "873", "--v0-kmh",
+                                     "35"))
+    assert float(row["max_crush_m"]) == expected["max_crush_m"]
+    assert float(row["sample_rate_hz"]) == expected["sample_rate_hz"] == pytest.approx(20_000.0)

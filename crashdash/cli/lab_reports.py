@@ -59,6 +59,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--sign", choices=("auto", "sae", "decel_positive"), default="auto",
                    help="sign convention of the files (default: auto-detect per test)")
     b.add_argument("--no-offset", action="store_true", help="keep the pre-trigger offsets")
+    b.add_argument("--time-unit", choices=("s", "ms", "us"), help="time unit for files that do not say")
+    b.add_argument("--accel-unit", choices=("g", "m/s2", "ft/s2"), help="acceleration unit for files that do not say")
     b.add_argument("--json", action="store_true", help="print exactly one JSON object (summary and rows) on stdout")
     b.set_defaults(handler=_batch)
 
@@ -134,7 +136,9 @@ def _batch(args: argparse.Namespace) -> int:
     show = not args.json and sys.stderr.isatty()
     result = run_batch(args.inputs, manifest=args.manifest, jobs=args.jobs, scheduler=args.scheduler,
                        reports_dir=args.reports, diagnose=args.diagnose, settings=settings,
-                       progress=_ProgressBar(sys.stderr) if show else None, exclude=[output])
+                       progress=_ProgressBar(sys.stderr) if show else None, exclude=[output],
+                       time_unit=args.time_unit,
+                       accel_unit={"m/s2": "m/s^2", "ft/s2": "ft/s^2"}.get(args.accel_unit, args.accel_unit))
     result.write_csv(output)
     if args.json:
         print_json({"output": os.fspath(output), **result.to_dict()})
