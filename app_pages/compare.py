@@ -12,7 +12,9 @@ from crashdash.compare import (
     DEFAULT_THRESHOLD,
     ComparedTest,
     compare_metrics,
+    find_batch_folders,
     from_analysis,
+    load_batch_folder,
     overlay_figure,
     read_results_csv,
 )
@@ -75,6 +77,17 @@ with src_tests:
             (tests.append if isinstance(result, ComparedTest) else problems.append)(
                 result if isinstance(result, ComparedTest) else f"{path.name}: {result}")
 with src_batch:
+    server = _ui.data_dir()
+    if server is not None:
+        folders = find_batch_folders(server)
+        labels = [str(f.relative_to(server)) if f != server else "(the data folder itself)" for f in folders]
+        picked = st.selectbox(f"Batch result folder on the server ({server})", ["—", *labels],
+                              key="compare_server_folder")
+        if picked != "—":
+            try:
+                tests += load_batch_folder(folders[labels.index(picked)])
+            except CrashDataError as exc:
+                problems.append(str(exc))
     batch_files = st.file_uploader("results CSV and its *.signals.csv files", accept_multiple_files=True,
                                    type=["csv"], key="compare_batch")
     if batch_files:

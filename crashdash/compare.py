@@ -11,8 +11,10 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -196,6 +198,73 @@ def read_results_csv(text: str, *, signals: Mapping[str, str] | None = None) -> 
     return out
 
 
+def _is_results_csv(path: Path) -> bool:
+    try:
+        with path.open(encoding="utf-8", errors="replace") as fh:
+            return fh.readline().startswith("file,error,")
+    except OSError:
+        return False
+
+
+def find_batch_folders(root: str | os.PathLike[str], *, max_depth: int = 2) -> list[Path]:
+    """Folders under ``root`` (itself included, ``max_depth`` levels down) that hold a batch results CSV, sorted.
+
+    Parameters
+    ----------
+    root : folder to search (e.g. the app's server data folder)
+    max_depth : how many folder levels below ``root`` to look [-]
+    """
+    found: list[Path] = []
+
+    def walk(folder: Path, depth: int) -> None:
+        try:
+            children = sorted(folder.iterdir(), key=lambda p: p.name)
+        except OSError:
+            return
+        if any(c.suffix.lower() == ".csv" and c.is_file() and _is_results_csv(c) for c in children):
+            found.append(folder)
+        if depth < max_depth:
+            for c in children:
+                if c.is_dir() and not c.name.startswith("."):
+                    walk(c, depth + 1)
+
+    walk(Path(root), 0)
+    return found
+
+
+def load_batch_folder(folder: str | os.PathLike[str]) -> list[ComparedTest]:
+    """The tests of a batch result folder: its results CSV, with each test's ``*.signals.csv`` where present.
+
+    The signals are looked for in the folder and its sub-folders (``crashdash batch -o DIR/results.csv --reports
+    DIR/reports`` puts them in ``reports``).
+
+    Parameters
+    ----------
+    folder : the batch result folder
+
+    Raises
+    ------
+    CrashDataError
+        When the folder holds no results CSV, or several.
+    """
+    from crashdash.batch import signals_filename
+
+    root = Path(folder)
+    results = sorted(p for p in root.glob("*.csv") if _is_results_csv(p))
+    if not results:
+        raise CrashDataError(f"{root} holds no crashdash batch results CSV (a CSV whose header starts "
+                             f"'file,error,'); run `crashdash batch ... -o {root}/results.csv` first.")
+    if len(results) > 1:
+        raise CrashDataError(f"{root} holds several results CSVs ({', '.join(p.name for p in results[:4])}); keep one "
+                             f"per folder.")
+    text = results[0].read_text(encoding="utf-8")
+    available = {p.name: p for p in [*root.glob("*.signals.csv"), *root.glob("*/*.signals.csv")]}
+    names = [t.name for t in read_results_csv(text)]
+    signals = {n: available[signals_filename(n)].read_text(encoding="utf-8") for n in names
+               if signals_filename(n) in available}
+    return read_results_csv(text, signals=signals)
+
+
 @dataclass(frozen=True)
 class MetricsComparison:
     """Metrics of several tests side by side, with each one's difference from the reference test.
@@ -335,5 +404,5 @@ def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 2000, hei
 
 
 __all__ = ["COMPARED_METRICS", "ComparedTest", "DEFAULT_THRESHOLD", "MetricsComparison", "SIGNAL_COLUMNS",
-           "compare_metrics", "from_analysis", "overlay_figure", "read_signals_csv", "signals_csv", "signals_json",
+           "compare_metrics", "find_batch_folders", "from_analysis", "load_batch_folder", "overlay_figure", "read_signals_csv", "signals_csv", "signals_json",
            "read_results_csv"]

@@ -135,3 +135,21 @@ def test_report_takes_the_model_lab_model_in():
     assert "Model lab" in html and "kelvin+sensor_offset" in html and 'id="fig-model-lab"' in html
     at.checkbox(key="report_include_lab").uncheck().run()
     assert any("settings changed" in i.value for i in at.info)
+
+
+def test_compare_page_picks_a_batch_folder_on_the_server(tmp_path: Path, monkeypatch):
+    from crashdash.batch import run_batch
+
+    series = tmp_path / "series"
+    series.mkdir()
+    (series / "t1.csv").write_text(kelvin_test_file(zeta=0.1, f_hz=5.0, seed=31))
+    (series / "t2.csv").write_text(kelvin_test_file(zeta=0.1, f_hz=7.0, seed=32))
+    result = run_batch([series], reports_dir=tmp_path / "run" / "reports")
+    result.write_csv(tmp_path / "run" / "results.csv")
+    monkeypatch.setenv("CRASHDASH_DATA_DIR", str(tmp_path))
+    at = _page("app_pages/compare.py")
+    at.checkbox(key="compare_active").uncheck().run()
+    at.selectbox(key="compare_server_folder").set_value("run").run()
+    assert not at.exception and not at.error, [e.value for e in at.error]
+    assert at.selectbox(key="compare_reference").options == [r["file"] for r in result.rows]
+    assert len(at.get("plotly_chart")) == 1

@@ -112,3 +112,26 @@ def test_overlay_figure_has_three_panels_per_test_and_skips_tests_without_signal
     assert fig.data[0].line.color != fig.data[3].line.color
     with pytest.raises(CrashDataError, match="None of the chosen tests has processed signals"):
         overlay_figure([tests[2]])
+
+
+def test_batch_result_folder_with_reports_subfolder(tmp_path):
+    from crashdash.batch import run_batch
+    from crashdash.compare import find_batch_folders, load_batch_folder
+    from crashdash.synth import kelvin_test_file
+
+    series = tmp_path / "data" / "series"
+    series.mkdir(parents=True)
+    (series / "t1.csv").write_text(kelvin_test_file(zeta=0.1, seed=1))
+    (series / "t2.csv").write_text(kelvin_test_file(zeta=0.3, seed=2))
+    (series / "bad.csv").write_text("nothing here\n")
+    out = tmp_path / "data" / "run1"
+    result = run_batch([series], reports_dir=out / "reports")
+    result.write_csv(out / "results.csv")
+    assert find_batch_folders(tmp_path / "data") == [out]
+    tests = load_batch_folder(out)
+    assert [t.name for t in tests] == [r["file"] for r in result.rows if not r["error"]]
+    assert all(t.has_signals for t in tests)
+    by_file = {r["file"]: r for r in result.rows}
+    assert all(t.metrics["max_crush_m"] == by_file[t.name]["max_crush_m"] for t in tests)
+    with pytest.raises(CrashDataError, match="holds no crashdash batch results CSV"):
+        load_batch_folder(series)
