@@ -62,8 +62,7 @@ PRE_CONTACT_S: float = 0.020
 """Pre-contact zeros put in front of a modelled pulse before it is filtered [s] (the filter's reach backwards)."""
 NOISE_GUARD_S: float = 0.002
 """Pre-trigger samples this close to the detected contact are left out of the noise estimate (detector lag) [s]."""
-NOISE_EDGE_S: float = 0.005
-"""Filtered pre-trigger samples this close to either end of the pre-trigger are left out of the noise σ [s]."""
+
 
 FIT_TOLERANCE: float = 1e-5
 """Relative tolerance of the least-squares fits (ftol and xtol)."""
@@ -386,12 +385,27 @@ def effective_bandwidth_hz(cfc: int | None, fs_hz: float) -> float:
     return float(np.trapezoid(gain**2, f))
 
 
-def pretrigger_noise(pulse: ProcessedPulse) -> tuple[float, int]:
-    """Standard deviation of the pre-trigger after the same filtering as the measurement [m/s²], and the sample count.
+def _filter_autocorrelation(cfc: int, fs_hz: float, max_lag: int) -> NDArray[np.float64]:
+    """Autocorrelation Σ h[n]·h[n+k], k = 0 … max_lag, of the CFC filter's (forward-backward) impulse response."""
+    half = max(int(0.1 * fs_hz), max_lag + 1)
+    impulse = np.zeros(2 * half + 1)
+    impulse[half] = 1.0
+    h = cfc_filter(impulse, fs_hz=fs_hz, cfc=cfc, extend_s=0.0)
+    full = np.correlate(h, h, mode="full")[h.size - 1:]
+    return full[: max_lag + 1]
 
-    The raw pre-trigger (offset removed, sign corrected; samples up to :data:`NOISE_GUARD_S` before contact) is filtered
-    on its own with the measurement's CFC class, so the filtered pulse onset, which the phaseless filter spreads a few
-    milliseconds back in time, does not count as noise. Returns (0, 0) with fewer than 20 pre-trigger samples.
+
+def pretrigger_noise(pulse: ProcessedPulse) -> tuple[float, int]:
+    """Standard deviation the measurement's filter leaves of the pre-trigger noise [m/s²], and the sample count.
+
+    For stationary noise of autocorrelation R_xx through a linear filter with impulse response h,
+    var(y) = Σ_k R_xx(k)·R_hh(k) (R_hh the autocorrelation of h). R_xx is estimated from the raw pre-trigger (offset
+    removed, sign corrected; samples up to :data:`NOISE_GUARD_S` before contact), R_hh from the CFC filter's impulse
+    response. Unlike filtering the short pre-trigger itself this has no end effects. A short pre-trigger says little
+    about the noise power inside the filter's pass band (a 20 ms record holds about four independent CFC 60 samples),
+    so the larger of this value and the white-noise value σ²·Σh² = σ²·2·ENBW/fs is used: coloured (low-frequency)
+    noise raises the floor, a chance low estimate does not lower it. Returns (0, 0) with fewer than 20 pre-trigger
+    samples; unfiltered data give the raw σ.
 
     Parameters
     ----------
@@ -401,13 +415,20 @@ def pretrigger_noise(pulse: ProcessedPulse) -> tuple[float, int]:
     pre = pulse.raw_accel_mps2[t < -NOISE_GUARD_S]
     if pre.size < 20:
         return 0.0, 0
-    fs = pulse.sample_rate_hz
     cfc = pulse.settings.cfc
-    filtered = cfc_filter(pre, fs_hz=fs, cfc=cfc) if cfc is not None else pre
-    edge = int(NOISE_EDGE_S * fs)
-    if filtered.size > 4 * edge + 10:
-        filtered = filtered[edge:-edge]
-    return float(np.std(filtered)), int(pre.size)
+    x = pre - pre.mean()
+    if cfc is None:
+        return float(np.std(x)), int(pre.size)
+    fs = pulse.sample_rate_hz
+    r_hh = _filter_autocorrelation(cfc, fs, x.size - 1)
+    significant = np.flatnonzero(np.abs(r_hh) > 1e-3 * r_hh[0])
+    lags = int(min(x.size - 1, significant[-1] if significant.size else 0))
+    n_fft = 1 << int(math.ceil(math.log2(2 * x.size)))
+    spec = np.fft.rfft(x, n_fft)
+    r_xx = np.fft.irfft(spec * np.conj(spec), n_fft)[: lags + 1] / x.size
+    coloured = r_xx[0] * r_hh[0] + 2.0 * float(np.dot(r_xx[1:], r_hh[1 : lags + 1]))
+    white = r_xx[0] * r_hh[0]  # = σ²·Σh² = σ²·2·ENBW/fs
+    return float(math.sqrt(max(coloured, white, 0.0))), int(pre.size)
 
 
 def prepare(pulse: ProcessedPulse, *, mass_kg: float | None = None) -> LabData:

@@ -92,7 +92,8 @@ class Candidate:
     model : the composite's model string
     nrmse : Core II error of the composite [-]
     window_nrmse : error over the lab window [-]
-    improvement : fraction of the current squared misfit it removes, 1 − RSS₁/RSS₀ [-]
+    improvement : fraction of the current squared misfit it removes, 1 − RSS₁/RSS₀ [-]; ≤ 0 when the optimiser found
+        no fit better than the current model (a local minimum of the extended model)
     delta_bic : ΔBIC against the current model (< 0: pays for its extra parameters) [-]
     pays : ΔBIC < 0
     explanation : plain-language reason, tied to the evidence
@@ -287,6 +288,11 @@ def explain(effect: str, data: LabData, current: LabFit, cand: LabFit, ev: Evide
     raise CrashDataError(f"Unknown effect {effect!r}.")
 
 
+def _explains(improvement: float) -> str:
+    # a negative improvement means the optimiser found no fit better than the current model (a local minimum)
+    return _pct(improvement) if improvement > 0.0005 else "none"
+
+
 def _fmt(x: float | None) -> str:
     return "n/a" if x is None else f"{x:.2f}"
 
@@ -351,7 +357,7 @@ def diagnose_data(
                 f"floor of {_pct(floor)}), but no effect in the library pays for its extra parameters: adding more "
                 f"stops paying here; what is left is not one of these mechanisms.")
     if cands:
-        lines = [f"{c.effect}: explains {_pct(c.improvement)} of the misfit, "
+        lines = [f"{c.effect}: explains {_explains(c.improvement)} of the misfit, "
                  f"{'pays' if c.pays else 'does not pay'} for its {EFFECTS[c.effect].n_parameters} parameter(s) "
                  f"(ΔBIC {c.delta_bic:+.1f})" for c in cands]
         text += " Candidates: " + "; ".join(lines) + "."

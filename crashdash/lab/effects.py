@@ -144,7 +144,7 @@ SECOND_MASS = Effect(
     name="second_mass",
     title="Second mass (engine/powertrain)",
     parameters=(
-        Parameter("mass_fraction", "-", 0.02, 0.6, 0.2, None, "linear",
+        Parameter("mass_fraction", "-", 0.02, 0.4, 0.2, None, "linear",
                   "engine/powertrain mass / test mass (the body carries the rest and the sensor)"),
         Parameter("gap_m", "m", 0.01, 2.0, 0.3, None, "linear",
                   "engine travel until it strikes the barrier"),

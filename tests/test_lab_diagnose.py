@@ -1,0 +1,72 @@
+"""Noise floor, information criterion and evidence of the diagnosis (unit level)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from crashdash.lab.composite import effective_bandwidth_hz, fit_composite, prepare, pretrigger_noise
+from crashdash.lab.diagnose import RESOLUTION_NRMSE, _runs, delta_bic, evidence, noise_floor
+from crashdash.lab.effects import EFFECTS, model_name, parse_model
+from crashdash.pulse import PulseSettings, process_pulse
+from crashdash.readers import read_crash_bytes
+from crashdash.synth import kelvin_test_file
+from crashdash.units import G_MPS2
+
+
+def _pulse(**kw):
+    text = kelvin_test_file(mass_kg=1000.0, impact_speed_kmh=50.0, zeta=0.2, f_hz=6.0, **kw)
+    record = read_crash_bytes({"k.csv": text.encode()})
+    return process_pulse(record.signal(), v0_mps=50.0 / 3.6, mass_kg=1000.0, settings=PulseSettings(cfc=60))
+
+
+@pytest.mark.parametrize("pre_trigger_s", [0.020, 0.150])
+def test_pretrigger_noise_is_the_filtered_white_noise(pre_trigger_s):
+    # white noise of σ through a filter of equivalent noise bandwidth B: σ·√(2B/fs)
+    sigma_g, fs = 1.0, 20_000.0
+    pulse = _pulse(noise_g=sigma_g, ringing_g=0.0, pre_trigger_s=pre_trigger_s, fs_hz=fs, seed=3)
+    expected = sigma_g * G_MPS2 * math.sqrt(2.0 * effective_bandwidth_hz(60, fs) / fs)
+    sigma, n = pretrigger_noise(pulse)
+    assert n > 100
+    assert sigma == pytest.approx(expected, rel=0.35)
+
+
+def test_noise_floor_combines_noise_and_resolution_and_threshold_is_the_chi2_quantile():
+    pulse = _pulse(noise_g=0.3, ringing_g=2.0, seed=1)
+    data = prepare(pulse)
+    floor, threshold = noise_floor(data)
+    assert floor == pytest.approx(math.hypot(data.noise_floor_nrmse, RESOLUTION_NRMSE))
+    # χ²₀.₉₉ with ν dof over ν exceeds 1 and shrinks toward 1 as ν grows
+    assert floor < threshold < floor * math.sqrt(1.0 + 6.0 / math.sqrt(data.effective_samples))
+    assert 5 < data.effective_samples < data.n
+
+
+def test_delta_bic_rewards_a_real_gain_and_charges_each_parameter():
+    pulse = _pulse(noise_g=0.3, ringing_g=2.0, seed=1)
+    data = prepare(pulse)
+    kelvin = fit_composite(data, ())
+    same = fit_composite(data, ("sensor_offset",), starts=[{**kelvin.parameters, "bias_mps2": 0.0}])
+    # no gain below the resolution: the extra parameter costs ln(N_eff)
+    assert delta_bic(data, kelvin, same) == pytest.approx(math.log(data.effective_samples), abs=0.5)
+    ev = evidence(data, kelvin, pulse)
+    assert ev.band_mps2 > 0 and ev.out_of_band_s == ()
+    assert np.allclose(ev.measured_force_n, -1000.0 * data.accel_mps2)
+
+
+def test_out_of_band_runs_merge_close_samples():
+    t = np.arange(0, 0.1, 0.001)
+    mask = (np.abs(t - 0.02) < 0.004) | (np.abs(t - 0.028) < 0.0015) | (np.abs(t - 0.08) < 0.0005)
+    # 17–23 ms and 27–29 ms are 4 ms apart (< 5 ms): one window; the lone sample at 80 ms is shorter than 2 ms
+    assert _runs(mask, t) == ((pytest.approx(0.017), pytest.approx(0.029)),)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.sampled_from(sorted(EFFECTS)), unique=True))
+def test_model_strings_round_trip(effects):
+    name = model_name(effects)
+    assert parse_model(name) == tuple(e for e in EFFECTS if e in effects)
+    assert model_name(list(parse_model(name))) == name
