@@ -115,10 +115,6 @@ def _odd_extension(x: NDArray[np.float64], n_ext: int) -> NDArray[np.float64]:
     return np.concatenate((left, x, right))
 
 
-BLOCK: int = 128
-"""Block length of the vectorised evaluation of the recursion in :func:`j211_pass`."""
-
-
 def j211_pass(x: NDArray[np.float64], b: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.float64]:
     """One pass of J211's difference equation, started in the steady state of the first sample.
 
@@ -135,36 +131,41 @@ def j211_pass(x: NDArray[np.float64], b: NDArray[np.float64], a: NDArray[np.floa
 
     Notes
     -----
-    The moving-average part is a 3-tap convolution. The recursive part is evaluated block by block (``BLOCK``
-    samples): inside a block, the response to the block's inputs is a product with the lower-triangular Toeplitz
-    matrix of the impulse response h (h[0] = 1, h[1] = b1, h[m] = b1 h[m−1] + b2 h[m−2]); the two output samples
-    that end the previous block add g1[j] = h[j+1] and g2[j] = b2 h[j] times themselves. This is the same recursion,
-    exactly, in another order of summation; only the loop over blocks is in Python.
+    The moving-average part is a 3-tap combination of shifted arrays. The recursive part runs on the data cut into
+    about √n blocks of about √n samples: first the recursion itself, from a zero state, in all blocks at once (a loop
+    over the position in the block, vectorised over the blocks); then, block after block, the response to the two
+    output samples that end the previous block, g1[j]·Y₋₁ + g2[j]·Y₋₂ with g1[j] = h[j+1], g2[j] = b2·h[j] and h the
+    impulse response (h[0] = 1, h[1] = b1, h[m] = b1 h[m−1] + b2 h[m−2]). By linearity this is the same recursion,
+    exactly; the Python loops run about 3√n times, not once per sample, and no BLAS call is made.
     """
     b1, b2 = -float(a[1]), -float(a[2])
     x0 = float(x[0])
     padded = np.concatenate(([x0, x0], x))
     w = b[0] * padded[2:] + b[1] * padded[1:-1] + b[2] * padded[:-2]
     n = w.size
-    block = max(2, min(BLOCK, n))
+    block = max(2, int(math.ceil(math.sqrt(n))))
+    n_blocks = -(-n // block)
+    w_blocks = np.zeros(n_blocks * block)
+    w_blocks[:n] = w
+    w_blocks = w_blocks.reshape(n_blocks, block)
+    out = np.empty_like(w_blocks)
+    p1 = np.zeros(n_blocks)
+    p2 = np.zeros(n_blocks)
+    for j in range(block):
+        pj = w_blocks[:, j] + b1 * p1 + b2 * p2
+        out[:, j] = pj
+        p1, p2 = pj, p1
     h = np.empty(block + 1)
     h[0], h[1] = 1.0, b1
     for m in range(2, block + 1):
         h[m] = b1 * h[m - 1] + b2 * h[m - 2]
-    j = np.arange(block)
-    lag = j[:, None] - j[None, :]
-    toeplitz = np.where(lag >= 0, h[np.clip(lag, 0, block)], 0.0)
-    g1, g2 = h[1 : block + 1], b2 * h[:block]
-    n_blocks = -(-n // block)
-    w_blocks = np.zeros(n_blocks * block)
-    w_blocks[:n] = w
-    particular = w_blocks.reshape(n_blocks, block) @ toeplitz.T
+    g1, g2 = h[1:], b2 * h[:block]
     y1 = y2 = x0
     for k in range(n_blocks):
-        row = particular[k]
+        row = out[k]
         row += g1 * y1 + g2 * y2
         y1, y2 = row[-1], row[-2]
-    return particular.reshape(-1)[:n]
+    return out.reshape(-1)[:n]
 
 
 def cfc_filter(x: ArrayLike, *, fs_hz: float, cfc: float, extend_s: float = 0.010) -> NDArray[np.float64]:
