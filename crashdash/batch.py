@@ -508,20 +508,29 @@ def _run_job(job: _Job) -> _Outcome:
             data = analysis.to_dict()
             data["source"] = test.name
             row.update(flatten(data))
+            # The analysis stands even when an extra fails: its failure goes in its own column.
             if job.diagnose:
-                row.update(flatten({"diagnosis": _diagnosis_dict(analysis)}))
+                try:
+                    row.update(flatten({"diagnosis": _diagnosis_dict(analysis)}))
+                except Exception as exc:  # noqa: BLE001
+                    row["diagnosis.error"] = one_line(exc)
             if job.report:
-                from crashdash.report import build_report
-
-                if files is None:
-                    files = read_test_files(test.path)
-                from crashdash.compare import signals_csv
-
-                html = build_report(analysis, record=record, files=files)
-                signals = signals_csv(analysis.pulse)
+                try:
+                    html, signals = _report_and_signals(analysis, record, files, test.path)
+                except Exception as exc:  # noqa: BLE001
+                    row["report_error"] = one_line(exc)
     except Exception as exc:  # noqa: BLE001 - one bad test must not stop the batch
         row["error"] = one_line(exc)
     return _Outcome(index=job.index, row=row, report_html=html, signals_csv=signals)
+
+
+def _report_and_signals(analysis, record, files: Mapping[str, bytes] | None, path: str) -> tuple[str, str]:
+    from crashdash.compare import signals_csv
+    from crashdash.report import build_report
+
+    if files is None:
+        files = read_test_files(path)
+    return build_report(analysis, record=record, files=files), signals_csv(analysis.pulse)
 
 
 def _diagnosis_dict(analysis) -> dict[str, Any]:
@@ -561,6 +570,8 @@ def _run_local(jobs_list: list[_Job], n_jobs: int, progress: ProgressCallback | 
             except BrokenProcessPool:
                 outcome = _Outcome(job.index, _error_row(job, "the worker process died (out of memory?); "
                                                              "rerun this test alone"))
+            except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be sent back
+                outcome = _Outcome(job.index, _error_row(job, one_line(exc)))
             outcomes[job.index] = outcome
             done += 1
             if progress is not None:
@@ -585,37 +596,61 @@ def _run_dask(jobs_list: list[_Job], scheduler: Any, progress: ProgressCallback 
     if own_client:
         try:
             client = Client(scheduler, timeout=f"{DASK_CONNECT_TIMEOUT_S}s", set_as_default=False)
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:
             raise CrashDataError(f"Cannot reach the Dask scheduler at {scheduler} ({one_line(exc)}); check the "
                                  f"address (tcp://HOST:8786) and that the scheduler runs.") from None
     else:
         client = scheduler
     try:
-        shipped = []
-        for job in jobs_list:
-            try:
-                files = read_test_files(job.test.path) if job.analyze_one is None else None
-            except OSError:
-                files = None  # the worker reports the missing file as the row's error
-            shipped.append(dataclasses.replace(job, files=files))
-        outcomes: list[_Outcome | None] = [None] * len(shipped)
-        with client.as_current():
-            futures = client.map(_run_job, shipped, pure=False)
-            index_of = {f.key: job.index for f, job in zip(futures, shipped)}
-            done = 0
-            for future in dask_as_completed(futures):
-                i = index_of[future.key]
-                try:
-                    outcomes[i] = future.result()
-                except Exception as exc:  # noqa: BLE001 - a lost worker fails one row, not the batch
-                    outcomes[i] = _Outcome(i, _error_row(shipped[i], f"Dask task failed: {one_line(exc)}"))
-                done += 1
-                if progress is not None:
-                    progress(done, len(shipped), shipped[i].test.name)
-        return [o for o in outcomes if o is not None]
+        return _dask_map(client, jobs_list, progress, dask_as_completed)
     finally:
         if own_client:
             client.close()
+
+
+DASK_IN_FLIGHT: int = 64
+"""Most tests submitted to Dask and not yet finished at once (bounds the test files held in memory)."""
+
+
+def _ship(job: _Job) -> _Job:
+    """The job with its files' bytes attached, for workers that may not see the paths."""
+    if job.analyze_one is not None:
+        return job
+    try:
+        return dataclasses.replace(job, files=read_test_files(job.test.path))
+    except OSError:
+        return job  # the worker reports the missing file as the row's error
+
+
+def _dask_map(client, jobs_list: list[_Job], progress: ProgressCallback | None, dask_as_completed
+              ) -> list[_Outcome]:
+    outcomes: list[_Outcome | None] = [None] * len(jobs_list)
+    pending = iter(jobs_list)
+    with client.as_current():
+        index_of: dict[str, int] = {}
+
+        def submit(job: _Job):
+            future = client.submit(_run_job, _ship(job), pure=False)
+            index_of[future.key] = job.index
+            return future
+
+        first = [submit(job) for _, job in zip(range(DASK_IN_FLIGHT), pending)]  # range first: no job lost
+        running = dask_as_completed(first)
+        done = 0
+        for future in running:
+            i = index_of.pop(future.key)
+            try:
+                outcomes[i] = future.result()
+            except Exception as exc:  # noqa: BLE001 - a lost worker fails one row, not the batch
+                outcomes[i] = _Outcome(i, _error_row(jobs_list[i], f"Dask task failed: {one_line(exc)}"))
+            future.release()
+            done += 1
+            if progress is not None:
+                progress(done, len(jobs_list), jobs_list[i].test.name)
+            following = next(pending, None)
+            if following is not None:
+                running.add(submit(following))
+    return [o for o in outcomes if o is not None]
 
 
 def report_filename(name: str) -> str:
@@ -672,6 +707,14 @@ def run_batch(
         raise CrashDataError(f"jobs must be a whole number >= 1, got {jobs!r}.")
     if analyze_one is not None and (reports_dir is not None or diagnose):
         raise CrashDataError("Reports and diagnosis need the built-in analysis; drop analyze_one.")
+    if analyze_one is not None and (jobs > 1 or scheduler is not None):
+        import pickle
+
+        try:
+            pickle.dumps(analyze_one)
+        except Exception:  # noqa: BLE001 - lambdas, closures, bound methods of unpicklable objects
+            raise CrashDataError("analyze_one must be a module-level function to run on several processes or a "
+                                 "cluster; define it at the top of a module, or use jobs=1.") from None
     if diagnose:
         try:
             import crashdash.lab as lab

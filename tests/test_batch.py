@@ -219,8 +219,10 @@ def test_report_filenames_are_safe_and_distinct():
 # --- Dask ---------------------------------------------------------------------------------------------------------
 
 
-def test_dask_local_cluster_gives_the_same_rows(series: Path):
+@pytest.mark.parametrize("in_flight", [64, 2])
+def test_dask_local_cluster_gives_the_same_rows(series: Path, in_flight: int, monkeypatch: pytest.MonkeyPatch):
     distributed = pytest.importorskip("distributed")
+    monkeypatch.setattr("crashdash.batch.DASK_IN_FLIGHT", in_flight)  # 2: tests are fed as others finish
     local = run_batch([series], analyze_one=fake_analyze)
     with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=2,
                                   dashboard_address=None) as cluster:
@@ -401,3 +403,21 @@ def test_units_for_files_that_do_not_state_them(tmp_path: Path, capsys):
                                      "35"))
     assert float(row["max_crush_m"]) == expected["max_crush_m"]
     assert float(row["sample_rate_hz"]) == expected["sample_rate_hz"] == pytest.approx(20_000.0)
+
+
+def test_unpicklable_analyze_one_is_refused_for_several_processes(series: Path):
+    with pytest.raises(CrashDataError, match="module-level function"):
+        run_batch([series], analyze_one=lambda p, m, v, c: {}, jobs=2)
+    assert run_batch([series], analyze_one=lambda p, m, v, c: {"x": 1}).rows[0]["x"] == 1  # in process it is fine
+
+
+def test_a_failing_extra_keeps_the_analysis(lab_folder: Path, monkeypatch: pytest.MonkeyPatch):
+    import crashdash.lab
+
+    def broken(pulse, *a, **k):
+        raise CrashDataError("the lab cannot fit this pulse; use the CFC route.")
+
+    monkeypatch.setattr(crashdash.lab, "diagnose", broken)
+    [row] = run_batch([lab_folder / "a_pole.csv"], diagnose=True).rows
+    assert row["error"] is None and isinstance(row["max_crush_m"], float)
+    assert row["diagnosis.error"] == "the lab cannot fit this pulse; use the CFC route."
