@@ -546,13 +546,17 @@ def _diagnosis_dict(analysis) -> dict[str, Any]:
 # ----------------------------------------------------------------------------------------------------------------------
 # Scheduling
 
+_Sink = Callable[[_Outcome], _Outcome]
+"""Takes each finished test's outcome in the parent (writes its report) and returns what to keep of it."""
 
-def _run_local(jobs_list: list[_Job], n_jobs: int, progress: ProgressCallback | None) -> list[_Outcome]:
+
+def _run_local(jobs_list: list[_Job], n_jobs: int, progress: ProgressCallback | None, sink: _Sink
+               ) -> list[_Outcome]:
     total = len(jobs_list)
     outcomes: list[_Outcome | None] = [None] * total
     if n_jobs <= 1 or total <= 1:
         for done, job in enumerate(jobs_list, start=1):
-            outcomes[job.index] = _run_job(job)
+            outcomes[job.index] = sink(_run_job(job))
             if progress is not None:
                 progress(done, total, job.test.name)
         return [o for o in outcomes if o is not None]
@@ -564,7 +568,7 @@ def _run_local(jobs_list: list[_Job], n_jobs: int, progress: ProgressCallback | 
         futures = {pool.submit(_run_job, job): job for job in jobs_list}
         done = 0
         for future in as_completed(futures):
-            job = futures[future]
+            job = futures.pop(future)  # drop the reference: its result (a report) can be large
             try:
                 outcome = future.result()
             except BrokenProcessPool:
@@ -572,7 +576,7 @@ def _run_local(jobs_list: list[_Job], n_jobs: int, progress: ProgressCallback | 
                                                              "rerun this test alone"))
             except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be sent back
                 outcome = _Outcome(job.index, _error_row(job, one_line(exc)))
-            outcomes[job.index] = outcome
+            outcomes[job.index] = sink(outcome)
             done += 1
             if progress is not None:
                 progress(done, total, job.test.name)
@@ -585,7 +589,8 @@ def _error_row(job: _Job, message: str) -> dict[str, Any]:
             "channel_given": t.channel}
 
 
-def _run_dask(jobs_list: list[_Job], scheduler: Any, progress: ProgressCallback | None) -> list[_Outcome]:
+def _run_dask(jobs_list: list[_Job], scheduler: Any, progress: ProgressCallback | None, sink: _Sink
+              ) -> list[_Outcome]:
     try:
         from distributed import Client
         from distributed import as_completed as dask_as_completed
@@ -602,7 +607,7 @@ def _run_dask(jobs_list: list[_Job], scheduler: Any, progress: ProgressCallback 
     else:
         client = scheduler
     try:
-        return _dask_map(client, jobs_list, progress, dask_as_completed)
+        return _dask_map(client, jobs_list, progress, sink, dask_as_completed)
     finally:
         if own_client:
             client.close()
@@ -622,7 +627,7 @@ def _ship(job: _Job) -> _Job:
         return job  # the worker reports the missing file as the row's error
 
 
-def _dask_map(client, jobs_list: list[_Job], progress: ProgressCallback | None, dask_as_completed
+def _dask_map(client, jobs_list: list[_Job], progress: ProgressCallback | None, sink: _Sink, dask_as_completed
               ) -> list[_Outcome]:
     outcomes: list[_Outcome | None] = [None] * len(jobs_list)
     pending = iter(jobs_list)
@@ -640,7 +645,7 @@ def _dask_map(client, jobs_list: list[_Job], progress: ProgressCallback | None, 
         for future in running:
             i = index_of.pop(future.key)
             try:
-                outcomes[i] = future.result()
+                outcomes[i] = sink(future.result())
             except Exception as exc:  # noqa: BLE001 - a lost worker fails one row, not the batch
                 outcomes[i] = _Outcome(i, _error_row(jobs_list[i], f"Dask task failed: {one_line(exc)}"))
             future.release()
@@ -731,25 +736,27 @@ def run_batch(
     report = reports_dir is not None
     jobs_list = [_Job(i, t, analyze_one, settings, report, diagnose, time_unit=time_unit, accel_unit=accel_unit)
                  for i, t in enumerate(tests)]
-    if scheduler is not None:
-        outcomes = _run_dask(jobs_list, scheduler, progress)
-    else:
-        outcomes = _run_local(jobs_list, jobs, progress)
-    outcomes.sort(key=lambda o: o.index)
-    report_paths: list[str | None] = []
-    if report:
-        out_dir = Path(reports_dir)
+    out_dir = Path(reports_dir) if report else None
+    if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
-    for outcome in outcomes:
-        if report and outcome.report_html is not None:
-            target = out_dir / report_filename(outcome.row["file"])
-            target.write_text(outcome.report_html, encoding="utf-8")
-            if outcome.signals_csv is not None:
-                (out_dir / signals_filename(outcome.row["file"])).write_text(outcome.signals_csv, encoding="utf-8")
-            outcome.row["report"] = os.fspath(target)
-            report_paths.append(os.fspath(target))
-        else:
-            report_paths.append(None)
+
+    def sink(outcome: _Outcome) -> _Outcome:
+        # Write each report as soon as its test is done, so the parent never holds more than one.
+        if out_dir is None or outcome.report_html is None:
+            return outcome
+        target = out_dir / report_filename(outcome.row["file"])
+        target.write_text(outcome.report_html, encoding="utf-8")
+        if outcome.signals_csv is not None:
+            (out_dir / signals_filename(outcome.row["file"])).write_text(outcome.signals_csv, encoding="utf-8")
+        outcome.row["report"] = os.fspath(target)
+        return _Outcome(index=outcome.index, row=outcome.row)
+
+    if scheduler is not None:
+        outcomes = _run_dask(jobs_list, scheduler, progress, sink)
+    else:
+        outcomes = _run_local(jobs_list, jobs, progress, sink)
+    outcomes.sort(key=lambda o: o.index)
+    report_paths = [o.row.get("report") for o in outcomes]
     columns: dict[str, None] = dict.fromkeys(LEADING_COLUMNS)
     for outcome in outcomes:
         columns.update(dict.fromkeys(outcome.row))
