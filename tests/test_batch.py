@@ -421,3 +421,15 @@ def test_a_failing_extra_keeps_the_analysis(lab_folder: Path, monkeypatch: pytes
     [row] = run_batch([lab_folder / "a_pole.csv"], diagnose=True).rows
     assert row["error"] is None and isinstance(row["max_crush_m"], float)
     assert row["diagnosis.error"] == "the lab cannot fit this pulse; use the CFC route."
+
+
+def test_progress_bar_draws_one_line_and_ends_it():
+    from crashdash.cli.lab_reports import _ProgressBar
+
+    stream = io.StringIO()
+    bar = _ProgressBar(stream)
+    bar(1, 4, "a.csv")
+    bar(4, 4, "d" * 60 + ".csv")
+    out = stream.getvalue()
+    assert out.startswith("\r[#######.....................] 1/4 a.csv")
+    assert "\r[############################] 4/4 …" in out and out.endswith("\n") and out.count("\n") == 1
