@@ -185,3 +185,18 @@ def test_predict_refuses_missing_parameters_and_bad_inputs():
         predict(("plastic_unloading",), {"k_n_per_m": K, "c_ns_per_m": C}, v0_mps=10.0, mass_kg=M)
     with pytest.raises(CrashDataError):
         predict((), {"k_n_per_m": K, "c_ns_per_m": C}, v0_mps=-1.0, mass_kg=M)
+
+
+def test_fine_lab_grid_integrates_coarse_and_matches_the_closed_form_measurement():
+    # CFC 180 needs a 2.16 kHz grid; the ODE runs at ~1 ms and is read back on the grid: a neutral effect must give
+    # the same filtered measurement as the closed-form Kelvin path (which is evaluated on the grid itself)
+    dt = 1.0 / 4000.0
+    p = _p(contact_shift_s=0.0003, unloading_ratio=1.0)
+    *_, closed, _ = model_measurement((), p, dt_s=dt, n_out=600, v0_mps=V0, mass_kg=M, cfc=180)
+    x, v, a, ode, touch = model_measurement(("plastic_unloading",), p, dt_s=dt, n_out=600, v0_mps=V0, mass_kg=M,
+                                            cfc=180)
+    # linear read-back of a 1 ms RK4 history: within 0.5 % of the peak (the lab's resolution is 0.4 % rms)
+    assert np.max(np.abs(ode - closed)) < 5e-3 * np.max(np.abs(closed))
+    assert np.sqrt(np.mean((ode - closed) ** 2)) < 1e-3 * np.max(np.abs(closed))
+    r = kelvin_response(np.arange(600) * dt - 0.0003, v0_mps=V0, k_n_per_m=K, c_ns_per_m=C, mass_kg=M)
+    assert np.max(np.abs(x[0] - r.crush_m)) < 1e-4

@@ -58,6 +58,9 @@ from crashdash.pulse import ProcessedPulse, pulse_metrics
 MIN_SIM_RATE_HZ: float = 1000.0
 """Lowest simulation grid rate [Hz]; the grid is also at least 12 × the CFC class (CFC 60 → 1 kHz, ten times the
 filter's −3 dB frequency; CFC 180 → 2.16 kHz)."""
+INTEGRATION_STEP_S: float = 1.0e-3
+"""Largest RK4 step [s]: on a finer lab grid (CFC 180 and up) the model is integrated at a multiple of the grid step
+close to this and interpolated; the fastest dynamics in the library (a 60 Hz engine mount) give ω·h < 0.4."""
 PRE_CONTACT_S: float = 0.020
 """Pre-contact zeros put in front of a modelled pulse before it is filtered [s] (the filter's reach backwards)."""
 NOISE_GUARD_S: float = 0.002
@@ -286,13 +289,17 @@ def model_measurement(
     shift_steps = shift / dt_s
     n_sim = n_out + int(math.ceil(np.max(np.abs(shift_steps)))) + 2
     if _uses_ode(effects):
-        x, v, a, touch = simulate_batch(effects, params, dt_s=dt_s, n_steps=n_sim - 1, v0_mps=v0_mps,
+        # integrate with a step of about INTEGRATION_STEP_S (an integer multiple of the grid step), read back on the grid
+        stride = max(1, int(INTEGRATION_STEP_S / dt_s + 1e-9))
+        n_coarse = int(math.ceil((n_sim - 1) / stride)) + 1
+        x, v, a, touch = simulate_batch(effects, params, dt_s=dt_s * stride, n_steps=n_coarse - 1, v0_mps=v0_mps,
                                         mass_kg=mass_kg)
     else:
+        stride = 1
         x, v, a, touch = _kelvin_closed(params, np.arange(n_sim) * dt_s, v0_mps, mass_kg)
-    u = np.arange(n_out)[None, :] - shift_steps[:, None]  # model time in steps; < 0 before the model's contact
+    u = np.arange(n_out)[None, :] - shift_steps[:, None]  # model time in grid steps; < 0 before the model's contact
     before = u < 0.0
-    up = np.maximum(u, 0.0)
+    up = np.maximum(u, 0.0) / stride
     xo = np.where(before, v0_mps * u * dt_s, _read(x, up))
     vo = np.where(before, v0_mps, _read(v, up))
     a_after = _read(a, up)
