@@ -323,3 +323,10 @@ def test_report_with_a_model_lab_model_shows_final_model_parameters_and_error_hi
     assert "Model lab" in text and f"unloading_ratio {lab['parameters']['unloading_ratio']:.6g}" in text
     assert main(["report", str(path), "--model", "kelvin+warp_drive", "-o", str(out)]) == 2
     assert "Unknown effect 'warp_drive'" in capsys.readouterr().err
+
+
+def test_report_default_output_name(sample: Path, tmp_path: Path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", str(sample), "--no-fit"]) == 0
+    assert (tmp_path / "pole_35kmh.report.html").is_file()
+    assert capsys.readouterr().out.startswith("wrote pole_35kmh.report.html (")
