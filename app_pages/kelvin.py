@@ -101,7 +101,7 @@ def live_model() -> None:
     st.plotly_chart(figures.model_comparison_figure(
         pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel], pulse.crush_m[sel],
         models={f"Kelvin ζ={zeta:.3f}, f={f_hz:.2f} Hz": trial.response},
-        time_of_max_crush_s=metrics.time_of_max_crush_s), width="stretch", config={"displaylogo": False},
+        time_of_max_crush_s=metrics.time_of_max_crush_s, webgl=False), width="stretch", config={"displaylogo": False},
         key="kelvin_live_figure")
     c1, c2 = st.columns(2)
     timing = kelvin_timing_chart(zeta)

@@ -128,7 +128,7 @@ def live_model() -> None:
         models[kelvin_label] = kelvin_ref.response
     st.plotly_chart(figures.model_comparison_figure(
         pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel], pulse.crush_m[sel], models=models,
-        time_of_max_crush_s=metrics.time_of_max_crush_s), width="stretch", config={"displaylogo": False},
+        time_of_max_crush_s=metrics.time_of_max_crush_s, webgl=False), width="stretch", config={"displaylogo": False},
         key="maxwell_live_figure")
     st.plotly_chart(figures.transition_damping_figure(
         curve.c_ns_per_m, curve.time_of_max_crush_s, transition_c_ns_per_m=curve.transition_c_ns_per_m,

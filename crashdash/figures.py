@@ -27,9 +27,9 @@ MEASURED_COLOR = "#1f4e79"
 RAW_COLOR = "#b4b4b4"
 MODEL_COLORS = ("#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
 MARK_COLOR = "#555555"
-LIVE_MAX_POINTS: int = 2000
-"""Points per measured trace in the figures redrawn by a live slider (a screen is ~1,000 px wide)."""
-MODEL_POINTS: int = 800
+LIVE_MAX_POINTS: int = 1200
+"""Points per measured trace in the figures redrawn by a live slider (a plot is ~1,000 px wide; min–max keeps peaks)."""
+MODEL_POINTS: int = 500
 """Points per closed-form model curve."""
 
 _FONT = dict(family="Inter, Segoe UI, Helvetica, Arial, sans-serif", size=13)
@@ -224,6 +224,7 @@ def model_comparison_figure(
     time_of_max_crush_s: float | None = None,
     max_points: int = LIVE_MAX_POINTS,
     model_points: int = MODEL_POINTS,
+    webgl: bool = True,
     height: int = 640,
 ) -> go.Figure:
     """Models against the measurement: acceleration, velocity and crush against time.
@@ -239,6 +240,9 @@ def model_comparison_figure(
     time_of_max_crush_s : measured t_m [s], marked when given
     max_points : points per measured trace [-]
     model_points : points per model curve [-]
+    webgl : draw the measured traces with WebGL (``go.Scattergl``); ``False`` draws SVG, which re-renders faster
+        for a figure redrawn on every slider move when traces are already decimated to ~1,000 points and the browser
+        has no GPU (headless Chromium: ~0.2 s against 2 × ~0.5 s per redraw, ``benchmarks/bench_app.py``)
     height : figure height [px]
     """
     t = _arr(time_s, "time_s")
@@ -248,9 +252,10 @@ def model_comparison_figure(
         raise CrashDataError(f"At most {len(MODEL_COLORS)} models fit in one comparison figure, got {len(models)}.")
     fig = go.Figure(layout=_stacked_layout(["a [g]", "v [m/s]", "x [m]"], x_title="time since contact [s]",
                                            height=height))
+    trace = _gl if webgl else _svg
     for i, (values, scale) in enumerate(((acc, 1.0 / G_MPS2), (vel, 1.0), (crush, 1.0))):
-        fig.add_trace(_gl(t, values * scale, name="measured", color=MEASURED_COLOR, yaxis=_axis_ref(i),
-                          max_points=max_points, showlegend=i == 0, legendgroup="measured"))
+        fig.add_trace(trace(t, values * scale, name="measured", color=MEASURED_COLOR, yaxis=_axis_ref(i), width=1.6,
+                            max_points=max_points, showlegend=i == 0, legendgroup="measured"))
     for (name, response), color in zip(models.items(), MODEL_COLORS):
         mt = _arr(response.t_s, f"{name} t_s")
         curves = (response.accel_mps2 / G_MPS2, response.velocity_mps, response.crush_m)

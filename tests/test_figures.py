@@ -223,3 +223,12 @@ def test_pulse_figure_time_range_crops_the_samples():
     fig = figures.pulse_figure(t, raw, r.accel_mps2, r.velocity_mps, r.crush_m, time_range_s=(-0.0005, 0.1005))
     assert all(tr.x.min() >= -0.0005 and tr.x.max() <= 0.1005 for tr in fig.data)
     assert fig.data[3].x.size == 101  # 0 … 100 ms at 1 kHz
+
+
+def test_model_comparison_svg_variant_for_live_redraws():
+    t, _, r = _kelvin_record()
+    model = kelvin_response(t[t >= 0], **FIESTA)
+    fig = figures.model_comparison_figure(t, r.accel_mps2, r.velocity_mps, r.crush_m, models={"Kelvin": model},
+                                          webgl=False)
+    assert not _gl_traces(fig) and len(fig.data) == 6
+    assert all(tr.x.size <= figures.LIVE_MAX_POINTS for tr in fig.data)
