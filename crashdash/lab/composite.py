@@ -306,7 +306,7 @@ def model_measurement(
     ao = np.where(before, 0.0, a_after)
     to = np.where(before, True, _read(touch.astype(np.float64), up) > 0.5)
     # The contact is a step. A point sample at the first grid point after it would place the step half a sample
-    # early (a 0.25 ms lead at 2 kHz, a few per cent of the peak after CFC 60), so the grid cell that contains the
+    # early (a 0.5 ms lead at 1 kHz, several per cent of the peak after CFC 60), so the grid cell that contains the
     # contact instant gets the fraction of the cell after contact (cell-average sampling of the step).
     after = np.clip(u + 0.5, 0.0, 1.0)
     meas = a_after * after
@@ -735,6 +735,8 @@ def fit_composite(
     problem = _Problem(data, eff, fixed)
     if starts is None:
         starts = kelvin_starts(data)
+    if not starts:
+        raise CrashDataError("fit_composite needs at least one starting point (or none given, for the defaults).")
     lower = np.array([_to_internal(p, p.lower) if p.scale == "log" else p.lower for p in problem.free])
     upper = np.array([_to_internal(p, p.upper) if p.scale == "log" else p.upper for p in problem.free])
     best: tuple[float, NDArray[np.float64]] | None = None
@@ -747,8 +749,7 @@ def fit_composite(
         cost = float(np.sum(res.fun**2))
         if best is None or cost < best[0]:
             best = (cost, res.x)
-    assert best is not None
-    rss, u = best
+    rss, u = best  # type: ignore[misc]
     hist = _history(problem, u)
     values = {name: float(val[0]) for name, val in problem.external(u[None, :]).items()}
     params = {p.name: values[p.name] for p in problem.params}
