@@ -295,11 +295,16 @@ def _fits(data: Mapping[str, Any]) -> str:
             "Maxwell (spring in series with damper)": data.get("maxwell_fit")}
     out = "<h2>Kelvin and Maxwell fits (least squares)</h2>"
     present = {name: fit for name, fit in fits.items() if fit is not None}
-    why = ("the pulse has no time of maximum crush" if data.get("time_of_max_crush_s") is None
-           else "see the warnings")
+    warnings = [str(w) for w in data.get("warnings") or ()]
     for name in fits:
-        if name not in present:
-            out += f"<p>{_e(name)}: not fitted ({why}).</p>"
+        if name in present:
+            continue
+        short = name.split(" ")[0]  # "Kelvin" / "Maxwell", as the analysis words its fit warnings
+        reason = next((w for w in warnings if w.startswith(f"{short} fit not possible")), None)
+        if reason is None:
+            reason = ("the pulse has no time of maximum crush" if data.get("time_of_max_crush_s") is None
+                      else "the least-squares fits were switched off")
+        out += f"<p>{_e(name)}: not fitted ({_e(reason)}).</p>"
     if not present:
         return out
     known = {row[0] for row in _FIT_ROWS}

@@ -330,3 +330,5 @@ def test_report_default_output_name(sample: Path, tmp_path: Path, monkeypatch, c
     assert main(["report", str(sample), "--no-fit"]) == 0
     assert (tmp_path / "pole_35kmh.report.html").is_file()
     assert capsys.readouterr().out.startswith("wrote pole_35kmh.report.html (")
+    text = " ".join(" ".join(_check((tmp_path / "pole_35kmh.report.html").read_text()).text).split())
+    assert "Kelvin (spring ∥ damper): not fitted (the least-squares fits were switched off)." in text
