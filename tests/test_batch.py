@@ -433,3 +433,21 @@ def test_progress_bar_draws_one_line_and_ends_it():
     out = stream.getvalue()
     assert out.startswith("\r[#######.....................] 1/4 a.csv")
     assert "\r[############################] 4/4 …" in out and out.endswith("\n") and out.count("\n") == 1
+
+
+def test_batch_cli_scheduler_flag_runs_on_the_cluster(lab_folder: Path, tmp_path: Path, capsys):
+    import json
+
+    distributed = pytest.importorskip("distributed")
+    from crashdash.cli import main
+
+    out = tmp_path / "dask.csv"
+    with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        code = main(["batch", str(lab_folder / "a_pole.csv"), "-o", str(out), "--scheduler",
+                     cluster.scheduler_address, "--json"])
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    local = run_batch([lab_folder / "a_pole.csv"])
+    assert data["rows"][0]["kelvin_fit.k_n_per_m"] == local.rows[0]["kelvin_fit.k_n_per_m"]
+    assert out.read_text() == local.to_csv()
