@@ -6,7 +6,7 @@
 The record is the hidden-effect case ``nonlinear+plastic`` of :mod:`crashdash.lab.hidden` (a truth with two effects,
 DAQ noise and ringing), read and processed once; the timings cover the lab only.
 
-Run: ``.venv/bin/python benchmarks/bench_lab.py [--repeat 5]``; prints medians.
+Run: ``.venv/bin/python benchmarks/bench_lab.py [--repeat 5]``; prints medians of wall and CPU time.
 """
 
 from __future__ import annotations
@@ -29,13 +29,15 @@ from crashdash.pulse import process_pulse  # noqa: E402
 from crashdash.readers import read_crash_bytes  # noqa: E402
 
 
-def median_time(fn, repeat: int) -> float:
-    times = []
+def median_time(fn, repeat: int) -> str:
+    """Median wall time and median CPU time of ``fn`` (CPU time shows the cost on a machine shared with others)."""
+    wall, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return f"{statistics.median(wall):.3f} s wall, {statistics.median(cpu):.3f} s CPU"
 
 
 def main() -> None:
@@ -50,14 +52,14 @@ def main() -> None:
           f"({pulse.time_s[-1] - pulse.time_s[0]:.3f} s)")
     d = diagnose(pulse)
     print(f"diagnose: verdict {d.verdict}, suggestion {d.suggested_effect}")
-    print(f"diagnose, all {len(EFFECTS)} candidates: median {median_time(lambda: diagnose(pulse), args.repeat):.2f} s "
+    print(f"diagnose, all {len(EFFECTS)} candidates: median {median_time(lambda: diagnose(pulse), args.repeat)} "
           "(goal ≤ 2 s)")
     data = prepare(pulse)
     kelvin = median_time(lambda: fit_stepwise(data, ()), args.repeat)
-    print(f"fit kelvin (closed form): median {kelvin:.3f} s")
+    print(f"fit kelvin (closed form): median {kelvin}")
     for name in EFFECTS:
         t = median_time(lambda: fit_stepwise(data, (name,)), args.repeat)
-        print(f"fit kelvin+{name}: median {t:.3f} s (goal ≤ 0.5 s)")
+        print(f"fit kelvin+{name}: median {t} (goal ≤ 0.5 s)")
 
 
 if __name__ == "__main__":

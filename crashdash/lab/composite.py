@@ -657,7 +657,8 @@ def kelvin_starts(data: LabData) -> list[dict[str, float]]:
     return starts
 
 
-def effect_starts(effect: str, base: Mapping[str, float], data: LabData) -> list[dict[str, float]]:
+def effect_starts(effect: str, base: Mapping[str, float], data: LabData,
+                  current: LabFit | None = None) -> list[dict[str, float]]:
     """Starting values of one effect's parameters, adapted to the measured pulse (C, t_m) and the current model.
 
     Parameters
@@ -665,6 +666,8 @@ def effect_starts(effect: str, base: Mapping[str, float], data: LabData) -> list
     effect : effect name
     base : the current model's fitted parameters [SI]
     data : the measured pulse on the lab grid
+    current : the current model's fit; when given, its residual gives the starting gap of a second mass (the crush
+        where the test starts to decelerate harder than the model)
 
     Returns
     -------
@@ -677,13 +680,27 @@ def effect_starts(effect: str, base: Mapping[str, float], data: LabData) -> list
         bias = float(np.mean(data.accel_mps2[tail])) if tail.sum() > 3 else 0.0
         return [{"bias_mps2": bias}]
     if effect == "nonlinear_stiffness":
+        # both directions: the residual's sign at large crush does not tell them apart once other effects are in
         return [{"beta_per_m_n": 1.0 / crush**2, "exponent_n": 2.0}, {"beta_per_m_n": -0.4 / crush, "exponent_n": 1.0}]
     if effect == "plastic_unloading":
         return [{"unloading_ratio": 5.0}]
     if effect == "series_damping":
         return [{"relaxation_time_s": 2.0 * t_m}, {"relaxation_time_s": 0.5 * t_m}]
     if effect == "second_mass":
-        return [{"mass_fraction": 0.2, "gap_m": g * crush, "mount_hz": 12.0} for g in (0.35, 0.65)]
+        generic = [{"mass_fraction": 0.2, "gap_m": g * crush, "mount_hz": 12.0} for g in (0.35, 0.65)]
+        if current is None:
+            return generic
+        # the engine engages where the test starts to decelerate harder than the model: the gap is the crush there
+        hist = current.history
+        harder = data.accel_mps2 - hist.measured_model_mps2  # < 0 where the test decelerates harder
+        loading = hist.velocity_mps > 0.0
+        if not loading.any() or float(np.min(harder[loading])) >= 0.0:
+            return generic
+        j = int(np.argmin(np.where(loading, harder, 0.0)))
+        onset = np.flatnonzero(harder[: j + 1] > 0.3 * harder[j])
+        i = int(onset[-1]) if onset.size else 0
+        gap = float(np.clip(hist.crush_m[i], 0.1 * crush, 0.9 * crush))
+        return [{"mass_fraction": 0.2, "gap_m": gap, "mount_hz": 12.0}]
     raise CrashDataError(f"Unknown effect {effect!r}.")
 
 
@@ -774,7 +791,7 @@ def extend_fit(data: LabData, current: LabFit, effect: str) -> LabFit:
     """
     if effect in current.effects:
         raise CrashDataError(f"{effect} is already in the model {current.model}.")
-    starts = [{**current.parameters, **s} for s in effect_starts(effect, current.parameters, data)]
+    starts = [{**current.parameters, **s} for s in effect_starts(effect, current.parameters, data, current)]
     fit = fit_composite(data, (*current.effects, effect), starts=starts)
     if fit.rss > current.rss:
         # a local minimum worse than the current model: start again from the effect's (near-)neutral values, which
