@@ -161,7 +161,8 @@ def _style(df):
     return styles
 
 
-st.dataframe(frame.style.apply(_style, axis=None).format(precision=4, na_rep="—"), width="stretch",
+numeric = [c for c in frame.columns if c not in ("metric", "unit")]
+st.dataframe(frame.style.apply(_style, axis=None).format("{:.5g}", subset=numeric, na_rep="—"), width="stretch",
              hide_index=True)
 n_flagged = sum(any(row) for row in comparison.highlight)
 st.caption(f"{n_flagged} metric(s) differ from {reference_name} by more than {threshold_pct:.0f} % "

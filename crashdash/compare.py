@@ -357,13 +357,14 @@ _PALETTE = ("#1f4e79", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#
             "#bcbd22")
 
 
-def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 2000, height: int = 720):
+def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 1200, height: int = 720):
     """Acceleration, velocity and crush of several tests overlaid against time since contact.
 
     Parameters
     ----------
     tests : tests with signals (those without are skipped), at most 10
-    max_points : points per trace sent to the browser [-]
+    max_points : points per trace sent to the browser [-] (min–max decimated; SVG traces, which redraw reliably on
+        software-rendered browsers where WebGL does not)
     height : figure height [px]
 
     Raises
@@ -396,7 +397,7 @@ def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 2000, hei
         for i, (values, scale) in enumerate(((test.accel_mps2, 1.0 / G_MPS2), (test.velocity_mps, 1.0),
                                              (test.crush_m, 1.0))):
             xs, ys = minmax_downsample(test.time_s, np.asarray(values) * scale, max_points=max_points)
-            fig.add_trace(go.Scattergl(x=xs, y=ys, mode="lines", name=test.name, legendgroup=test.name,
+            fig.add_trace(go.Scatter(x=xs, y=ys, mode="lines", name=test.name, legendgroup=test.name,
                                        showlegend=i == 0, yaxis="y" if i == 0 else f"y{i + 1}",
                                        line=dict(color=color, width=1.6),
                                        hovertemplate=f"{test.name}: %{{y:.3g}}<extra></extra>"))
