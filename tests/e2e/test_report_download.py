@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import re
 from pathlib import Path
 
 import pytest
@@ -48,5 +49,18 @@ def test_download_button_delivers_a_report_that_opens_offline(app_url, page, bro
         assert errors == []
         assert [u for u in requests if not u.startswith(("file:", "data:", "blob:"))] == []
         report.screenshot(path=str(artifacts / "report-download.png"))
+
+        # Printing: every figure block fits an A4 portrait page inside the report's 15 mm / 14 mm margins
+        # (180 mm x 269 mm = 680 x 1017 CSS px at 96 px per inch), and the PDF takes its A4 size from the CSS.
+        report.emulate_media(media="print")
+        boxes = report.eval_on_selector_all(
+            ".figure", "els => els.map(e => [e.querySelector('.js-plotly-plot .main-svg').getBoundingClientRect().width,"
+                       " e.getBoundingClientRect().height])")
+        assert len(boxes) == FIGURES
+        assert all(w <= 681 and h <= 1017 for w, h in boxes), boxes
+        pdf = report.pdf(prefer_css_page_size=True, print_background=True)
+        (artifacts / "report-download.pdf").write_bytes(pdf)
+        sizes = set(re.findall(rb"/MediaBox\s*\[\s*0 0 ([\d.]+) ([\d.]+)\s*\]", pdf))
+        assert sizes and all(abs(float(w) - 595.3) < 1.5 and abs(float(h) - 841.9) < 1.5 for w, h in sizes)  # A4 pt
     finally:
         context.close()
