@@ -54,7 +54,7 @@ def test_download_button_delivers_a_report_that_opens_offline(app_url, page, bro
         # (180 mm x 269 mm = 680 x 1017 CSS px at 96 px per inch), and the PDF takes its A4 size from the CSS.
         report.emulate_media(media="print")
         boxes = report.eval_on_selector_all(
-            ".figure", "els => els.map(e => [e.querySelector('.js-plotly-plot .main-svg').getBoundingClientRect().width,"
+            ".figure", "els => els.map(e => [e.querySelector('.main-svg').getBoundingClientRect().width,"
                        " e.getBoundingClientRect().height])")
         assert len(boxes) == FIGURES
         assert all(w <= 681 and h <= 1017 for w, h in boxes), boxes
