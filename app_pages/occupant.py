@@ -12,7 +12,7 @@ from crashdash.units import G_MPS2, KMH_PER_MPS
 from app_pages import _ui
 
 st.title("Occupant")
-st.caption("An unbelted-like occupant flies free over the restraint slack δ while the vehicle decelerates, then a "
+st.caption("The occupant moves on freely over the restraint slack δ while the vehicle decelerates, then a "
            "linear restraint of natural frequency f catches it (Pawlus et al., section 4). With the vehicle pulse "
            "replaced by its equivalent square wave ESW = v0²/(2C): t* is when the slack is used up, v* = ESW·t* the "
            "relative speed then, DAF = 1 + √(1 + (2πf t*)²) and the occupant's peak deceleration a0 = DAF·ESW. "
@@ -49,7 +49,8 @@ def occupant_view() -> None:
     cols[0].metric("ESW", f"{occ.esw_mps2 / G_MPS2:.2f} g", help=f"{occ.esw_mps2:.1f} m/s²")
     cols[1].metric("t*", f"{occ.t_star_s * 1000:.1f} ms", help=occ.t_star_formula)
     cols[2].metric("v*", f"{occ.v_star_mps * KMH_PER_MPS:.1f} km/h", help=f"{occ.v_star_mps:.2f} m/s")
-    cols[3].metric("Ridedown", "yes (δ < C)" if occ.ridedown else "no (δ ≥ C)")
+    cols[3].metric("Ridedown", "yes" if occ.ridedown else "no",
+                   help=f"δ = {slack:.2f} m {'<' if occ.ridedown else '≥'} C = {metrics.max_crush_m:.3f} m")
     cols[4].metric("DAF", f"{occ.daf:.2f}")
     cols[5].metric("a0 (ESW estimate)", f"{occ.a0_g:.1f} g",
                    delta=f"{occ.a0_g - st.session_state['allowable_a0_g']:+.1f} g vs allowable", delta_color="inverse")

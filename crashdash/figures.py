@@ -85,6 +85,8 @@ def _stacked_layout(y_titles: Sequence[str], *, x_title: str, height: int, title
     n = len(y_titles)
     span = (1.0 - gap * (n - 1)) / n
     layout = _base_layout(height=height, title=title)
+    layout["legend"] = dict(orientation="h", yanchor="top", y=-0.07, xanchor="left", x=0.0)
+    layout["margin"] = dict(layout["margin"], b=85)
     layout["xaxis"] = dict(title=dict(text=x_title), anchor=f"y{n}" if n > 1 else "y", zeroline=False,
                            showspikes=True, spikemode="across", spikethickness=1)
     for i, y_title in enumerate(y_titles):
@@ -269,8 +271,10 @@ def model_comparison_figure(
 
 def _chart_layout(*, x_title: str, y_title: str, height: int, title: str | None = None) -> dict:
     layout = _base_layout(height=height, title=title)
+    # The legend goes under the plot so it never covers the title or the marker labels at the top.
     layout.update(xaxis=dict(title=dict(text=x_title)), yaxis=dict(title=dict(text=y_title)), hovermode="closest",
-                  showlegend=True)
+                  showlegend=True, legend=dict(orientation="h", yanchor="top", y=-0.2, xanchor="left", x=0.0))
+    layout["margin"] = dict(layout["margin"], b=95)
     return layout
 
 

@@ -100,3 +100,45 @@ def test_moving_the_kelvin_slider_redraws_the_errors(app_url, page, artifacts):
     expect(metric_value(page, "NRMSE acceleration")).not_to_have_text(before)
     expect(page.get_by_text("transition damping, so the crush never").first).to_be_visible()
     assert_no_exception(page)
+
+
+def _shot_from(page, heading: str, path: Path) -> None:
+    """Scroll a section heading to the top of the viewport and screenshot the viewport."""
+    page.get_by_role("heading", name=heading).first.evaluate("e => e.scrollIntoView({block: 'start'})")
+    page.wait_for_timeout(300)  # let the scroll settle before the capture (not a wait for the app)
+    page.screenshot(path=str(path))
+
+
+def test_readme_screenshots(app_url, browser, artifacts):
+    # Taller viewport so each shot shows a whole figure group; copied to docs/screenshots/ for the README.
+    context = browser.new_context(viewport={"width": 1440, "height": 1100})
+    page = context.new_page()
+    try:
+        open_app(page, app_url)
+        go_to(page, "pulse")
+        expect(plotly_rendered(page).first).to_be_visible()
+        page.screenshot(path=str(artifacts / "readme-pulse.png"))
+        go_to(page, "kelvin")
+        thumb = slider(page, "Damping ratio")
+        before = metric_value(page, "NRMSE acceleration").inner_text()
+        thumb.focus()
+        for _ in range(16):
+            page.keyboard.press("ArrowRight")
+        expect(metric_value(page, "NRMSE acceleration")).not_to_have_text(before)
+        wait_idle(page)
+        assert_no_exception(page)
+        _shot_from(page, "Live model", artifacts / "readme-kelvin.png")
+        go_to(page, "occupant")
+        thumb = slider(page, "Restraint slack")
+        before = metric_value(page, "t*").inner_text()
+        thumb.focus()
+        for _ in range(15):
+            page.keyboard.press("ArrowLeft")
+        expect(metric_value(page, "t*")).not_to_have_text(before)
+        wait_idle(page)
+        assert_no_exception(page)
+        page.locator('[data-testid="stPlotlyChart"]').first.evaluate("e => e.scrollIntoView({block: 'center'})")
+        page.wait_for_timeout(300)
+        page.screenshot(path=str(artifacts / "readme-occupant.png"))
+    finally:
+        context.close()
