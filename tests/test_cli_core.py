@@ -148,3 +148,32 @@ def test_python_dash_m_entry_point(kelvin_csv: Path) -> None:
     proc = subprocess.run([sys.executable, "-m", "crashdash", "analyze", "missing.csv"], capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+
+
+def test_command_table_matches_what_each_module_registers() -> None:
+    import argparse
+    import importlib
+
+    from crashdash.cli import _COMMAND_MODULES
+
+    for module, commands in _COMMAND_MODULES.items():
+        sub = argparse.ArgumentParser().add_subparsers()
+        importlib.import_module(module).register(sub)
+        assert tuple(sub.choices) == commands, module
+
+
+def test_analyze_does_not_import_the_model_lab() -> None:
+    code = ("import sys; from crashdash.cli import main; main(['analyze', '--help'])\n"
+            "print('crashdash.lab' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.stdout.strip().splitlines()[-1] == "False"
+
+
+def test_top_level_help_lists_every_command(capsys) -> None:
+    from crashdash.cli import _COMMAND_MODULES
+
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for commands in _COMMAND_MODULES.values():
+        for command in commands:
+            assert command in out

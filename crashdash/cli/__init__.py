@@ -17,9 +17,15 @@ from typing import Any
 from crashdash import __version__
 from crashdash.errors import CrashDataError
 
-# Each module defines register(subparsers); its handlers are set with parser.set_defaults(handler=...).
-_COMMAND_MODULES: tuple[str, ...] = ("crashdash.cli.core", "crashdash.cli.models", "crashdash.cli.lab",
-                                     "crashdash.cli.lab_reports")
+# Each module defines register(subparsers) for the commands listed beside it; handlers are set with
+# parser.set_defaults(handler=...). Only the module of the command being run is imported, so `crashdash analyze` does
+# not pay for the model lab's imports (tests/test_cli_core.py checks that this table matches what each module registers).
+_COMMAND_MODULES: dict[str, tuple[str, ...]] = {
+    "crashdash.cli.core": ("analyze", "channels"),
+    "crashdash.cli.models": ("kelvin", "occupant"),
+    "crashdash.cli.lab": ("diagnose", "fit"),
+    "crashdash.cli.lab_reports": ("report", "batch"),
+}
 
 
 def to_jsonable(value: Any) -> Any:
@@ -51,20 +57,27 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser with every registered subcommand."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser: with every subcommand, or only the module that registers ``command`` when it is known.
+
+    Parameters
+    ----------
+    command : the subcommand about to run (``None``: all, e.g. for ``crashdash --help``)
+    """
     parser = _Parser(prog="crashdash", description="Crash-test workbench: pulse processing, Kelvin/Maxwell models, "
                      "occupant severity.")
     parser.add_argument("--version", action="version", version=f"crashdash {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in _COMMAND_MODULES:
+    modules = [m for m, commands in _COMMAND_MODULES.items() if command in commands] or list(_COMMAND_MODULES)
+    for name in modules:
         importlib.import_module(name).register(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 success, 2 bad input or usage)."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(next((a for a in argv if not a.startswith("-")), None))
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # usage errors (exit 2), --help and --version (exit 0)
