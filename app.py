@@ -32,7 +32,8 @@ Session-state keys (defaults in ``app_pages/_ui.py: STATE_DEFAULTS``). Widgets b
                    ``surface_kind`` (Occupant)
 ``kelvin_zeta``    Kelvin slider ζ [-]; ``kelvin_f_hz`` slider f [Hz]; ``kelvin_for`` the test and channel they
                    were seeded for (a new test or channel re-seeds them from method 1)
-``maxwell_zeta``   Maxwell slider ζ [-]; ``maxwell_f_hz`` [Hz]; ``maxwell_for`` as above
+``maxwell_zeta``   Maxwell slider ζ [-]; ``maxwell_f_hz`` [Hz]; ``maxwell_shift_ms`` model contact shift [ms];
+                   ``maxwell_for`` as above
 =================  ============================================================================================
 """
 

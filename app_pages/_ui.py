@@ -64,6 +64,7 @@ STATE_DEFAULTS: dict[str, Any] = {
     "kelvin_for": None,
     "maxwell_zeta": 0.5,
     "maxwell_f_hz": 2.0,
+    "maxwell_shift_ms": 0.0,
     "maxwell_for": None,
 }
 """Session-state keys and defaults. Widgets bind to them with :func:`bind`, so values survive page switches."""

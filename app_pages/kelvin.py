@@ -1,4 +1,4 @@
-"""Kelvin model: method 1 with its feasibility verdict, method 2 (least-squares fit), live ζ/f sliders, Figs. 2/4/10/11."""
+"""Kelvin model: method 1 and its feasibility verdict, method 2 (least squares), live ζ/f sliders, Figs. 2/4/10/11."""
 
 from __future__ import annotations
 

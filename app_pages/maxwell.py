@@ -8,12 +8,13 @@ import pandas as pd
 import streamlit as st
 
 from crashdash import figures, live
-from crashdash.models.fit import compare_fits
+from crashdash.models.fit import SHIFT_BOUND_S, compare_fits
 from crashdash.models.maxwell import maxwell_method1
 from app_pages import _ui
 
 ZETA_RANGE = (0.01, 3.0)
 F_RANGE_HZ = (0.2, 30.0)
+SHIFT_RANGE_MS = (-SHIFT_BOUND_S * 1000.0, SHIFT_BOUND_S * 1000.0)
 
 st.title("Maxwell model")
 st.caption("A mass hitting a spring k in series with a damper c (Pawlus et al., section 3), with ζ = k/(2cω): large "
@@ -34,15 +35,16 @@ def _clip(value: float, bounds: tuple[float, float]) -> float:
     return float(min(max(value, bounds[0]), bounds[1]))
 
 
-def _snap(zeta: float, f_hz: float) -> None:
+def _snap(zeta: float, f_hz: float, shift_s: float = 0.0) -> None:
     st.session_state["maxwell_zeta"] = _clip(zeta, ZETA_RANGE)
     st.session_state["maxwell_f_hz"] = _clip(f_hz, F_RANGE_HZ)
+    st.session_state["maxwell_shift_ms"] = _clip(shift_s * 1000.0, SHIFT_RANGE_MS)
 
 
 key = _ui.test_key()
 if st.session_state["maxwell_for"] != key:
     if mfit is not None:
-        _snap(mfit.zeta, mfit.f_hz)
+        _snap(mfit.zeta, mfit.f_hz, mfit.contact_shift_s)
     elif mm1 is not None:
         _snap(mm1.zeta, mm1.f_hz)
     st.session_state["maxwell_for"] = key
@@ -50,7 +52,7 @@ if st.session_state["maxwell_for"] != key:
 # The Kelvin reference drawn next to Maxwell: the Kelvin fit, else Kelvin method 1.
 kelvin_ref = None
 if kfit is not None:
-    kelvin_ref = live.kelvin_trial(pulse, metrics, zeta=kfit.zeta, f_hz=kfit.f_hz)
+    kelvin_ref = live.kelvin_trial(pulse, metrics, zeta=kfit.zeta, f_hz=kfit.f_hz, contact_shift_s=kfit.contact_shift_s)
     kelvin_label = "Kelvin (fit)"
 elif analysis.kelvin_method1 is not None:
     m1 = analysis.kelvin_method1
@@ -86,17 +88,23 @@ with right:
 @st.fragment
 def live_model() -> None:
     st.subheader("Live model")
-    s1, s2 = st.columns(2)
-    s1.slider("Maxwell damping ratio ζ = k/(2cω) [-]", *ZETA_RANGE, step=0.005, format="%.3f", **_ui.bind("maxwell_zeta"))
+    s1, s2, s3 = st.columns([2, 2, 1])
+    s1.slider("Maxwell damping ratio ζ = k/(2cω) [-]", *ZETA_RANGE, step=0.005, format="%.3f",
+              **_ui.bind("maxwell_zeta"))
     s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", **_ui.bind("maxwell_f_hz"))
+    s3.slider("Contact shift [ms]", *SHIFT_RANGE_MS, step=0.05, format="%.2f", **_ui.bind("maxwell_shift_ms"),
+              help="Moves the model's contact instant: a Maxwell pulse ramps up from zero, so its onset is detected "
+                   "late and the fit shifts the model back.")
     b1, b2, _ = st.columns([1, 1, 3])
     b1.button("Snap to the fit", disabled=mfit is None, on_click=_snap,
-              args=(mfit.zeta, mfit.f_hz) if mfit is not None else (0.5, 1.0), width="stretch")
+              args=(mfit.zeta, mfit.f_hz, mfit.contact_shift_s) if mfit is not None else (0.5, 1.0),
+              width="stretch")
     b2.button("Snap to t_m and C", disabled=mm1 is None or not mm1.feasible, on_click=_snap,
               args=(mm1.zeta, mm1.f_hz) if mm1 is not None else (0.5, 1.0), width="stretch")
     zeta, f_hz = float(st.session_state["maxwell_zeta"]), float(st.session_state["maxwell_f_hz"])
+    shift_s = float(st.session_state["maxwell_shift_ms"]) / 1000.0
     try:
-        trial = live.maxwell_trial(pulse, metrics, zeta=zeta, f_hz=f_hz)
+        trial = live.maxwell_trial(pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=shift_s)
         curve = live.maxwell_transition_curve(k_n_per_m=trial.k_n_per_m, mass_kg=float(pulse.mass_kg))
     except Exception as exc:  # noqa: BLE001 - CrashDataError for impossible settings
         st.error(str(exc))

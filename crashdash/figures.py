@@ -1,8 +1,8 @@
 """All Plotly figures of crashdash: one function per figure, each returning a ``plotly.graph_objects.Figure``.
 
-Presentation only: every function takes arrays in SI units (and already-computed results) and draws them; nothing here
-integrates, filters or fits. Accelerations are shown in g (SAE sign: a frontal impact reads negative), speeds in m/s with
-km/h where engineers expect them, crush in m, forces in kN.
+Presentation only: every function takes arrays in SI units (and already-computed results) and draws them; nothing
+here integrates, filters or fits. Accelerations are shown in g (SAE sign: a frontal impact reads negative), speeds in
+m/s with km/h where engineers expect them, crush in m, forces in kN.
 
 Long measured traces are WebGL (``go.Scattergl``) and decimated with min–max (:mod:`crashdash.downsample`) to at most
 ``max_points`` points each, so a 20 kHz record stays light in the browser; every figure has at most four WebGL traces.
@@ -305,8 +305,9 @@ def centroid_chart_figure(
     """
     z, r = _arr(zeta, "zeta"), _arr(tc_over_tm, "tc_over_tm")
     _same_length(zeta=z, tc_over_tm=r)
-    fig = go.Figure(layout=_chart_layout(x_title="relative centroid location t_c/t_m [-]", y_title="damping ratio ζ [-]",
-                                         height=height, title="Fig. 10 — ζ against t_c/t_m"))
+    fig = go.Figure(layout=_chart_layout(x_title="relative centroid location t_c/t_m [-]",
+                                         y_title="damping ratio ζ [-]", height=height,
+                                         title="Fig. 10 — ζ against t_c/t_m"))
     fig.add_trace(go.Scatter(x=r, y=z, mode="lines", name="Kelvin", line=dict(color=MODEL_COLORS[0], width=2),
                              hovertemplate="t_c/t_m = %{x:.4f}<br>ζ = %{y:.3f}<extra></extra>"))
     if measured_tc_over_tm is not None:

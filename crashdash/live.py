@@ -11,7 +11,7 @@ pass only, so a trial takes about a millisecond and a slider can redraw on every
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from crashdash.errors import CrashDataError, require_positive
 from crashdash.filters import cfc_filter
-from crashdash.models.fit import FILTER_MARGIN_S, nrmse
+from crashdash.models.fit import FILTER_MARGIN_S, SHIFT_BOUND_S, nrmse
 from crashdash.models.kelvin import kelvin_parameters, kelvin_properties, kelvin_response
 from crashdash.models.maxwell import (
     maxwell_properties,
@@ -150,13 +150,26 @@ def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn, *, mode
     return response, errors
 
 
+def _shifted(fn, shift_s: float):
+    """``t -> Response`` of a model whose contact instant is ``shift_s`` later than the detected one."""
+    if not math.isfinite(shift_s) or abs(shift_s) > SHIFT_BOUND_S * (1.0 + 1e-9):
+        raise CrashDataError(f"contact_shift_s must be within ±{SHIFT_BOUND_S * 1000:.0f} ms, got {shift_s!r}.")
+
+    def model(t: NDArray[np.float64]) -> Response:
+        r = fn(t - shift_s)
+        return replace(r, t_s=np.asarray(t, dtype=np.float64), separation_time_s=r.separation_time_s + shift_s)
+
+    return model
+
+
 def _mass(pulse: ProcessedPulse) -> float:
     if pulse.mass_kg is None:
         raise CrashDataError("The pulse has no test mass; give the mass to compare a model with it.")
     return float(pulse.mass_kg)
 
 
-def kelvin_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float) -> ModelTrial:
+def kelvin_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float,
+                 contact_shift_s: float = 0.0) -> ModelTrial:
     """A Kelvin model with damping ratio ζ and natural frequency f against the pulse.
 
     Parameters
@@ -165,13 +178,15 @@ def kelvin_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f
     metrics : its metrics [SI]
     zeta : damping ratio ζ = c/(2mω) [-], ≥ 0
     f_hz : undamped natural frequency [Hz], > 0
+    contact_shift_s : the model's contact instant relative to the detected one [s], as a fit's ``contact_shift_s``
     """
     mass = _mass(pulse)
     k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass)
     props = kelvin_properties(v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass)
-    response, errors = model_errors(
-        pulse, metrics, lambda t: kelvin_response(t, v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass),
-        model_tm_s=props.time_of_max_crush_s, model_crush_m=props.max_crush_m)
+    fn = _shifted(lambda t: kelvin_response(t, v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass),
+                  contact_shift_s)
+    response, errors = model_errors(pulse, metrics, fn, model_tm_s=props.time_of_max_crush_s + contact_shift_s,
+                                    model_crush_m=props.max_crush_m)
     return ModelTrial(model="kelvin", zeta=float(zeta), f_hz=float(f_hz), k_n_per_m=k, c_ns_per_m=c,
                       separation_time_s=response.separation_time_s, response=response, errors=errors)
 
@@ -197,7 +212,8 @@ def maxwell_parameters(*, zeta: float, f_hz: float, mass_kg: float) -> tuple[flo
     return k, (math.inf if zeta == 0 else k / (2.0 * zeta * omega))
 
 
-def maxwell_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float) -> ModelTrial:
+def maxwell_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float,
+                  contact_shift_s: float = 0.0) -> ModelTrial:
     """A Maxwell model with damping ratio ζ = k/(2cω) and natural frequency f against the pulse.
 
     Parameters
@@ -206,13 +222,16 @@ def maxwell_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, 
     metrics : its metrics [SI]
     zeta : Maxwell damping ratio [-], ≥ 0 (ζ ≥ 1: beyond the transition damping, the crush never peaks)
     f_hz : undamped natural frequency [Hz], > 0
+    contact_shift_s : the model's contact instant relative to the detected one [s]; the Maxwell fit fits one (its
+        ramp onset is detected late), so snapping to the fit needs it to reproduce the fit's NRMSE
     """
     mass = _mass(pulse)
     k, c = maxwell_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass)
     props = maxwell_properties(v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass)
-    response, errors = model_errors(
-        pulse, metrics, lambda t: maxwell_response(t, v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass),
-        model_tm_s=props.time_of_max_crush_s, model_crush_m=props.max_crush_m)
+    fn = _shifted(lambda t: maxwell_response(t, v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass),
+                  contact_shift_s)
+    response, errors = model_errors(pulse, metrics, fn, model_tm_s=props.time_of_max_crush_s + contact_shift_s,
+                                    model_crush_m=props.max_crush_m)
     return ModelTrial(model="maxwell", zeta=float(zeta), f_hz=float(f_hz), k_n_per_m=k, c_ns_per_m=c,
                       separation_time_s=response.separation_time_s, response=response, errors=errors)
 

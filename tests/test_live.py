@@ -108,3 +108,16 @@ def test_contact_window_needs_samples():
     pulse, metrics = _pulse_from(_kelvin(0.2, 5.0), fs_hz=40.0, duration_s=0.05)
     with pytest.raises(CrashDataError, match="fewer than 3 samples"):
         live.contact_window(pulse, metrics)
+
+
+def test_contact_shift_moves_the_model_onset():
+    true_shift = 0.002
+    pulse, metrics = _pulse_from(lambda t: _kelvin(0.2, 5.0)(t - true_shift))
+    unshifted = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0)
+    shifted = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0, contact_shift_s=true_shift)
+    assert shifted.errors.nrmse_accel < 0.1 * unshifted.errors.nrmse_accel
+    assert shifted.response.t_s[0] == 0.0  # drawn on the pulse's own time axis
+    # t_m of the shifted model: the closed-form t_m plus the shift
+    assert shifted.errors.model_tm_s == pytest.approx(unshifted.errors.model_tm_s + true_shift)
+    with pytest.raises(CrashDataError, match="contact_shift_s"):
+        live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0, contact_shift_s=0.05)
