@@ -133,21 +133,17 @@ def _grid(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 
 
 def _figure_html(fig, div_id: str, caption: str) -> str:
-    """A figure as a fixed-id div for A4: SVG traces, fixed width, no logo link."""
-    import plotly.graph_objects as go
+    """A figure as a fixed-id div for A4: SVG traces (WebGL canvases do not print reliably), fixed size, no logo."""
+    import plotly.io
 
-    traces = []
-    for trace in fig.data:
-        if trace.type == "scattergl":
-            spec = trace.to_plotly_json()
-            spec.pop("type", None)
-            trace = go.Scatter(**spec)
-        traces.append(trace)
-    out = go.Figure(data=traces, layout=fig.layout)
-    height = min(int(out.layout.height or 420), 900)
-    out.update_layout(width=FIGURE_WIDTH_PX, height=height, autosize=False)
-    div = out.to_html(full_html=False, include_plotlyjs=False, div_id=div_id, config=PLOTLY_CONFIG,
-                      validate=False)
+    spec = fig.to_plotly_json()  # plain data: edited without building a second Figure
+    for trace in spec["data"]:
+        if trace.get("type") == "scattergl":
+            trace["type"] = "scatter"
+    layout = spec.setdefault("layout", {})
+    layout.update(width=FIGURE_WIDTH_PX, height=min(int(layout.get("height") or 420), 900), autosize=False)
+    div = plotly.io.to_html(spec, full_html=False, include_plotlyjs=False, div_id=div_id, config=PLOTLY_CONFIG,
+                            validate=False)
     return f'<div class="figure">{div}<div class="caption">{_e(caption)}</div></div>'
 
 
