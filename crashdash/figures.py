@@ -85,8 +85,8 @@ def _stacked_layout(y_titles: Sequence[str], *, x_title: str, height: int, title
     n = len(y_titles)
     span = (1.0 - gap * (n - 1)) / n
     layout = _base_layout(height=height, title=title)
-    layout["legend"] = dict(orientation="h", yanchor="top", y=-0.07, xanchor="left", x=0.0)
-    layout["margin"] = dict(layout["margin"], b=85)
+    layout["legend"] = dict(orientation="h", yanchor="top", y=-0.11, xanchor="left", x=0.0)
+    layout["margin"] = dict(layout["margin"], b=105)
     layout["xaxis"] = dict(title=dict(text=x_title), anchor=f"y{n}" if n > 1 else "y", zeroline=False,
                            showspikes=True, spikemode="across", spikethickness=1)
     for i, y_title in enumerate(y_titles):
@@ -565,7 +565,7 @@ def transition_damping_figure(
     c, tm = _arr(c_ns_per_m, "c_ns_per_m"), _arr(time_of_max_crush_s, "time_of_max_crush_s")
     _same_length(c_ns_per_m=c, time_of_max_crush_s=tm)
     tm = np.where(np.isfinite(tm), tm, np.nan)
-    layout = _chart_layout(x_title="damping c [N·s/m]", y_title="t_m [s]", height=height,
+    layout = _chart_layout(x_title="damping c [N·s/m] (log scale)", y_title="t_m [s]", height=height,
                            title="Maxwell: t_m against damping (transition damping marked)")
     layout["xaxis"]["type"] = "log"
     fig = go.Figure(layout=layout)
@@ -574,7 +574,7 @@ def transition_damping_figure(
     fig.add_shape(type="line", xref="x", yref="paper", x0=transition_c_ns_per_m, x1=transition_c_ns_per_m, y0=0,
                   y1=1, line=dict(color=MARK_COLOR, width=1.5, dash="dash"))
     fig.add_annotation(x=np.log10(transition_c_ns_per_m), y=1.0, xref="x", yref="paper", showarrow=False,
-                       yanchor="bottom", text=f"transition c = {transition_c_ns_per_m:.4g} N·s/m",
+                       yanchor="bottom", text=f"transition c = {transition_c_ns_per_m / 1000:.4g} kN·s/m",
                        font=dict(color=MARK_COLOR, size=12))
     if measured_time_of_max_crush_s is not None:
         _hline(fig, measured_time_of_max_crush_s, yref="y",
