@@ -29,9 +29,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--restraint-hz", type=_positive_float, default=None, metavar="HZ",
                    help="restraint natural frequency [Hz] (default 7, the paper's Fig. 8)")
     r.add_argument("--no-fit", action="store_true", help="skip the least-squares Kelvin and Maxwell fits")
+    from crashdash.lab.effects import EFFECTS
+
     r.add_argument("--model", metavar="kelvin+EFFECT", default=None,
                    help="also fit this model-lab model and show it with its error history, e.g. "
-                        "kelvin+plastic_unloading (effects: `crashdash fit --help`)")
+                        f"kelvin+plastic_unloading (effects: {', '.join(EFFECTS)})")
     r.add_argument("-o", "--output", metavar="HTML", default=None,
                    help="report file to write (default: FILE's name with .report.html, in the current folder)")
     r.set_defaults(handler=_report)
@@ -51,7 +53,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on an existing Dask distributed cluster, e.g. tcp://10.0.0.5:8786 (needs "
                         "dask[distributed] here and crashdash on the workers)")
-    b.add_argument("--reports", metavar="DIR", help="also write one HTML report per test into DIR")
+    b.add_argument("--reports", metavar="DIR",
+                   help="also write one HTML report and one processed-signals CSV per test into DIR")
     b.add_argument("--diagnose", action="store_true", help="add the model lab's diagnosis columns")
     b.add_argument("--cfc", type=int, choices=(60, 180, 600, 1000), default=60,
                    help="SAE J211-1 channel frequency class for every test (default: 60)")
