@@ -5,8 +5,9 @@ here integrates, filters or fits. Accelerations are shown in g (SAE sign: a fron
 m/s with km/h where engineers expect them, crush in m, forces in kN.
 
 Long measured traces are WebGL (``go.Scattergl``) and decimated with min–max (:mod:`crashdash.downsample`) to at most
-``max_points`` points each, so a 20 kHz record stays light in the browser; every figure has at most four WebGL traces.
-Closed-form model curves are smooth, so they are decimated harder (``model_points``) and drawn as ordinary SVG traces.
+``max_points`` points each, so a 20 kHz record stays light in the browser; no page of the app shows more than four
+WebGL traces. Closed-form model curves are smooth, so they are decimated harder (``model_points``) and drawn as
+ordinary SVG traces, and so are the figures redrawn on every slider move (see ``model_comparison_figure(webgl=...)``).
 Stacked panels share one x axis (no ``make_subplots``: building the layout directly keeps a redraw fast).
 """
 
@@ -205,7 +206,8 @@ def force_deflection_figure(
     fig = go.Figure(layout=layout)
     # Keep the path order (loading then unloading): decimate along the sample index, not along x.
     keep = minmax_indices(force_kn, max_points=max_points)
-    fig.add_trace(go.Scattergl(x=x[keep], y=force_kn[keep], mode="lines", name="m·a",
+    # SVG: the Pulse page's four WebGL traces are in pulse_figure (at most four WebGL traces per page).
+    fig.add_trace(go.Scatter(x=x[keep], y=force_kn[keep], mode="lines", name="m·a",
                                line=dict(color=MEASURED_COLOR, width=1.6),
                                hovertemplate="x = %{x:.3f} m<br>F = %{y:.1f} kN<extra></extra>"))
     if max_crush_m is not None:
