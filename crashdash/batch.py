@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from crashdash.errors import CrashDataError
+from crashdash.errors import CrashDataError, require_positive
 from crashdash.units import KMH_PER_MPS
 
 DATA_SUFFIXES: frozenset[str] = frozenset({".csv", ".tsv", ".txt", ".dat", ".tab", ".asc", ".zip"})
@@ -467,6 +467,7 @@ class _Job:
     files: Mapping[str, bytes] | None = None  # shipped to remote (Dask) workers, who may not see the paths
     time_unit: str | None = None
     accel_unit: str | None = None
+    occupant: Mapping[str, float] | None = None  # slack_m, restraint_hz for analyze_record
 
 
 @dataclass(frozen=True)
@@ -504,7 +505,7 @@ def _run_job(job: _Job) -> _Outcome:
 
             record, files = _load_record(job)
             analysis = analyze_record(record, channel=test.channel, mass_kg=test.mass_kg, v0_mps=test.v0_mps,
-                                      settings=job.settings)
+                                      settings=job.settings, **(job.occupant or {}))
             data = analysis.to_dict()
             data["source"] = test.name
             row.update(flatten(data))
@@ -683,6 +684,8 @@ def run_batch(
     exclude: Iterable[str | os.PathLike[str]] = (),
     time_unit: str | None = None,
     accel_unit: str | None = None,
+    slack_m: float | None = None,
+    restraint_hz: float | None = None,
 ) -> BatchResult:
     """Analyse every test named by INPUTS; one row per test, in input order.
 
@@ -701,6 +704,8 @@ def run_batch(
     exclude : files a folder scan must skip (e.g. the results CSV being written)
     time_unit : time unit for files that do not state it (``s``, ``ms``, ``us``; see the readers)
     accel_unit : acceleration unit for files that do not state it (``g``, ``m/s^2``, ``ft/s^2``)
+    slack_m : occupant slack δ [m], > 0 (default: the analysis default, 0.3 m)
+    restraint_hz : restraint natural frequency [Hz], > 0 (default: the analysis default, 7 Hz)
 
     Raises
     ------
@@ -734,8 +739,11 @@ def run_batch(
 
         settings = PulseSettings()
     report = reports_dir is not None
-    jobs_list = [_Job(i, t, analyze_one, settings, report, diagnose, time_unit=time_unit, accel_unit=accel_unit)
-                 for i, t in enumerate(tests)]
+    occupant = {k: v for k, v in (("slack_m", slack_m), ("restraint_hz", restraint_hz)) if v is not None}
+    if occupant:
+        require_positive(**occupant)
+    jobs_list = [_Job(i, t, analyze_one, settings, report, diagnose, time_unit=time_unit, accel_unit=accel_unit,
+                      occupant=occupant or None) for i, t in enumerate(tests)]
     out_dir = Path(reports_dir) if report else None
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)

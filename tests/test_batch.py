@@ -335,9 +335,13 @@ def test_batch_cli_writes_the_csv_and_json(lab_folder: Path, tmp_path: Path, cap
     rows = list(csv.DictReader(io.StringIO(out.read_text())))
     assert [r["file"] for r in rows] == [r["file"] for r in data["rows"]]
     assert float(rows[0]["kelvin_fit.k_n_per_m"]) == data["rows"][0]["kelvin_fit.k_n_per_m"]
-    code = main(["batch", str(lab_folder / "a_pole.csv"), "-o", str(out)])
+    code = main(["batch", str(lab_folder / "a_pole.csv"), "-o", str(out), "--slack", "0.5", "--restraint-hz", "9"])
     assert code == 0
     assert "1 test(s): 1 analysed, 0 failed" in capsys.readouterr().out
+    [row] = list(csv.DictReader(io.StringIO(out.read_text())))
+    expected = _analyze_json(lab_folder / "a_pole.csv", "--slack", "0.5", "--restraint-hz", "9")["occupant"]
+    assert (float(row["occupant.slack_m"]), float(row["occupant.restraint_hz"])) == (0.5, 9.0)
+    assert float(row["occupant.a0_mps2"]) == expected["a0_mps2"]
 
 
 def test_batch_cli_bad_manifest_is_one_line(lab_folder: Path, tmp_path: Path, capsys):

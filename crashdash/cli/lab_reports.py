@@ -62,6 +62,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--sign", choices=("auto", "sae", "decel_positive"), default="auto",
                    help="sign convention of the files (default: auto-detect per test)")
     b.add_argument("--no-offset", action="store_true", help="keep the pre-trigger offsets")
+    b.add_argument("--slack", type=_positive_float, default=None, metavar="M",
+                   help="occupant slack δ before the restraint engages [m] (default 0.3)")
+    b.add_argument("--restraint-hz", type=_positive_float, default=None, metavar="HZ",
+                   help="restraint natural frequency [Hz] (default 7, the paper's Fig. 8)")
     b.add_argument("--time-unit", choices=("s", "ms", "us"), help="time unit for files that do not say")
     b.add_argument("--accel-unit", choices=("g", "m/s2", "ft/s2"), help="acceleration unit for files that do not say")
     b.add_argument("--json", action="store_true", help="print exactly one JSON object (summary and rows) on stdout")
@@ -140,7 +144,7 @@ def _batch(args: argparse.Namespace) -> int:
     result = run_batch(args.inputs, manifest=args.manifest, jobs=args.jobs, scheduler=args.scheduler,
                        reports_dir=args.reports, diagnose=args.diagnose, settings=settings,
                        progress=_ProgressBar(sys.stderr) if show else None, exclude=[output],
-                       time_unit=args.time_unit,
+                       time_unit=args.time_unit, slack_m=args.slack, restraint_hz=args.restraint_hz,
                        accel_unit={"m/s2": "m/s^2", "ft/s2": "ft/s^2"}.get(args.accel_unit, args.accel_unit))
     result.write_csv(output)
     if args.json:
