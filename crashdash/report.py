@@ -208,8 +208,8 @@ def _settings(analysis) -> str:
         ("offset removal", (f"on: pre-trigger offset {_num(p.offset_mps2 / G_MPS2, '.4g', unit='g')} "
                             f"({_num(p.offset_mps2, '.4g', unit='m/s²')}) removed") if s.remove_offset else "off"),
         ("contact instant", f"{_num(p.contact_time_s, '.5f', unit='s')} in the file's time base "
-                            + ("(detected)" if s.detect_contact and s.contact_time_s is None
-                               else "(set by the user)")),
+                            + ("(set by the user)" if s.contact_time_s is not None
+                               else "(detected)" if s.detect_contact else "(detection off: the file's t = 0)")),
         ("filter", "none (unfiltered)" if s.cfc is None else f"SAE J211-1 CFC {s.cfc}"),
         ("integration route", "CFC-filtered samples" if s.route == "cfc"
          else f"sum of {s.n_gaussians} Gaussians fitted to the pulse (the paper's route)"),
@@ -304,18 +304,13 @@ def _fits(data: Mapping[str, Any]) -> str:
     if not present:
         return out
     known = {row[0] for row in _FIT_ROWS}
-    rows = [row for row in _FIT_ROWS if any(key_in(f, row[0]) for f in present.values())]
+    rows = [row for row in _FIT_ROWS if any(row[0] in f for f in present.values())]
     extra = sorted({k for f in present.values() for k, v in f.items()
                     if k not in known and not isinstance(v, (Mapping, list, tuple))})
     rows += [(k, k.replace("_", " "), ".6g", "") for k in extra]
     cells = [[_e(label)] + [_num(f.get(key), spec or ".6g", unit=unit) if spec else _num(f.get(key))
                             for f in present.values()] for key, label, spec, unit in rows]
     return out + _grid(["", *present], cells)
-
-
-def key_in(mapping: Mapping[str, Any], key: str) -> bool:
-    """True when ``mapping`` has ``key`` (helper for optional result fields)."""
-    return key in mapping
 
 
 def _occupant_table(occ: Mapping[str, Any] | None) -> str:

@@ -332,3 +332,11 @@ def test_report_default_output_name(sample: Path, tmp_path: Path, monkeypatch, c
     assert capsys.readouterr().out.startswith("wrote pole_35kmh.report.html (")
     text = " ".join(" ".join(_check((tmp_path / "pole_35kmh.report.html").read_text()).text).split())
     assert "Kelvin (spring ∥ damper): not fitted (the least-squares fits were switched off)." in text
+
+
+@pytest.mark.parametrize(("flags", "shown"), [((), "(detected)"), (("--contact-time", "0.001"), "(set by the user)")])
+def test_contact_instant_source_is_stated(sample: Path, tmp_path: Path, flags, shown):
+    out = tmp_path / "r.html"
+    assert main(["report", str(sample), "--no-fit", "-o", str(out), *flags]) == 0
+    text = " ".join(" ".join(_check(out.read_text()).text).split())
+    assert f"in the file's time base {shown}" in text
