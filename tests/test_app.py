@@ -102,8 +102,6 @@ def test_a_bad_file_shows_the_error_and_the_session_keeps_working():
 
 def test_handle_upload_directly_one_file_zip_and_nothing(app):
     # The upload handler on its own, with objects shaped like Streamlit's UploadedFile.
-    from app_pages import _ui  # noqa: F401 - imported inside the app's script run too
-
     text = kelvin_test_file(seed=3).encode()
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w") as zf:
