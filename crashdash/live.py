@@ -1,9 +1,10 @@
 """Live model trials behind the app's sliders: a Kelvin or Maxwell model with a chosen (ζ, f) against the pulse.
 
 Each trial derives (k, c) from (ζ, f, m), evaluates the closed-form response on the measured samples of the contact
-phase [contact, measured separation] and scores it the way :mod:`crashdash.models.fit` scores a fit: the model
-acceleration passes through the same CFC filter as the measurement (CFC route), then NRMSE of acceleration
-(:func:`crashdash.models.fit.nrmse`), so snapping the sliders to the fitted values shows the fit's own NRMSE. Also the
+phase [contact, measured separation] and scores it with :func:`crashdash.models.fit.score_model`, the function the
+fits score with: the model acceleration passes through the same CFC filter as the measurement (CFC route), then NRMSE
+of acceleration (:func:`crashdash.models.fit.nrmse`), so snapping the sliders to the fitted values shows the fit's own
+NRMSE. Also the
 NRMSE of velocity and crush and the errors of the maximum crush C and of its time t_m. Closed forms and one filter
 pass only, so a trial takes about a millisecond and a slider can redraw on every move.
 """
@@ -18,10 +19,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from crashdash.errors import CrashDataError, require_positive
-from crashdash.filters import cfc_filter
-from crashdash.models.fit import FILTER_MARGIN_S, SHIFT_BOUND_S, nrmse
+from crashdash.models.fit import SHIFT_BOUND_S, ModelFn, nrmse, score_model
 from crashdash.models.kelvin import kelvin_parameters, kelvin_properties, kelvin_response
 from crashdash.models.maxwell import (
+    maxwell_parameters,
     maxwell_properties,
     maxwell_response,
     maxwell_tau_m,
@@ -105,19 +106,8 @@ def _relative(model: float, measured: float | None) -> float | None:
     return (model - measured) / measured
 
 
-def _compared_accel(pulse: ProcessedPulse, window: NDArray[np.bool_], model_fn, cfc: int | None):
-    """Model acceleration on the window, filtered like the measurement (as :mod:`crashdash.models.fit` does)."""
-    t = pulse.time_s
-    if cfc is None:
-        return model_fn(t[window]).accel_mps2
-    end = float(t[window][-1])
-    seg = (t >= -FILTER_MARGIN_S) & (t <= end + FILTER_MARGIN_S)
-    filtered = cfc_filter(model_fn(t[seg]).accel_mps2, fs_hz=pulse.sample_rate_hz, cfc=cfc)
-    return filtered[window[seg]]
-
-
-def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn, *, model_tm_s: float,
-                 model_crush_m: float) -> tuple[Response, ModelErrors]:
+def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn: ModelFn, *, model_tm_s: float,
+                 model_crush_m: float, cell_average: bool = False) -> tuple[Response, ModelErrors]:
     """Score a model against the measurement over the contact window (:func:`contact_window`).
 
     Parameters
@@ -127,6 +117,8 @@ def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn, *, mode
     model_fn : ``t_s -> Response`` of the model (closed form) [s → SI]
     model_tm_s : the model's t_m [s] (closed form), ``inf`` when it never peaks
     model_crush_m : the model's C [m] (closed form)
+    cell_average : on the CFC route, compare sample-interval averages of the model acceleration, as a fit with a
+        contact shift does (:func:`crashdash.models.fit.score_model`)
 
     Returns
     -------
@@ -135,10 +127,12 @@ def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn, *, mode
     window = contact_window(pulse, metrics)
     response = model_fn(pulse.time_s[window])
     cfc = pulse.settings.cfc if pulse.settings.route == "cfc" else None
-    accel = _compared_accel(pulse, window, model_fn, cfc)
+    end = metrics.separation_time_s if metrics.separation_time_s is not None else float(pulse.time_s[-1])
+    score = score_model(pulse.time_s, pulse.accel_mps2, model_fn, end_s=end, cfc=cfc,
+                        sample_rate_hz=pulse.sample_rate_hz, cell_average=cell_average and cfc is not None)
     tm = metrics.time_of_max_crush_s
     errors = ModelErrors(
-        nrmse_accel=nrmse(accel, pulse.accel_mps2[window]),
+        nrmse_accel=score.nrmse_accel,
         nrmse_velocity=nrmse(response.velocity_mps, pulse.velocity_mps[window]),
         nrmse_crush=nrmse(response.crush_m, pulse.crush_m[window]),
         model_tm_s=model_tm_s,
@@ -150,7 +144,7 @@ def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn, *, mode
     return response, errors
 
 
-def _shifted(fn, shift_s: float):
+def _shifted(fn: ModelFn, shift_s: float) -> ModelFn:
     """``t -> Response`` of a model whose contact instant is ``shift_s`` later than the detected one."""
     if not math.isfinite(shift_s) or abs(shift_s) > SHIFT_BOUND_S * (1.0 + 1e-9):
         raise CrashDataError(f"contact_shift_s must be within ±{SHIFT_BOUND_S * 1000:.0f} ms, got {shift_s!r}.")
@@ -191,27 +185,6 @@ def kelvin_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f
                       separation_time_s=response.separation_time_s, response=response, errors=errors)
 
 
-def maxwell_parameters(*, zeta: float, f_hz: float, mass_kg: float) -> tuple[float, float]:
-    """Maxwell spring and damper from ζ and f: k = m(2πf)², c = k/(2ζω) (ζ = 0 gives c = ∞, a pure spring).
-
-    Parameters
-    ----------
-    zeta : Maxwell damping ratio ζ = k/(2cω) [-], ≥ 0
-    f_hz : undamped natural frequency ω/(2π) [Hz], > 0
-    mass_kg : vehicle mass [kg], > 0
-
-    Returns
-    -------
-    (k_n_per_m, c_ns_per_m) : stiffness [N/m] and damping [N·s/m]
-    """
-    require_positive(f_hz=f_hz, mass_kg=mass_kg)
-    if not math.isfinite(zeta) or zeta < 0:
-        raise CrashDataError(f"zeta must be a finite number >= 0, got {zeta!r}.")
-    omega = 2.0 * math.pi * f_hz
-    k = mass_kg * omega**2
-    return k, (math.inf if zeta == 0 else k / (2.0 * zeta * omega))
-
-
 def maxwell_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float,
                   contact_shift_s: float = 0.0) -> ModelTrial:
     """A Maxwell model with damping ratio ζ = k/(2cω) and natural frequency f against the pulse.
@@ -230,8 +203,9 @@ def maxwell_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, 
     props = maxwell_properties(v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass)
     fn = _shifted(lambda t: maxwell_response(t, v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass),
                   contact_shift_s)
+    # compared as :func:`crashdash.models.fit.fit_maxwell` compares (it fits a shift: sample-interval averages)
     response, errors = model_errors(pulse, metrics, fn, model_tm_s=props.time_of_max_crush_s + contact_shift_s,
-                                    model_crush_m=props.max_crush_m)
+                                    model_crush_m=props.max_crush_m, cell_average=True)
     return ModelTrial(model="maxwell", zeta=float(zeta), f_hz=float(f_hz), k_n_per_m=k, c_ns_per_m=c,
                       separation_time_s=response.separation_time_s, response=response, errors=errors)
 

@@ -18,7 +18,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from crashdash.errors import CrashDataError, require_positive
+from crashdash.errors import CrashDataError, require_nonnegative, require_positive
 from crashdash.models.kelvin import kelvin_parameters, kelvin_response
 from crashdash.units import G_MPS2, KMH_PER_MPS
 
@@ -52,12 +52,6 @@ class SyntheticTruth:
 
     def __iter__(self):  # unpack like a tuple: t, a, v, x = truth
         return iter((self.time_s, self.accel_mps2, self.velocity_mps, self.crush_m))
-
-
-def _check_nonnegative(**values: float) -> None:
-    for name, value in values.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-            raise CrashDataError(f"{name} must be a finite number >= 0, got {value!r}.")
 
 
 def _grid(fs_hz: float, pre_trigger_s: float, contact_delay_s: float, duration_s: float) -> NDArray[np.float64]:
@@ -148,7 +142,7 @@ def synthesize_test(
         File text: ``# synthetic: true`` and the other metadata lines, a header row, one row per sample.
     """
     require_positive(fs_hz=fs_hz, ringing_hz=ringing_hz, ringing_decay_s=ringing_decay_s)
-    _check_nonnegative(pre_trigger_s=pre_trigger_s, noise_g=noise_g, ringing_g=ringing_g,
+    require_nonnegative(pre_trigger_s=pre_trigger_s, noise_g=noise_g, ringing_g=ringing_g,
                        contact_delay_s=contact_delay_s, cross_axis_fraction=cross_axis_fraction)
     if not isinstance(offset_g, (int, float)) or not math.isfinite(offset_g):
         raise CrashDataError(f"offset_g must be a finite number, got {offset_g!r}.")
@@ -232,7 +226,7 @@ def synthetic_truth(
     from crashdash.pulse import integrate
 
     require_positive(v0_mps=v0_mps, fs_hz=fs_hz)
-    _check_nonnegative(pre_trigger_s=pre_trigger_s, contact_delay_s=contact_delay_s)
+    require_nonnegative(pre_trigger_s=pre_trigger_s, contact_delay_s=contact_delay_s)
     truth_t, duration = _truth_span(truth_t_s)
     t = _grid(fs_hz, pre_trigger_s, contact_delay_s, duration)
     t_rel = t - contact_delay_s
@@ -273,7 +267,7 @@ def kelvin_truth(
     contact_delay_s : contact instant after the trigger [s], ≥ 0
     """
     require_positive(impact_speed_kmh=impact_speed_kmh, fs_hz=fs_hz, duration_s=duration_s)
-    _check_nonnegative(pre_trigger_s=pre_trigger_s, contact_delay_s=contact_delay_s)
+    require_nonnegative(pre_trigger_s=pre_trigger_s, contact_delay_s=contact_delay_s)
     k, c = _kelvin_kc(mass_kg, zeta, f_hz)
     v0 = impact_speed_kmh / KMH_PER_MPS
     t = _grid(fs_hz, pre_trigger_s, contact_delay_s, duration_s)

@@ -10,7 +10,8 @@ import pytest
 from crashdash import live
 from crashdash.errors import CrashDataError
 from crashdash.models.kelvin import kelvin_parameters, kelvin_response
-from crashdash.models.maxwell import maxwell_damping_ratio, maxwell_response, maxwell_transition_damping
+from crashdash.models.fit import fit_kelvin, fit_maxwell
+from crashdash.models.maxwell import maxwell_parameters, maxwell_response
 from crashdash.pulse import PulseSettings, process_pulse, pulse_metrics
 from crashdash.record import Signal
 
@@ -67,22 +68,8 @@ def test_kelvin_trial_filters_the_model_like_the_measurement():
     assert trial.response.t_s.size == np.count_nonzero(window)
 
 
-def test_maxwell_parameters_round_trip_and_transition():
-    k, c = live.maxwell_parameters(zeta=0.3, f_hz=4.0, mass_kg=MASS_KG)
-    assert k == pytest.approx(MASS_KG * (2 * math.pi * 4.0) ** 2)
-    assert maxwell_damping_ratio(k_n_per_m=k, c_ns_per_m=c, mass_kg=MASS_KG) == pytest.approx(0.3)
-    k1, c1 = live.maxwell_parameters(zeta=1.0, f_hz=4.0, mass_kg=MASS_KG)
-    # ζ = 1 is the transition damping c = √(km)/2 (paper section 3)
-    assert c1 == pytest.approx(maxwell_transition_damping(k_n_per_m=k1, mass_kg=MASS_KG))
-    assert live.maxwell_parameters(zeta=0.0, f_hz=4.0, mass_kg=MASS_KG)[1] == math.inf
-    with pytest.raises(CrashDataError, match="zeta"):
-        live.maxwell_parameters(zeta=-0.1, f_hz=4.0, mass_kg=MASS_KG)
-    with pytest.raises(CrashDataError, match="f_hz"):
-        live.maxwell_parameters(zeta=0.1, f_hz=0.0, mass_kg=MASS_KG)
-
-
 def test_maxwell_trial_at_the_true_parameters_matches():
-    k, c = live.maxwell_parameters(zeta=0.3, f_hz=3.0, mass_kg=MASS_KG)
+    k, c = maxwell_parameters(zeta=0.3, f_hz=3.0, mass_kg=MASS_KG)
     pulse, metrics = _pulse_from(lambda t: maxwell_response(t, v0_mps=V0_MPS, k_n_per_m=k, c_ns_per_m=c,
                                                             mass_kg=MASS_KG))
     e = live.maxwell_trial(pulse, metrics, zeta=0.3, f_hz=3.0).errors
@@ -121,3 +108,25 @@ def test_contact_shift_moves_the_model_onset():
     assert shifted.errors.model_tm_s == pytest.approx(unshifted.errors.model_tm_s + true_shift)
     with pytest.raises(CrashDataError, match="contact_shift_s"):
         live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0, contact_shift_s=0.05)
+
+
+@pytest.mark.parametrize("model", ["kelvin", "maxwell"])
+def test_snapping_to_the_fit_reproduces_its_nrmse(model):
+    # the trial and the fit score with the one function (crashdash.models.fit.score_model): a trial at the fitted
+    # (ζ, f, contact shift) must show the fit's own NRMSE, not a near value
+    if model == "kelvin":
+        truth = _kelvin(0.2, 5.0)
+    else:
+        k, c = maxwell_parameters(zeta=0.3, f_hz=3.0, mass_kg=MASS_KG)
+        truth = lambda t: maxwell_response(t, v0_mps=V0_MPS, k_n_per_m=k, c_ns_per_m=c, mass_kg=MASS_KG)  # noqa: E731
+    rng = np.random.default_rng(3)
+    fs_hz = 10_000.0
+    t = np.arange(-0.02, 0.4, 1.0 / fs_hz)
+    accel = np.where(t >= 0, truth(np.clip(t, 0.0, None)).accel_mps2, 0.0) + 2.0 * rng.standard_normal(t.size)
+    signal = Signal(name="model", time_s=t, accel_mps2=accel, sample_rate_hz=fs_hz, unit_in_file="m/s^2")
+    pulse = process_pulse(signal, v0_mps=V0_MPS, mass_kg=MASS_KG, settings=PulseSettings(cfc=60))
+    metrics = pulse_metrics(pulse)
+    fit = (fit_kelvin if model == "kelvin" else fit_maxwell)(pulse)
+    trial_fn = live.kelvin_trial if model == "kelvin" else live.maxwell_trial
+    trial = trial_fn(pulse, metrics, zeta=fit.zeta, f_hz=fit.f_hz, contact_shift_s=fit.contact_shift_s)
+    assert trial.errors.nrmse_accel == pytest.approx(fit.nrmse, rel=1e-12)

@@ -16,6 +16,7 @@ from crashdash.models.maxwell import (
     maxwell_centroid_ratio,
     maxwell_damping_ratio,
     maxwell_method1,
+    maxwell_parameters,
     maxwell_properties,
     maxwell_response,
     maxwell_restitution,
@@ -151,3 +152,20 @@ def test_pure_spring_limit_equals_undamped_kelvin():
 def test_bad_damping(c):
     with pytest.raises(CrashDataError):
         maxwell_response([0.0], v0_mps=V0, k_n_per_m=K, c_ns_per_m=c, mass_kg=M)
+
+
+def test_maxwell_parameters_round_trip_and_transition():
+    # k = m ω², ω = 2πf; ζ = k/(2cω) -> c = k/(2ζω) (paper section 3), written out here
+    omega = 2 * math.pi * 4.0
+    k, c = maxwell_parameters(zeta=0.3, f_hz=4.0, mass_kg=M)
+    assert k == pytest.approx(M * omega**2)
+    assert c == pytest.approx(M * omega**2 / (2 * 0.3 * omega))
+    assert maxwell_damping_ratio(k_n_per_m=k, c_ns_per_m=c, mass_kg=M) == pytest.approx(0.3)
+    k1, c1 = maxwell_parameters(zeta=1.0, f_hz=4.0, mass_kg=M)
+    # ζ = 1 is the transition damping c = √(km)/2 (paper section 3)
+    assert c1 == pytest.approx(math.sqrt(k1 * M) / 2)
+    assert maxwell_parameters(zeta=0.0, f_hz=4.0, mass_kg=M)[1] == math.inf
+    with pytest.raises(CrashDataError, match="zeta"):
+        maxwell_parameters(zeta=-0.1, f_hz=4.0, mass_kg=M)
+    with pytest.raises(CrashDataError, match="f_hz"):
+        maxwell_parameters(zeta=0.1, f_hz=0.0, mass_kg=M)

@@ -24,6 +24,7 @@ How:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
 
@@ -31,14 +32,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_positive
+from crashdash.filters import cfc_filter
 from crashdash.models.kelvin import (
     kelvin_method1,
+    kelvin_parameters,
     kelvin_properties,
     kelvin_response,
     kelvin_tau_m,
 )
 from crashdash.models.maxwell import (
     maxwell_method1,
+    maxwell_parameters,
     maxwell_properties,
     maxwell_response,
     maxwell_tau_m,
@@ -78,6 +82,96 @@ def nrmse(model: ArrayLike, measured: ArrayLike) -> float:
     if scale == 0.0:
         raise CrashDataError("The measured signal is zero over the window: nothing to compare against.")
     return float(np.sqrt(np.mean((m - y) ** 2)) / scale)
+
+
+ModelFn = Callable[[NDArray[np.float64]], Response]
+"""A model as a function of time: ``t_s -> Response`` (closed form, contact at t = 0 unless shifted)."""
+
+
+def model_accel_as_measured(t_s: ArrayLike, model_fn: ModelFn, *, cfc: int | None, sample_rate_hz: float,
+                            cell_average: bool = False) -> NDArray[np.float64]:
+    """The model acceleration on the samples ``t_s`` as the measurement sees it.
+
+    Parameters
+    ----------
+    t_s : sample times relative to contact [s], uniform at ``sample_rate_hz`` (the filter segment)
+    model_fn : the model, ``t_s -> Response`` [s -> SI]
+    cfc : CFC class the measurement was filtered with; the model is filtered the same way (None: not filtered) [-]
+    sample_rate_hz : sample rate [Hz], > 0
+    cell_average : take the average over each sample interval, Δv/Δt of the model velocity, instead of the point
+        value (continuous in a contact shift although a damped Kelvin pulse starts with a step)
+
+    Returns
+    -------
+    model acceleration [m/s²] on ``t_s``
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    if cell_average:
+        half_dt = 0.5 / sample_rate_hz
+        acc = (model_fn(t + half_dt).velocity_mps - model_fn(t - half_dt).velocity_mps) * sample_rate_hz
+    else:
+        acc = model_fn(t).accel_mps2
+    if cfc is not None:
+        acc = cfc_filter(acc, fs_hz=sample_rate_hz, cfc=cfc)
+    return acc
+
+
+@dataclass(frozen=True)
+class ModelScore:
+    """How a model's acceleration matches a measured one over the contact window (:func:`score_model`).
+
+    Attributes
+    ----------
+    window : samples of the contact window [contact, end] on the given time axis
+    segment : samples the model acceleration was evaluated (and filtered) on: the window widened by
+        :data:`FILTER_MARGIN_S` each side when filtered, else the window itself
+    segment_accel_mps2 : the model acceleration as compared, on ``segment`` [m/s²]
+    nrmse_accel : :func:`nrmse` of the compared model acceleration over the window [-]
+    """
+
+    window: NDArray[np.bool_] = field(repr=False)
+    segment: NDArray[np.bool_] = field(repr=False)
+    segment_accel_mps2: NDArray[np.float64] = field(repr=False)
+    nrmse_accel: float
+
+    @property
+    def window_accel_mps2(self) -> NDArray[np.float64]:
+        """The compared model acceleration on the window samples [m/s²]."""
+        return self.segment_accel_mps2[self.window[self.segment]]
+
+
+def score_model(t_s: ArrayLike, accel_mps2: ArrayLike, model_fn: ModelFn, *, end_s: float, cfc: int | None,
+                sample_rate_hz: float, cell_average: bool = False) -> ModelScore:
+    """Score a model against a measured acceleration over the contact window [0, ``end_s``].
+
+    The one scoring step of crashdash: the fits' ``nrmse`` (:func:`fit_model_to_pulse`) and the app's live trials
+    (:mod:`crashdash.live`) both come from it, so a trial at a fit's parameters shows the fit's own NRMSE. The model
+    acceleration is filtered like the measurement (:func:`model_accel_as_measured`) over the window widened by
+    :data:`FILTER_MARGIN_S` each side (so the filter's start-up falls outside the window), then compared.
+
+    Parameters
+    ----------
+    t_s : sample times relative to contact [s], increasing, uniform (pre-contact samples allowed)
+    accel_mps2 : measured (processed) acceleration, SAE sign [m/s²]
+    model_fn : the model, ``t_s -> Response`` [s -> SI]
+    end_s : end of the contact window [s] (measured separation, or the end of the record)
+    cfc : CFC class the measurement was filtered with (None: compare the raw closed form) [-]
+    sample_rate_hz : sample rate [Hz], > 0
+    cell_average : compare sample-interval averages of the model acceleration (see :func:`model_accel_as_measured`)
+
+    Returns
+    -------
+    ModelScore
+    """
+    require_positive(sample_rate_hz=sample_rate_hz)
+    t = np.asarray(t_s, dtype=np.float64)
+    a = np.asarray(accel_mps2, dtype=np.float64)
+    window = (t >= 0.0) & (t <= end_s)
+    segment = (t >= -FILTER_MARGIN_S) & (t <= end_s + FILTER_MARGIN_S) if cfc is not None else window
+    acc = model_accel_as_measured(t[segment], model_fn, cfc=cfc, sample_rate_hz=sample_rate_hz,
+                                  cell_average=cell_average)
+    return ModelScore(window=window, segment=segment, segment_accel_mps2=acc,
+                      nrmse_accel=nrmse(acc[window[segment]], a[window]))
 
 
 @dataclass(frozen=True)
@@ -159,10 +253,7 @@ class ModelFit:
 
 
 def _k_c(model: str, f_hz: float, zeta: float, mass_kg: float) -> tuple[float, float]:
-    omega = 2.0 * math.pi * f_hz
-    k = mass_kg * omega**2
-    c = 2.0 * zeta * mass_kg * omega if model == "kelvin" else k / (2.0 * zeta * omega)
-    return k, c
+    return (kelvin_parameters if model == "kelvin" else maxwell_parameters)(zeta=zeta, f_hz=f_hz, mass_kg=mass_kg)
 
 
 def _response(model: str, t: NDArray[np.float64], v0: float, k: float, c: float, m: float) -> Response:
@@ -251,13 +342,7 @@ def fit_model_to_pulse(
     if float(np.max(np.abs(a[win]))) == 0.0:
         raise CrashDataError("The measured acceleration is zero over the contact window: nothing to fit.")
 
-    if cfc is not None:
-        from crashdash.filters import cfc_filter
-
-        seg = (t >= -FILTER_MARGIN_S) & (t <= end + FILTER_MARGIN_S)
-    else:
-        cfc_filter = None  # type: ignore[assignment]
-        seg = win
+    seg = (t >= -FILTER_MARGIN_S) & (t <= end + FILTER_MARGIN_S) if cfc is not None else win
     t_seg = t[seg]
     win_in_seg = win[seg]
     idx = np.flatnonzero(win_in_seg)
@@ -266,19 +351,14 @@ def fit_model_to_pulse(
     y_res = a[seg][idx_res]
     scale = float(np.max(np.abs(a[win])))
 
-    half_dt = 0.5 / fs
+    def model_fn(f_hz: float, zeta: float, shift: float) -> ModelFn:
+        k, c = _k_c(model, f_hz, zeta, mass_kg)
+        return lambda tt: _response(model, tt - shift, v0_mps, k, c, mass_kg)
 
     def model_accel(f_hz: float, zeta: float, shift: float) -> NDArray[np.float64]:
-        k, c = _k_c(model, f_hz, zeta, mass_kg)
-        if fit_shift:  # sample-cell averages (Δv/Δt): continuous in the shift, so its derivative exists
-            v_hi = _response(model, t_seg + half_dt - shift, v0_mps, k, c, mass_kg).velocity_mps
-            v_lo = _response(model, t_seg - half_dt - shift, v0_mps, k, c, mass_kg).velocity_mps
-            acc = (v_hi - v_lo) * fs
-        else:
-            acc = _response(model, t_seg, v0_mps, k, c, mass_kg).accel_mps2
-        if cfc_filter is not None:
-            acc = cfc_filter(acc, fs_hz=fs, cfc=cfc)
-        return acc
+        # with a shift: sample-cell averages (Δv/Δt), continuous in the shift, so its derivative exists
+        return model_accel_as_measured(t_seg, model_fn(f_hz, zeta, shift), cfc=cfc, sample_rate_hz=fs,
+                                       cell_average=fit_shift)
 
     def resid(p: NDArray[np.float64]) -> NDArray[np.float64]:
         shift = float(p[2]) / 1000.0 if fit_shift else 0.0  # the shift is searched in ms (well scaled)
@@ -300,10 +380,12 @@ def fit_model_to_pulse(
     resp = _response(model, t - shift_s, v0_mps, k, c, mass_kg)
     resp = Response(t_s=t, crush_m=resp.crush_m, velocity_mps=resp.velocity_mps, accel_mps2=resp.accel_mps2,
                     separation_time_s=resp.separation_time_s + shift_s)
+    # the reported score: filtered like the residual; unfiltered, the point values of the closed form
+    score = score_model(t, a, model_fn(f_hz, zeta, shift_s), end_s=end, cfc=cfc, sample_rate_hz=fs,
+                        cell_average=fit_shift and cfc is not None)
     compared = resp.accel_mps2.copy()
-    if cfc_filter is not None:
-        compared[seg] = model_accel(f_hz, zeta, shift_s)
-    err = nrmse(compared[win], a[win])
+    compared[score.segment] = score.segment_accel_mps2
+    err = score.nrmse_accel
     props_fn = kelvin_properties if model == "kelvin" else maxwell_properties
     props = props_fn(v0_mps=v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg)
     crush_err = None if crush_m is None else (props.max_crush_m - crush_m) / crush_m

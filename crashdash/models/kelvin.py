@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from crashdash.errors import CrashDataError, require_positive
+from crashdash.errors import CrashDataError, require_nonnegative, require_positive
 from crashdash.models.response import Response
 
 
@@ -38,8 +38,7 @@ def kelvin_damping_ratio(*, k_n_per_m: float, c_ns_per_m: float, mass_kg: float)
     mass_kg : vehicle mass [kg], > 0
     """
     omega = kelvin_natural_frequency(k_n_per_m=k_n_per_m, mass_kg=mass_kg)
-    if not math.isfinite(c_ns_per_m) or c_ns_per_m < 0:
-        raise CrashDataError(f"c_ns_per_m must be a finite number >= 0, got {c_ns_per_m!r}.")
+    require_nonnegative(c_ns_per_m=c_ns_per_m)
     return c_ns_per_m / (2.0 * mass_kg * omega)
 
 
@@ -57,8 +56,7 @@ def kelvin_parameters(*, zeta: float, f_hz: float, mass_kg: float) -> tuple[floa
     (k_n_per_m, c_ns_per_m) : stiffness [N/m] and damping [N·s/m]
     """
     require_positive(f_hz=f_hz, mass_kg=mass_kg)
-    if not math.isfinite(zeta) or zeta < 0:
-        raise CrashDataError(f"zeta must be a finite number >= 0, got {zeta!r}.")
+    require_nonnegative(zeta=zeta)
     return 4.0 * math.pi**2 * f_hz**2 * mass_kg, 4.0 * math.pi * f_hz * zeta * mass_kg
 
 

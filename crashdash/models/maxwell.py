@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from crashdash.errors import CrashDataError, require_positive
+from crashdash.errors import CrashDataError, require_nonnegative, require_positive
 from crashdash.models.response import Response
 
 MAXWELL_TC_OVER_TM_MAX: float = 2.0 / math.pi
@@ -60,6 +60,26 @@ def maxwell_transition_damping(*, k_n_per_m: float, mass_kg: float) -> float:
     """
     require_positive(k_n_per_m=k_n_per_m, mass_kg=mass_kg)
     return math.sqrt(k_n_per_m * mass_kg) / 2.0
+
+
+def maxwell_parameters(*, zeta: float, f_hz: float, mass_kg: float) -> tuple[float, float]:
+    """Maxwell spring and damper from ζ and f: k = m(2πf)², c = k/(2ζω) (ζ = 0 gives c = ∞, a pure spring).
+
+    Parameters
+    ----------
+    zeta : Maxwell damping ratio ζ = k/(2cω) [-], ≥ 0
+    f_hz : undamped natural frequency ω/(2π) [Hz], > 0
+    mass_kg : vehicle mass [kg], > 0
+
+    Returns
+    -------
+    (k_n_per_m, c_ns_per_m) : stiffness [N/m] and damping [N·s/m]
+    """
+    require_positive(f_hz=f_hz, mass_kg=mass_kg)
+    require_nonnegative(zeta=zeta)
+    omega = 2.0 * math.pi * f_hz
+    k = mass_kg * omega**2
+    return k, (math.inf if zeta == 0 else k / (2.0 * zeta * omega))
 
 
 def _zeta_array(zeta: ArrayLike) -> NDArray[np.float64]:
