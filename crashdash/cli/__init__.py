@@ -10,7 +10,12 @@ import argparse
 import importlib
 import json
 import math
+import os
 import sys
+
+# The CLI's linear algebra is small (2-6 parameter fits): BLAS worker threads only add start-up and contention, and
+# `crashdash batch --jobs N` already runs N processes. Set before NumPy is first imported; an explicit setting wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from collections.abc import Sequence
 from typing import Any
 
