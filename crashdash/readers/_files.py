@@ -58,6 +58,26 @@ class FileSet:
         """The bytes of one file of the set."""
         return self._read(name)
 
+    def one_with_suffix(self, suffix: str, kind: str) -> str | None:
+        """The one file of the set whose name ends with ``suffix`` (any case), or ``None`` when there is none.
+
+        Parameters
+        ----------
+        suffix : name ending, e.g. ``".ev5"`` [-]
+        kind : what to call such files in the message, e.g. ``"EV5 files"`` [-]
+
+        Raises
+        ------
+        CrashDataError
+            When the user pointed at no file and the set holds several such files.
+        """
+        if self.primary is not None:
+            return self.primary if self.primary.lower().endswith(suffix) else None
+        found = [n for n in self.names if n.lower().endswith(suffix)]
+        if len(found) > 1:
+            raise CrashDataError(f"{self.label} holds several {kind} ({', '.join(found[:4])}); point at one of them.")
+        return found[0] if found else None
+
     def text_files(self) -> list[str]:
         """Names whose ending marks them as delimited text (``.csv``, ``.tsv``, ``.txt`` …)."""
         return [n for n in self.names if n.lower().endswith(TEXT_SUFFIXES)]

@@ -108,17 +108,8 @@ def _field(fields: list[str], i: int) -> str:
     return fields[i - 1] if len(fields) >= i else ""
 
 
-def _ev5_name(files: FileSet) -> str | None:
-    if files.primary is not None:
-        return files.primary if files.primary.lower().endswith(".ev5") else None
-    found = [n for n in files.names if n.lower().endswith(".ev5")]
-    if len(found) > 1:
-        raise CrashDataError(f"{files.label} holds several EV5 files ({', '.join(found[:4])}); point at one of them.")
-    return found[0] if found else None
-
-
 def _sniff(files: FileSet) -> bool:
-    return _ev5_name(files) is not None
+    return files.one_with_suffix(".ev5", "EV5 files") is not None
 
 
 def _rank(c: _Curve) -> tuple[int, ...]:
@@ -144,7 +135,7 @@ def read_ev5(files: FileSet, *, time_unit: str | None = None, accel_unit: str | 
     time_unit : ignored: EV5 channel files are in seconds [-]
     accel_unit : ignored: the EV5 file gives every channel's unit [-]
     """
-    ev5_name = _ev5_name(files)
+    ev5_name = files.one_with_suffix(".ev5", "EV5 files")
     assert ev5_name is not None
     label = files.label if files.primary is not None else f"{files.label}/{ev5_name}"
     sections = _sections(decode_text(files.read(ev5_name), label=label))

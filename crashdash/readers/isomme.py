@@ -48,17 +48,8 @@ def _float(values: dict[str, str], key: str) -> float | None:
     return float(m.group(1)) if m else None
 
 
-def _mme_name(files: FileSet) -> str | None:
-    if files.primary is not None:
-        return files.primary if files.primary.lower().endswith(".mme") else None
-    found = [n for n in files.names if n.lower().endswith(".mme")]
-    if len(found) > 1:
-        raise CrashDataError(f"{files.label} holds several .mme files ({', '.join(found[:4])}); point at one.")
-    return found[0] if found else None
-
-
 def _sniff(files: FileSet) -> bool:
-    return _mme_name(files) is not None
+    return files.one_with_suffix(".mme", ".mme files") is not None
 
 
 @register_reader(FORMAT, "ISO-MME (ISO/TS 13499) test folder (.mme with Channel/*.chn and channel files)", _sniff,
@@ -75,7 +66,7 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
     time_unit : ignored: channel files give their time base in s [-]
     accel_unit : unit of channels whose file has no ``Unit`` line: ``g``, ``m/s2``, ``ft/s2`` [-]
     """
-    mme = _mme_name(files)
+    mme = files.one_with_suffix(".mme", ".mme files")
     assert mme is not None
     label = files.label if files.primary is not None else f"{files.label}/{mme}"
     info, _ = _header(decode_text(files.read(mme), label=label))
