@@ -190,3 +190,52 @@ def record_from_args(args: argparse.Namespace, path: str | None = None):
 
     accel_unit = {"m/s2": "m/s^2", "ft/s2": "ft/s^2"}.get(args.accel_unit, args.accel_unit)
     return read_crash_file(path or args.file, time_unit=args.time_unit, accel_unit=accel_unit)
+
+
+def add_occupant_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--slack`` and ``--restraint-hz`` (the occupant-severity inputs of ``analyze``, ``report``, ``batch``).
+
+    Parameters
+    ----------
+    parser : the subcommand parser
+    """
+    parser.add_argument("--slack", type=_positive_float, default=None, metavar="M",
+                        help="occupant slack δ before the restraint engages [m] (default 0.3)")
+    parser.add_argument("--restraint-hz", type=_positive_float, default=None, metavar="HZ",
+                        help="restraint natural frequency [Hz] (default 7, the paper's Fig. 8)")
+
+
+def add_analysis_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the flags of one full analysis (``analyze``, ``report``): the input flags, the occupant flags, ``--no-fit``.
+
+    Parameters
+    ----------
+    parser : the subcommand parser
+    """
+    add_input_arguments(parser)
+    add_occupant_arguments(parser)
+    parser.add_argument("--no-fit", action="store_true", help="skip the least-squares Kelvin and Maxwell fits")
+
+
+def analysis_from_args(args: argparse.Namespace):
+    """Read the file and run :func:`crashdash.analysis.analyze_record` as the :func:`add_analysis_arguments` flags say.
+
+    Returns
+    -------
+    (record, analysis) : the :class:`~crashdash.record.CrashRecord` read and its
+        :class:`~crashdash.analysis.Analysis`
+    """
+    from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M, analyze_record
+
+    record = record_from_args(args)
+    analysis = analyze_record(
+        record,
+        channel=args.channel,
+        mass_kg=args.mass,
+        v0_mps=v0_from_args(args),
+        settings=settings_from_args(args),
+        slack_m=args.slack if args.slack is not None else DEFAULT_SLACK_M,
+        restraint_hz=args.restraint_hz if args.restraint_hz is not None else DEFAULT_RESTRAINT_HZ,
+        fit_models=not args.no_fit,
+    )
+    return record, analysis

@@ -5,14 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from crashdash.cli import (
-    add_input_arguments,
-    print_json,
-    record_from_args,
-    settings_from_args,
-    v0_from_args,
-    _positive_float,
-)
+from crashdash.cli import add_analysis_arguments, analysis_from_args, print_json, record_from_args
 from crashdash.units import G_MPS2, KMH_PER_MPS
 
 
@@ -21,12 +14,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("analyze", help="process a crash pulse: filter, integrate, metrics, Kelvin/Maxwell, occupant",
                        description="Filter and integrate a crash pulse and report its metrics, the Kelvin model by "
                        "method 1 and by least squares, the Maxwell fit and the occupant severity.")
-    add_input_arguments(p)
-    p.add_argument("--slack", type=_positive_float, default=None, metavar="M",
-                   help="occupant slack δ before the restraint engages [m] (default 0.3)")
-    p.add_argument("--restraint-hz", type=_positive_float, default=None, metavar="HZ",
-                   help="restraint natural frequency [Hz] (default 7, the paper's Fig. 8)")
-    p.add_argument("--no-fit", action="store_true", help="skip the least-squares Kelvin and Maxwell fits")
+    add_analysis_arguments(p)
     p.set_defaults(handler=_analyze)
 
     c = sub.add_parser("channels", help="list the channels of a crash-test file",
@@ -39,19 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _analyze(args: argparse.Namespace) -> int:
-    from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M, analyze_record
-
-    record = record_from_args(args)
-    result = analyze_record(
-        record,
-        channel=args.channel,
-        mass_kg=args.mass,
-        v0_mps=v0_from_args(args),
-        settings=settings_from_args(args),
-        slack_m=args.slack if args.slack is not None else DEFAULT_SLACK_M,
-        restraint_hz=args.restraint_hz if args.restraint_hz is not None else DEFAULT_RESTRAINT_HZ,
-        fit_models=not args.no_fit,
-    )
+    _, result = analysis_from_args(args)
     data = result.to_dict()
     if args.json:
         print_json(data)

@@ -7,14 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from crashdash.cli import (
-    _positive_float,
-    add_input_arguments,
-    print_json,
-    record_from_args,
-    settings_from_args,
-    v0_from_args,
-)
+from crashdash.cli import add_analysis_arguments, add_occupant_arguments, analysis_from_args, print_json
 from crashdash.errors import CrashDataError
 
 
@@ -23,12 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     r = sub.add_parser("report", help="write a self-contained HTML report of one test (opens offline, prints to PDF)",
                        description="Analyse one test like `crashdash analyze` and write an HTML report with every "
                        "setting, figure, metric, model and warning. It opens offline and prints to A4 PDF.")
-    add_input_arguments(r)
-    r.add_argument("--slack", type=_positive_float, default=None, metavar="M",
-                   help="occupant slack δ before the restraint engages [m] (default 0.3)")
-    r.add_argument("--restraint-hz", type=_positive_float, default=None, metavar="HZ",
-                   help="restraint natural frequency [Hz] (default 7, the paper's Fig. 8)")
-    r.add_argument("--no-fit", action="store_true", help="skip the least-squares Kelvin and Maxwell fits")
+    add_analysis_arguments(r)
     from crashdash.lab.effects import EFFECTS
 
     r.add_argument("--model", metavar="kelvin+EFFECT", default=None,
@@ -62,10 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--sign", choices=("auto", "sae", "decel_positive"), default="auto",
                    help="sign convention of the files (default: auto-detect per test)")
     b.add_argument("--no-offset", action="store_true", help="keep the pre-trigger offsets")
-    b.add_argument("--slack", type=_positive_float, default=None, metavar="M",
-                   help="occupant slack δ before the restraint engages [m] (default 0.3)")
-    b.add_argument("--restraint-hz", type=_positive_float, default=None, metavar="HZ",
-                   help="restraint natural frequency [Hz] (default 7, the paper's Fig. 8)")
+    add_occupant_arguments(b)
     b.add_argument("--time-unit", choices=("s", "ms", "us"), help="time unit for files that do not say")
     b.add_argument("--accel-unit", choices=("g", "m/s2", "ft/s2"), help="acceleration unit for files that do not say")
     b.add_argument("--json", action="store_true", help="print exactly one JSON object (summary and rows) on stdout")
@@ -78,24 +63,13 @@ def _default_output(file: str) -> Path:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M, analyze_record
     from crashdash.batch import read_test_files, sha256_of
     from crashdash.report import write_report
 
     target = Path(args.output) if args.output else _default_output(args.file)
     if not target.parent.exists():
         raise CrashDataError(f"Folder {target.parent} does not exist; create it or choose another -o path.")
-    record = record_from_args(args)
-    analysis = analyze_record(
-        record,
-        channel=args.channel,
-        mass_kg=args.mass,
-        v0_mps=v0_from_args(args),
-        settings=settings_from_args(args),
-        slack_m=args.slack if args.slack is not None else DEFAULT_SLACK_M,
-        restraint_hz=args.restraint_hz if args.restraint_hz is not None else DEFAULT_RESTRAINT_HZ,
-        fit_models=not args.no_fit,
-    )
+    record, analysis = analysis_from_args(args)
     files = read_test_files(args.file)
     lab_result = None
     if args.model:
