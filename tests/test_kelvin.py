@@ -238,10 +238,16 @@ def test_timing_chart_marks_tm_tf():
 
 def test_response_pre_contact_and_free_flight():
     k, c = kelvin_parameters(zeta=0.2, f_hz=2.0, mass_kg=M)
-    t_f = kelvin_separation_time(zeta=0.2, omega_rad_s=2 * math.pi * 2.0)
+    # formulas.md section 2 (paper eqs. 7-8), written out: t_f = arccos(2ζ²−1)/(ω√(1−ζ²)),
+    # COR = exp(−ζ/√(1−ζ²)·arccos(2ζ²−1)); ζ = 0.2 gives COR = 0.5717
+    zeta, omega = 0.2, 2 * math.pi * 2.0
+    t_f = math.acos(2 * zeta**2 - 1) / (omega * math.sqrt(1 - zeta**2))
+    cor = math.exp(-zeta / math.sqrt(1 - zeta**2) * math.acos(2 * zeta**2 - 1))
+    assert cor == pytest.approx(0.5717, abs=1e-4)
     r = kelvin_response(np.array([-0.01, t_f + 0.1]), v0_mps=V0, k_n_per_m=k, c_ns_per_m=c, mass_kg=M)
     assert r.crush_m[0] == pytest.approx(-0.11) and r.accel_mps2[0] == 0.0
-    assert r.accel_mps2[1] == 0.0 and r.velocity_mps[1] == pytest.approx(-V0 * kelvin_restitution(0.2))
+    assert r.accel_mps2[1] == 0.0 and r.velocity_mps[1] == pytest.approx(-V0 * cor, rel=1e-12)
+    assert r.separation_time_s == pytest.approx(t_f, rel=1e-12)
 
 
 def test_method1_with_paper_rounded_f():

@@ -47,6 +47,11 @@ def test_formulas_agree_for_true_square_wave():
     b = occupant_severity(v0_mps=10.0, crush_m=0.5, tm_s=0.1, slack_m=0.2, restraint_hz=7.0, method="square_wave")
     assert a.t_star_s == pytest.approx(b.t_star_s, rel=1e-12)
     assert a.a0_mps2 == pytest.approx(b.a0_mps2, rel=1e-12)
+    # written out: ESW = v0²/(2C) = 100 m/s², t* = √(δ/C)·t_m = √(2δ/ESW) = √0.004 s,
+    # a0 = ESW (1 + √(1 + (2π f t*)²)) (eqs. 23-24)
+    t_star = math.sqrt(0.004)
+    assert a.t_star_s == pytest.approx(t_star, rel=1e-12)
+    assert a.a0_mps2 == pytest.approx(100.0 * (1 + math.sqrt(1 + (2 * math.pi * 7.0 * t_star) ** 2)), rel=1e-12)
 
 
 def test_no_ridedown_when_slack_exceeds_crush():
