@@ -501,11 +501,13 @@ def _run_job(job: _Job) -> _Outcome:
             result = job.analyze_one(test.path, test.mass_kg, test.v0_mps, test.channel)
             row.update(flatten(dict(result)))
         else:
-            from crashdash.analysis import analyze_record
+            from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M, analyze_record
 
             record, files = _load_record(job)
+            occ = job.occupant or {}
             analysis = analyze_record(record, channel=test.channel, mass_kg=test.mass_kg, v0_mps=test.v0_mps,
-                                      settings=job.settings, **(job.occupant or {}))
+                                      settings=job.settings, slack_m=occ.get("slack_m", DEFAULT_SLACK_M),
+                                      restraint_hz=occ.get("restraint_hz", DEFAULT_RESTRAINT_HZ))
             data = analysis.to_dict()
             data["source"] = test.name
             row.update(flatten(data))
@@ -728,9 +730,11 @@ def run_batch(
     if diagnose:
         try:
             import crashdash.lab as lab
+
+            has_lab = hasattr(lab, "diagnose")
         except ImportError:
-            lab = None
-        if lab is None or not hasattr(lab, "diagnose"):
+            has_lab = False
+        if not has_lab:
             raise CrashDataError("--diagnose needs the model lab (crashdash.lab.diagnose), which this installation "
                                  "lacks; leave --diagnose out.")
     tests, warnings = plan_batch(inputs, manifest=manifest, exclude=exclude)
@@ -744,7 +748,7 @@ def run_batch(
         require_positive(**occupant)
     jobs_list = [_Job(i, t, analyze_one, settings, report, diagnose, time_unit=time_unit, accel_unit=accel_unit,
                       occupant=occupant or None) for i, t in enumerate(tests)]
-    out_dir = Path(reports_dir) if report else None
+    out_dir = Path(reports_dir) if reports_dir is not None else None
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
 

@@ -394,9 +394,11 @@ def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 1200, hei
                                                               anchor="x", zeroline=True, zerolinecolor="#cccccc")
     fig = go.Figure(layout=layout)
     for test, color in zip(drawable, _PALETTE):
+        time_s = test.time_s
+        assert time_s is not None  # has_signals
         for i, (values, scale) in enumerate(((test.accel_mps2, 1.0 / G_MPS2), (test.velocity_mps, 1.0),
                                              (test.crush_m, 1.0))):
-            xs, ys = minmax_downsample(test.time_s, np.asarray(values) * scale, max_points=max_points)
+            xs, ys = minmax_downsample(time_s, np.asarray(values) * scale, max_points=max_points)
             fig.add_trace(go.Scatter(x=xs, y=ys, mode="lines", name=test.name, legendgroup=test.name,
                                        showlegend=i == 0, yaxis="y" if i == 0 else f"y{i + 1}",
                                        line=dict(color=color, width=1.6),

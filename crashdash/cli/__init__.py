@@ -17,7 +17,7 @@ import sys
 # `crashdash batch --jobs N` already runs N processes. Set before NumPy is first imported; an explicit setting wins.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from crashdash import __version__
 from crashdash.errors import CrashDataError
@@ -35,17 +35,15 @@ _COMMAND_MODULES: dict[str, tuple[str, ...]] = {
 
 def to_jsonable(value: Any) -> Any:
     """Convert numpy scalars/arrays, tuples and non-finite floats into JSON-able builtins (NaN/inf → null)."""
-    try:
-        import numpy as np
-    except ImportError:  # pragma: no cover - numpy is a hard dependency
-        np = None
+    import numpy as np
+
     if isinstance(value, dict):
         return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [to_jsonable(v) for v in value]
-    if np is not None and isinstance(value, np.ndarray):
+    if isinstance(value, np.ndarray):
         return [to_jsonable(v) for v in value.tolist()]
-    if np is not None and isinstance(value, np.generic):
+    if isinstance(value, np.generic):
         value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -58,7 +56,7 @@ def print_json(obj: Any) -> None:
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2
+    def error(self, message: str) -> NoReturn:  # one line, exit 2
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 

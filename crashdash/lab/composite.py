@@ -85,7 +85,7 @@ def simulate_batch(
     n_steps: int,
     v0_mps: float,
     mass_kg: float,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     """Integrate a batch of composite models on the grid t_j = j·dt (j = 0 … n_steps), contact at t = 0.
 
     Parameters
@@ -110,10 +110,11 @@ def simulate_batch(
     b = k.size
     nonlin, plastic = "nonlinear_stiffness" in fx, "plastic_unloading" in fx
     series, engine = "series_damping" in fx, "second_mass" in fx
-    beta = params["beta_per_m_n"] if nonlin else None
-    expo = params["exponent_n"] if nonlin else None
-    ratio = params["unloading_ratio"] if plastic else None
-    inv_cs = 1.0 / (params["relaxation_time_s"] * k) if series else None
+    # each effect's parameters are read only when the effect is present; otherwise they hold a neutral value
+    beta = params["beta_per_m_n"] if nonlin else 0.0
+    expo = params["exponent_n"] if nonlin else 1.0
+    ratio = params["unloading_ratio"] if plastic else 1.0
+    inv_cs = 1.0 / (params["relaxation_time_s"] * k) if series else 0.0
     if engine:
         mu = params["mass_fraction"]
         m1 = (1.0 - mu) * mass_kg
@@ -136,8 +137,8 @@ def simulate_batch(
         return k
 
     n = int(n_steps) + 1
-    i_s = 2 if series else None
-    i_x2 = 2 + int(series) if engine else None
+    i_s = 2  # state index of the series-damper spring deflection (read only with series_damping)
+    i_x2 = 2 + int(series)  # state index of the engine position, velocity after it (read only with second_mass)
     n_state = 2 + int(series) + 2 * int(engine)
     state = np.zeros((n_state, b))
     state[1] = v0_mps
@@ -147,7 +148,7 @@ def simulate_batch(
     touching = np.empty((n, b), dtype=bool)
     s_max = np.zeros(b)
     g_max = np.zeros(b)
-    slope_unload = spring_slope(np.zeros(b)) * (ratio if plastic else 1.0)
+    slope_unload = spring_slope(np.zeros(b)) * ratio
     contact = np.ones(b)
 
     def spring_force(st: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -211,7 +212,8 @@ def simulate_batch(
     return out[0].T.copy(), out[1].T.copy(), out[2].T.copy(), touching.T.copy()
 
 
-def _kelvin_closed(params: Mapping[str, NDArray[np.float64]], t: NDArray[np.float64], v0: float, mass: float):
+def _kelvin_closed(params: Mapping[str, NDArray[np.float64]], t: NDArray[np.float64], v0: float,
+                   mass: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     k, c = params["k_n_per_m"], params["c_ns_per_m"]
     out = [kelvin_response(t, v0_mps=v0, k_n_per_m=float(ki), c_ns_per_m=float(ci), mass_kg=mass)
            for ki, ci in zip(k, c, strict=True)]
@@ -266,7 +268,7 @@ def model_measurement(
     v0_mps: float,
     mass_kg: float,
     cfc: int | None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     """Batched histories on t_i = i·dt (i = 0 … n_out − 1) from the detected contact, shifted by each contact shift.
 
     Parameters
@@ -296,7 +298,7 @@ def model_measurement(
                                         mass_kg=mass_kg)
     else:
         stride = 1
-        x, v, a, touch = _kelvin_closed(params, np.arange(n_sim) * dt_s, v0_mps, mass_kg)
+        x, v, a, touch = _kelvin_closed(params, np.arange(n_sim, dtype=np.float64) * dt_s, v0_mps, mass_kg)
     u = np.arange(n_out)[None, :] - shift_steps[:, None]  # model time in grid steps; < 0 before the model's contact
     before = u < 0.0
     up = np.maximum(u, 0.0) / stride
@@ -932,7 +934,7 @@ def predict(
     for dur in durations:
         require_positive(duration_s=dur)
         n = int(math.ceil(dur / dt_s))
-        t = np.arange(n + 1) * dt_s
+        t = np.arange(n + 1, dtype=np.float64) * dt_s
         if _uses_ode(physical):
             x, v, a, touch = simulate_batch(physical, p, dt_s=dt_s, n_steps=n, v0_mps=v0_mps, mass_kg=mass_kg)
         else:

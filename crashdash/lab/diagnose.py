@@ -342,6 +342,7 @@ def diagnose_data(
                                explanation=explain(name, data, base_fit, fit, ev), fit=fit))
     cands.sort(key=lambda c: c.delta_bic)
     best = cands[0] if cands else None
+    verdict: Literal["adequate", "missing_effect"]
     if adequate:
         verdict, suggestion = "adequate", None
         text = (f"{base_fit.model} is adequate: its residual (nrmse {_pct(base_fit.window_nrmse)} over the window) "

@@ -109,7 +109,7 @@ def simulate_truth(case: HiddenCase, *, v0_mps: float | None = None, mass_kg: fl
     params = {k: np.array([v]) for k, v in case.truth_parameters().items()}
     n = int(math.ceil(case.duration_s / TRUTH_STEP_S))
     x, v, a, touch = simulate_batch(eff, params, dt_s=TRUTH_STEP_S, n_steps=n, v0_mps=v0, mass_kg=mass)
-    t = np.arange(n + 1) * TRUTH_STEP_S
+    t = np.arange(n + 1, dtype=np.float64) * TRUTH_STEP_S
     sensor = a[0] + (case.parameters.get("bias_mps2", 0.0) if "sensor_offset" in eff else 0.0)
     crush, t_m, _, _ = kinematics(t, x[0], v[0], touch[0], v0)
     return Truth(t_s=t, accel_mps2=sensor, physical_accel_mps2=a[0], velocity_mps=v[0], crush_m=x[0],
