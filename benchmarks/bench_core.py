@@ -7,11 +7,9 @@ Run: ``.venv/bin/python benchmarks/bench_core.py``; prints medians (goals: in pr
 
 from __future__ import annotations
 
-import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -21,15 +19,7 @@ from crashdash.pulse import PulseSettings, process_pulse, pulse_metrics  # noqa:
 from crashdash.readers import read_crash_file  # noqa: E402
 from crashdash.synth import kelvin_test_file  # noqa: E402
 
-
-def median_ms(fn, repeat: int) -> float:
-    """Median wall time of ``fn()`` over ``repeat`` calls [ms]."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times)
+from _timing import median_ms  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
 
 
 def main() -> None:

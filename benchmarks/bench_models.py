@@ -6,8 +6,6 @@ Run: ``.venv/bin/python benchmarks/bench_models.py``; prints medians (goal: fit 
 from __future__ import annotations
 
 import math
-import statistics
-import time
 
 import numpy as np
 
@@ -15,17 +13,11 @@ from crashdash.filters import cfc_filter
 from crashdash.models.fit import fit_model_to_pulse
 from crashdash.models.kelvin import kelvin_parameters, kelvin_properties, kelvin_response
 from crashdash.models.maxwell import maxwell_response
+from crashdash.units import G_MPS2
 
-G = 9.80665
+from _timing import median_ms  # benchmarks/ is on sys.path when run as a script
 
-
-def median_ms(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times)
+G = G_MPS2
 
 
 def main() -> None:
