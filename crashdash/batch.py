@@ -24,10 +24,13 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from crashdash.errors import CrashDataError, require_positive
 from crashdash.units import KMH_PER_MPS
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
 
 DATA_SUFFIXES: frozenset[str] = frozenset({".csv", ".tsv", ".txt", ".dat", ".tab", ".asc", ".zip"})
 """File name endings a folder scan treats as crash-test files (case-insensitive); a file named explicitly is always
@@ -128,7 +131,7 @@ class BatchResult:
         """Write :meth:`to_csv` to ``path`` (UTF-8)."""
         Path(path).write_text(self.to_csv(), encoding="utf-8")
 
-    def to_frame(self):
+    def to_frame(self) -> pd.DataFrame:
         """The results as a :class:`pandas.DataFrame` with :attr:`columns` in order."""
         import pandas as pd
 

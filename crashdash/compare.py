@@ -15,13 +15,20 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from crashdash.errors import CrashDataError
 from crashdash.units import G_MPS2
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
+    import plotly.graph_objects as go
+
+    from crashdash.analysis import Analysis
+    from crashdash.pulse import ProcessedPulse
 
 SIGNAL_COLUMNS: tuple[str, ...] = ("time_s", "raw_accel_mps2", "accel_mps2", "velocity_mps", "crush_m")
 """Columns of a processed-signals CSV, SI units, time from the contact instant."""
@@ -81,7 +88,7 @@ class ComparedTest:
         return self.time_s is not None
 
 
-def from_analysis(name: str, analysis) -> ComparedTest:
+def from_analysis(name: str, analysis: Analysis) -> ComparedTest:
     """A comparison entry from an :class:`crashdash.analysis.Analysis`.
 
     Parameters
@@ -99,7 +106,7 @@ def from_analysis(name: str, analysis) -> ComparedTest:
                         crush_m=np.asarray(p.crush_m, dtype=np.float64))
 
 
-def signals_csv(pulse) -> str:
+def signals_csv(pulse: ProcessedPulse) -> str:
     """The processed signals of a pulse as CSV text (columns :data:`SIGNAL_COLUMNS`, full float precision).
 
     Parameters
@@ -114,7 +121,7 @@ def signals_csv(pulse) -> str:
     return buf.getvalue()
 
 
-def signals_json(pulse) -> str:
+def signals_json(pulse: ProcessedPulse) -> str:
     """The processed signals of a pulse as a JSON object of arrays (keys :data:`SIGNAL_COLUMNS`, SI units).
 
     Parameters
@@ -292,7 +299,7 @@ class MetricsComparison:
     highlight: tuple[tuple[bool, ...], ...]
     threshold: float
 
-    def to_frame(self):
+    def to_frame(self) -> pd.DataFrame:
         """A :class:`pandas.DataFrame`: one row per metric, one column per test and one ``Δ name [%]`` per other
         test."""
         import pandas as pd
@@ -302,7 +309,7 @@ class MetricsComparison:
             data[name] = [row[j] for row in self.values]
         for j, name in enumerate(self.names):
             if j != self.reference:
-                data[f"Δ {name} [%]"] = [None if r[j] is None else 100.0 * r[j] for r in self.relative]
+                data[f"Δ {name} [%]"] = [None if (x := r[j]) is None else 100.0 * x for r in self.relative]
         return pd.DataFrame(data)
 
 
@@ -357,7 +364,7 @@ _PALETTE = ("#1f4e79", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#
             "#bcbd22")
 
 
-def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 1200, height: int = 720):
+def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 1200, height: int = 720) -> go.Figure:
     """Acceleration, velocity and crush of several tests overlaid against time since contact.
 
     Parameters

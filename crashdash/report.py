@@ -25,11 +25,16 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from string import Template
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from crashdash import __version__
 from crashdash.errors import CrashDataError
 from crashdash.units import G_MPS2, KMH_PER_MPS
+
+if TYPE_CHECKING:  # pragma: no cover
+    from crashdash.analysis import Analysis
+    from crashdash.pulse import ProcessedPulse
+    from crashdash.record import CrashRecord
 
 FIGURE_WIDTH_PX: int = 680
 """Figure width [px]: A4 portrait (210 mm) less 2 × 15 mm margins is 180 mm = 680 px at 96 px/inch."""
@@ -470,7 +475,7 @@ class ModelLabResult:
                 "error_history": [dict(h) for h in self.error_history]}
 
 
-def model_lab_result(pulse, model: str, *, mass_kg: float | None = None) -> ModelLabResult:
+def model_lab_result(pulse: ProcessedPulse, model: str, *, mass_kg: float | None = None) -> ModelLabResult:
     """Fit a model-lab model (``"kelvin+EFFECT+…"``) to a processed pulse, keeping the error after each step.
 
     The steps are the model lab's own: Kelvin first, then each effect added and refitted from the previous fit
@@ -554,9 +559,9 @@ def _json_for_script(data: Any) -> str:
 
 
 def build_report(
-    analysis,
+    analysis: Analysis,
     *,
-    record=None,
+    record: CrashRecord | None = None,
     files: Mapping[str, bytes] | None = None,
     title: str | None = None,
     lab_result: Any = None,
@@ -638,7 +643,7 @@ def _steps(pulse) -> str:
     return "<h3>Processing steps</h3><ol>" + "".join(f"<li>{_e(s)}</li>" for s in steps) + "</ol>"
 
 
-def analysis_csv(analysis, *, name: str | None = None) -> str:
+def analysis_csv(analysis: Analysis, *, name: str | None = None) -> str:
     """The ``analyze`` figures of one test as a one-row CSV, with the same columns a batch results row has.
 
     Parameters
@@ -653,14 +658,14 @@ def analysis_csv(analysis, *, name: str | None = None) -> str:
     return BatchResult(columns=tuple(row), rows=(row,)).to_csv()
 
 
-def analysis_json(analysis) -> str:
+def analysis_json(analysis: Analysis) -> str:
     """The ``crashdash analyze --json`` object of one test as JSON text (sorted keys)."""
     from crashdash.cli import to_jsonable
 
     return json.dumps(to_jsonable(analysis.to_dict()), indent=2, sort_keys=True, allow_nan=False) + "\n"
 
 
-def write_report(path: str | os.PathLike[str], analysis, **kwargs: Any) -> Path:
+def write_report(path: str | os.PathLike[str], analysis: Analysis, **kwargs: Any) -> Path:
     """Build the report (:func:`build_report` keywords) and write it to ``path`` (UTF-8); returns the path."""
     target = Path(path)
     target.write_text(build_report(analysis, **kwargs), encoding="utf-8")

@@ -17,10 +17,15 @@ import sys
 # `crashdash batch --jobs N` already runs N processes. Set before NumPy is first imported; an explicit setting wins.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from collections.abc import Sequence
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from crashdash import __version__
 from crashdash.errors import CrashDataError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from crashdash.analysis import Analysis
+    from crashdash.pulse import PulseSettings
+    from crashdash.record import CrashRecord
 
 # Each module defines register(subparsers) for the commands listed beside it; handlers are set with
 # parser.set_defaults(handler=...). Only the module of the command being run is imported, so `crashdash analyze` does
@@ -154,7 +159,7 @@ def add_input_arguments(parser: argparse.ArgumentParser, *, file_nargs: str | No
     parser.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
 
 
-def settings_from_args(args: argparse.Namespace):
+def settings_from_args(args: argparse.Namespace) -> PulseSettings:
     """The :class:`~crashdash.pulse.PulseSettings` the shared flags describe."""
     from crashdash.pulse import PulseSettings
 
@@ -182,7 +187,7 @@ def v0_from_args(args: argparse.Namespace) -> float | None:
     return None
 
 
-def record_from_args(args: argparse.Namespace, path: str | None = None):
+def record_from_args(args: argparse.Namespace, path: str | None = None) -> CrashRecord:
     """Read the crash file named by the shared flags (or ``path``) through the reader registry."""
     from crashdash.readers import read_crash_file
 
@@ -215,7 +220,7 @@ def add_analysis_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-fit", action="store_true", help="skip the least-squares Kelvin and Maxwell fits")
 
 
-def analysis_from_args(args: argparse.Namespace):
+def analysis_from_args(args: argparse.Namespace) -> tuple[CrashRecord, Analysis]:
     """Read the file and run :func:`crashdash.analysis.analyze_record` as the :func:`add_analysis_arguments` flags say.
 
     Returns

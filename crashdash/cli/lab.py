@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -14,6 +14,10 @@ from crashdash.cli import v0_from_args
 from crashdash.errors import CrashDataError
 from crashdash.lab.effects import EFFECTS
 from crashdash.units import G_MPS2
+
+if TYPE_CHECKING:  # pragma: no cover
+    from crashdash.lab.composite import LabFit, Prediction
+    from crashdash.lab.iso18571 import ObjectiveRating
 
 CSV_COLUMNS: tuple[str, ...] = ("time_s", "measured_accel_mps2", "model_accel_mps2", "model_velocity_mps",
                                 "model_crush_m")
@@ -117,8 +121,17 @@ def _write_csv(path: str, pulse, fit) -> None:
             w.writerow([f"{row[0]:.7g}", *(f"{v:.6g}" for v in row[1:])])
 
 
-def fit_result_dict(fit, adequate: bool, rating, prediction=None) -> dict[str, Any]:
-    """The ``crashdash fit --json`` object."""
+def fit_result_dict(fit: LabFit, adequate: bool, rating: ObjectiveRating,
+                    prediction: Prediction | None = None) -> dict[str, Any]:
+    """The ``crashdash fit --json`` object.
+
+    Parameters
+    ----------
+    fit : the model lab's fit [SI]
+    adequate : whether its residual is at the noise floor [-]
+    rating : its ISO/TS 18571 rating [-]
+    prediction : the fitted model's prediction at another speed or mass [SI], optional
+    """
     out = fit.to_dict()
     out["adequate"] = adequate
     out["iso18571"] = rating.to_dict()

@@ -18,7 +18,7 @@ def _number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``kelvin`` and ``occupant`` subcommands."""
     p = subparsers.add_parser("kelvin", help="Kelvin spring/damper from v0, t_m, C and mass (the paper's method 1)",
                               description="Kelvin model parameters from the impact speed, time of maximum crush, "

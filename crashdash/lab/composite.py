@@ -380,13 +380,25 @@ class LabData:
 
 
 def sim_rate_hz(cfc: int | None, record_rate_hz: float) -> float:
-    """Rate of the lab grid [Hz]: at least :data:`MIN_SIM_RATE_HZ` and 12 × the CFC class, at most the record's rate."""
+    """Rate of the lab grid [Hz]: at least :data:`MIN_SIM_RATE_HZ` and 12 × the CFC class, at most the record's rate.
+
+    Parameters
+    ----------
+    cfc : CFC class of the measurement [Hz], ``None`` when unfiltered
+    record_rate_hz : sample rate of the record [Hz]
+    """
     want = max(MIN_SIM_RATE_HZ, 12.0 * (cfc if cfc is not None else 400.0))
     return float(min(want, record_rate_hz))
 
 
 def effective_bandwidth_hz(cfc: int | None, fs_hz: float) -> float:
-    """Equivalent noise bandwidth ∫ |H(f)|² df of the CFC filter at ``fs_hz`` (Nyquist when unfiltered) [Hz]."""
+    """Equivalent noise bandwidth ∫ |H(f)|² df of the CFC filter at ``fs_hz`` (Nyquist when unfiltered) [Hz].
+
+    Parameters
+    ----------
+    cfc : CFC class [Hz], ``None`` when unfiltered
+    fs_hz : sample rate [Hz], > 0
+    """
     if cfc is None:
         return fs_hz / 2.0
     f = np.linspace(0.0, fs_hz / 2.0, 4001)

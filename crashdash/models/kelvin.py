@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_nonnegative, require_positive
-from crashdash.models.response import Response
+from crashdash.models.response import Response, ZetaLike, same_kind, zeta_array
 
 
 def kelvin_natural_frequency(*, k_n_per_m: float, mass_kg: float) -> float:
@@ -162,13 +162,6 @@ def kelvin_response(
 # t_f = 2 t_m with ẋ(t_f) = −v0 e^(s1 t_f) / (ζ+r)². Note ζ − r = 1/(ζ + r) (used to avoid cancellation).
 
 
-def _as_zeta_array(zeta: ArrayLike) -> NDArray[np.float64]:
-    z = np.asarray(zeta, dtype=np.float64)
-    if not np.all(np.isfinite(z)) or np.any(z < 0):
-        raise CrashDataError("zeta must be finite and >= 0 (the damping ratio of a spring-damper cannot be negative).")
-    return z
-
-
 def _theta(z: NDArray[np.float64]) -> NDArray[np.float64]:
     """θ(ζ) = τ_m (see the block comment above), vectorised and smooth through ζ = 1."""
     out = np.ones_like(z)
@@ -183,11 +176,7 @@ def _theta(z: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-def _scalar_or_array(value: NDArray[np.float64], like: ArrayLike):
-    return float(value) if np.ndim(like) == 0 else value
-
-
-def kelvin_tau_m(zeta: ArrayLike):
+def kelvin_tau_m(zeta: ZetaLike) -> ZetaLike:
     """Normalised time of maximum crush τ_m = ω t_m for any ζ ≥ 0 [-].
 
     ζ < 1: arctan(√(1−ζ²)/ζ)/√(1−ζ²) (Pawlus et al., eq. 27 text; ζ = 0 → π/2); ζ = 1: 1;
@@ -197,8 +186,8 @@ def kelvin_tau_m(zeta: ArrayLike):
     ----------
     zeta : damping ratio(s) [-], ≥ 0 (scalar or array)
     """
-    z = _as_zeta_array(zeta)
-    return _scalar_or_array(_theta(np.atleast_1d(z)).reshape(z.shape), zeta)
+    z = zeta_array(zeta)
+    return same_kind(_theta(np.atleast_1d(z)).reshape(z.shape), zeta)
 
 
 def _tau_c(z: NDArray[np.float64], tau_m: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -206,7 +195,7 @@ def _tau_c(z: NDArray[np.float64], tau_m: NDArray[np.float64]) -> NDArray[np.flo
     return np.where(z <= 1.0, np.exp(-z * tau_m), np.exp(-tau_m / np.maximum(zr, 1.0)) / np.maximum(zr, 1.0))
 
 
-def kelvin_centroid_ratio(zeta: ArrayLike):
+def kelvin_centroid_ratio(zeta: ZetaLike) -> ZetaLike:
     """Relative centroid location t_c/t_m = τ_c/τ_m of the Kelvin response (paper eq. 27, extended to ζ ≥ 1) [-].
 
     Strictly decreasing in ζ: 2/π at ζ = 0, 1/e at ζ = 1, → 0 as ζ → ∞ (overdamped).
@@ -215,23 +204,23 @@ def kelvin_centroid_ratio(zeta: ArrayLike):
     ----------
     zeta : damping ratio(s) [-], ≥ 0
     """
-    z = np.atleast_1d(_as_zeta_array(zeta))
+    z = np.atleast_1d(zeta_array(zeta))
     tm = _theta(z)
-    return _scalar_or_array((_tau_c(z, tm) / tm).reshape(np.shape(zeta)), zeta)
+    return same_kind((_tau_c(z, tm) / tm).reshape(np.shape(zeta)), zeta)
 
 
-def kelvin_f_tm(zeta: ArrayLike):
+def kelvin_f_tm(zeta: ZetaLike) -> ZetaLike:
     """Natural frequency times time of maximum crush, f·t_m = τ_m/(2π) (paper eq. 28, extended to ζ ≥ 1) [-].
 
     Parameters
     ----------
     zeta : damping ratio(s) [-], ≥ 0
     """
-    z = np.atleast_1d(_as_zeta_array(zeta))
-    return _scalar_or_array((_theta(z) / (2.0 * math.pi)).reshape(np.shape(zeta)), zeta)
+    z = np.atleast_1d(zeta_array(zeta))
+    return same_kind((_theta(z) / (2.0 * math.pi)).reshape(np.shape(zeta)), zeta)
 
 
-def kelvin_restitution(zeta: ArrayLike):
+def kelvin_restitution(zeta: ZetaLike) -> ZetaLike:
     """Coefficient of restitution COR = |ẋ(t_f)|/v0 of the Kelvin model [-].
 
     ζ < 1: exp(−ζ/√(1−ζ²)·arccos(2ζ²−1)) (paper eq. 7; ζ = 0 → 1); ζ = 1: e⁻² = 0.135;
@@ -241,11 +230,11 @@ def kelvin_restitution(zeta: ArrayLike):
     ----------
     zeta : damping ratio(s) [-], ≥ 0
     """
-    z = np.atleast_1d(_as_zeta_array(zeta))
+    z = np.atleast_1d(zeta_array(zeta))
     tm = _theta(z)
     zr = np.maximum(z + np.sqrt(np.maximum(z**2 - 1.0, 0.0)), 1.0)  # ζ + r (ζ − r = 1/(ζ + r))
     cor = np.where(z <= 1.0, np.exp(-2.0 * z * tm), np.exp(-2.0 * tm / zr) / zr**2)
-    return _scalar_or_array(cor.reshape(np.shape(zeta)), zeta)
+    return same_kind(cor.reshape(np.shape(zeta)), zeta)
 
 
 def kelvin_frequency(*, k_n_per_m: float, mass_kg: float) -> float:
@@ -360,7 +349,7 @@ def kelvin_design_chart(zeta: ArrayLike | None = None) -> KelvinChart:
     ----------
     zeta : damping ratios [-], ≥ 0; default 0…1 in 201 steps (the paper's range)
     """
-    z = np.linspace(0.0, 1.0, 201) if zeta is None else np.atleast_1d(_as_zeta_array(zeta)).astype(np.float64)
+    z = np.linspace(0.0, 1.0, 201) if zeta is None else np.atleast_1d(zeta_array(zeta)).astype(np.float64)
     tm = _theta(z)
     return KelvinChart(
         zeta=z,
@@ -403,7 +392,7 @@ def kelvin_timing_chart(zeta: float, *, n_points: int = 401, span: float = 1.25)
     n_points : number of time samples [-], ≥ 2
     span : the time axis runs to span · τ_f [-], > 0 (free flight after separation)
     """
-    z = float(_as_zeta_array(zeta))
+    z = float(zeta_array(zeta))
     require_positive(span=span)
     if n_points < 2:
         raise CrashDataError(f"n_points must be at least 2, got {n_points}.")
@@ -576,7 +565,7 @@ def kelvin_method1(
     r_min = float(kelvin_centroid_ratio(METHOD1_ZETA_MAX))
     feasible = r_min < ratio <= TC_OVER_TM_MAX * (1.0 + 1e-12)
     if zeta is not None:
-        z = float(_as_zeta_array(zeta))
+        z = float(zeta_array(zeta))
         source = "forced"
     elif feasible:
         z = kelvin_zeta_from_ratio(ratio)

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_nonnegative, require_positive
-from crashdash.models.response import Response
+from crashdash.models.response import Response, ZetaLike, same_kind, zeta_array
 
 MAXWELL_TC_OVER_TM_MAX: float = 2.0 / math.pi
 """Largest t_c/t_m of a Maxwell response (ζ → 0: an undamped spring, like Kelvin at ζ = 0) [-]."""
@@ -82,13 +82,6 @@ def maxwell_parameters(*, zeta: float, f_hz: float, mass_kg: float) -> tuple[flo
     return k, (math.inf if zeta == 0 else k / (2.0 * zeta * omega))
 
 
-def _zeta_array(zeta: ArrayLike) -> NDArray[np.float64]:
-    z = np.asarray(zeta, dtype=np.float64)
-    if not np.all(np.isfinite(z)) or np.any(z < 0):
-        raise CrashDataError("zeta must be finite and >= 0.")
-    return z
-
-
 def _tau_m(z: NDArray[np.float64]) -> NDArray[np.float64]:
     out = np.full(z.shape, np.inf)
     u = z < 1.0
@@ -97,19 +90,19 @@ def _tau_m(z: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-def maxwell_tau_m(zeta: ArrayLike):
+def maxwell_tau_m(zeta: ZetaLike) -> ZetaLike:
     """Normalised time of maximum crush ω t_m = (π − arccos ζ)/√(1−ζ²) for ζ < 1, ∞ for ζ ≥ 1 [-].
 
     Parameters
     ----------
     zeta : damping ratio(s) ζ = k/(2cω) [-], ≥ 0
     """
-    z = _zeta_array(zeta)
+    z = zeta_array(zeta)
     out = _tau_m(np.atleast_1d(z)).reshape(z.shape)
-    return float(out) if np.ndim(zeta) == 0 else out
+    return same_kind(out, zeta)
 
 
-def maxwell_centroid_ratio(zeta: ArrayLike):
+def maxwell_centroid_ratio(zeta: ZetaLike) -> ZetaLike:
     """Relative centroid location t_c/t_m of a Maxwell response [-]: (2ζ + e^(−ζ τ_m))/τ_m for ζ < 1, 0 for ζ ≥ 1.
 
     From C = x(t_m) = (v0/ω)(2ζ + e^(−ζτ_m)) (ẋ(t_m) = 0, ẍ(t_m) = −v0 ω e^(−ζτ_m)). Strictly decreasing from 2/π at
@@ -120,27 +113,27 @@ def maxwell_centroid_ratio(zeta: ArrayLike):
     ----------
     zeta : damping ratio(s) [-], ≥ 0
     """
-    z = np.atleast_1d(_zeta_array(zeta))
+    z = np.atleast_1d(zeta_array(zeta))
     tm = _tau_m(z)
     with np.errstate(invalid="ignore", over="ignore"):
         r = np.where(z < 1.0, (2.0 * z + np.exp(-z * np.where(np.isfinite(tm), tm, 0.0))) / tm, 0.0)
     r = r.reshape(np.shape(zeta))
-    return float(r) if np.ndim(zeta) == 0 else r
+    return same_kind(r, zeta)
 
 
-def maxwell_restitution(zeta: ArrayLike):
+def maxwell_restitution(zeta: ZetaLike) -> ZetaLike:
     """Coefficient of restitution e^(−ζπ/√(1−ζ²)) for ζ < 1, 0 for ζ ≥ 1 (never separates) [-].
 
     Parameters
     ----------
     zeta : damping ratio(s) [-], ≥ 0
     """
-    z = np.atleast_1d(_zeta_array(zeta))
+    z = np.atleast_1d(zeta_array(zeta))
     out = np.zeros_like(z)
     u = z < 1.0
     out[u] = np.exp(-z[u] * math.pi / np.sqrt(1.0 - z[u] ** 2))
     out = out.reshape(np.shape(zeta))
-    return float(out) if np.ndim(zeta) == 0 else out
+    return same_kind(out, zeta)
 
 
 def _maxwell_free(t: NDArray[np.float64], v0: float, zeta: float, omega: float):
