@@ -259,3 +259,11 @@ def test_method1_with_paper_rounded_f():
     assert r.model_tm_s == pytest.approx(0.110, abs=5e-4)
     assert r.model_crush_m == pytest.approx(0.737, abs=5e-4)
     assert "f given" in r.message
+
+
+@pytest.mark.parametrize("zeta", [-1.0, float("nan"), float("inf")])
+def test_separation_time_refuses_a_bad_damping_ratio(zeta):
+    # a negative ζ used to divide by zero and a NaN returned NaN: bad input must raise CrashDataError naming zeta
+    with pytest.raises(CrashDataError, match="zeta"):
+        kelvin_separation_time(zeta=zeta, omega_rad_s=10.0)
+

@@ -20,6 +20,7 @@ from crashdash.models.maxwell import (
     maxwell_properties,
     maxwell_response,
     maxwell_restitution,
+    maxwell_separation_time,
     maxwell_tau_m,
     maxwell_transition_damping,
 )
@@ -169,3 +170,11 @@ def test_maxwell_parameters_round_trip_and_transition():
         maxwell_parameters(zeta=-0.1, f_hz=4.0, mass_kg=M)
     with pytest.raises(CrashDataError, match="f_hz"):
         maxwell_parameters(zeta=0.1, f_hz=0.0, mass_kg=M)
+
+
+@pytest.mark.parametrize("zeta", [-1.0, float("nan"), float("inf")])
+def test_separation_time_refuses_a_bad_damping_ratio(zeta):
+    # a negative ζ used to divide by zero and a NaN returned inf: bad input must raise CrashDataError naming zeta
+    with pytest.raises(CrashDataError, match="zeta"):
+        maxwell_separation_time(zeta=zeta, omega_rad_s=10.0)
+

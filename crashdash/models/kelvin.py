@@ -72,6 +72,7 @@ def kelvin_separation_time(*, zeta: float, omega_rad_s: float) -> float:
     omega_rad_s : undamped natural circular frequency [rad/s], > 0
     """
     require_positive(omega_rad_s=omega_rad_s)
+    require_nonnegative(zeta=zeta)
     if zeta < 1.0:
         return math.acos(2.0 * zeta**2 - 1.0) / (omega_rad_s * math.sqrt(1.0 - zeta**2))
     if zeta == 1.0:

@@ -168,6 +168,7 @@ def maxwell_separation_time(*, zeta: float, omega_rad_s: float) -> float:
     omega_rad_s : ω = √(k/m) [rad/s], > 0
     """
     require_positive(omega_rad_s=omega_rad_s)
+    require_nonnegative(zeta=zeta)
     return math.pi / (omega_rad_s * math.sqrt(1.0 - zeta**2)) if zeta < 1.0 else math.inf
 
 
