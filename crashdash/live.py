@@ -12,6 +12,7 @@ pass only, so a trial takes about a millisecond and a slider can redraw on every
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Literal
 
@@ -20,8 +21,9 @@ from numpy.typing import NDArray
 
 from crashdash.errors import CrashDataError, require_positive
 from crashdash.models.fit import SHIFT_BOUND_S, ModelFn, nrmse, score_model
-from crashdash.models.kelvin import kelvin_parameters, kelvin_properties, kelvin_response
+from crashdash.models.kelvin import KelvinProperties, kelvin_parameters, kelvin_properties, kelvin_response
 from crashdash.models.maxwell import (
+    MaxwellProperties,
     maxwell_parameters,
     maxwell_properties,
     maxwell_response,
@@ -162,6 +164,29 @@ def _mass(pulse: ProcessedPulse) -> float:
     return float(pulse.mass_kg)
 
 
+# (ζ, f, m) -> (k, c), closed-form properties, closed-form response, and whether the model is compared as
+# sample-interval averages: as its fit compares it (fit_maxwell fits a contact shift by default, fit_kelvin does not)
+_MODELS: dict[str, tuple[Callable[..., tuple[float, float]], Callable[..., KelvinProperties | MaxwellProperties],
+                         Callable[..., Response], bool]] = {
+    "kelvin": (kelvin_parameters, kelvin_properties, kelvin_response, False),
+    "maxwell": (maxwell_parameters, maxwell_properties, maxwell_response, True),
+}
+
+
+def _trial(model: Literal["kelvin", "maxwell"], pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float,
+           f_hz: float, contact_shift_s: float) -> ModelTrial:
+    parameters_fn, properties_fn, response_fn, cell_average = _MODELS[model]
+    mass = _mass(pulse)
+    k, c = parameters_fn(zeta=zeta, f_hz=f_hz, mass_kg=mass)
+    props = properties_fn(v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass)
+    fn = _shifted(lambda t: response_fn(t, v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass),
+                  contact_shift_s)
+    response, errors = model_errors(pulse, metrics, fn, model_tm_s=props.time_of_max_crush_s + contact_shift_s,
+                                    model_crush_m=props.max_crush_m, cell_average=cell_average)
+    return ModelTrial(model=model, zeta=float(zeta), f_hz=float(f_hz), k_n_per_m=k, c_ns_per_m=c,
+                      separation_time_s=response.separation_time_s, response=response, errors=errors)
+
+
 def kelvin_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float,
                  contact_shift_s: float = 0.0) -> ModelTrial:
     """A Kelvin model with damping ratio ζ and natural frequency f against the pulse.
@@ -174,15 +199,7 @@ def kelvin_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f
     f_hz : undamped natural frequency [Hz], > 0
     contact_shift_s : the model's contact instant relative to the detected one [s], as a fit's ``contact_shift_s``
     """
-    mass = _mass(pulse)
-    k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass)
-    props = kelvin_properties(v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass)
-    fn = _shifted(lambda t: kelvin_response(t, v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass),
-                  contact_shift_s)
-    response, errors = model_errors(pulse, metrics, fn, model_tm_s=props.time_of_max_crush_s + contact_shift_s,
-                                    model_crush_m=props.max_crush_m)
-    return ModelTrial(model="kelvin", zeta=float(zeta), f_hz=float(f_hz), k_n_per_m=k, c_ns_per_m=c,
-                      separation_time_s=response.separation_time_s, response=response, errors=errors)
+    return _trial("kelvin", pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=contact_shift_s)
 
 
 def maxwell_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float,
@@ -198,16 +215,7 @@ def maxwell_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, 
     contact_shift_s : the model's contact instant relative to the detected one [s]; the Maxwell fit fits one (its
         ramp onset is detected late), so snapping to the fit needs it to reproduce the fit's NRMSE
     """
-    mass = _mass(pulse)
-    k, c = maxwell_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass)
-    props = maxwell_properties(v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass)
-    fn = _shifted(lambda t: maxwell_response(t, v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass),
-                  contact_shift_s)
-    # compared as :func:`crashdash.models.fit.fit_maxwell` compares (it fits a shift: sample-interval averages)
-    response, errors = model_errors(pulse, metrics, fn, model_tm_s=props.time_of_max_crush_s + contact_shift_s,
-                                    model_crush_m=props.max_crush_m, cell_average=True)
-    return ModelTrial(model="maxwell", zeta=float(zeta), f_hz=float(f_hz), k_n_per_m=k, c_ns_per_m=c,
-                      separation_time_s=response.separation_time_s, response=response, errors=errors)
+    return _trial("maxwell", pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=contact_shift_s)
 
 
 @dataclass(frozen=True)

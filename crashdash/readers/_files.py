@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from functools import cached_property
@@ -77,6 +78,21 @@ class FileSet:
         if len(found) > 1:
             raise CrashDataError(f"{self.label} holds several {kind} ({', '.join(found[:4])}); point at one of them.")
         return found[0] if found else None
+
+    def numbered_files(self, stem: str) -> dict[int, str]:
+        """The channel files ``<stem>.NNN`` of the set (any folder, any case), by channel number (first found wins).
+
+        Parameters
+        ----------
+        stem : file name stem shared by the header and its channel files, e.g. ``"v01234"`` [-]
+        """
+        pattern = re.compile(rf"{re.escape(stem.lower())}\.(\d{{3}})")
+        present: dict[int, str] = {}
+        for name in self.names:
+            m = pattern.fullmatch(PurePosixPath(name).name.lower())
+            if m:
+                present.setdefault(int(m.group(1)), name)
+        return present
 
     def text_files(self) -> list[str]:
         """Names whose ending marks them as delimited text (``.csv``, ``.tsv``, ``.txt`` …)."""

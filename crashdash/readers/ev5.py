@@ -158,12 +158,7 @@ def read_ev5(files: FileSet, *, time_unit: str | None = None, accel_unit: str | 
         raise CrashDataError(f"{label} lists no channels in its INSTRUMENTATION section.")
 
     stem = PurePosixPath(ev5_name).stem.lower()
-    pattern = re.compile(rf"{re.escape(stem)}\.(\d{{3}})")
-    present: dict[int, str] = {}
-    for name in files.names:
-        m = pattern.fullmatch(PurePosixPath(name).name.lower())
-        if m:
-            present.setdefault(int(m.group(1)), name)
+    present = files.numbered_files(stem)
     available = [c for c in curves if c.curve in present]
     missing = len(curves) - len(available)
     if not available:

@@ -74,12 +74,7 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
     if time_unit is not None:
         warnings.append(f"{label}: time_unit ignored: ISO-MME channel files give their time base in s.")
     stem = PurePosixPath(mme).stem.lower()
-    pattern = re.compile(rf"{re.escape(stem)}\.(\d{{3}})")
-    present: dict[int, str] = {}
-    for name in files.names:
-        m = pattern.fullmatch(PurePosixPath(name).name.lower())
-        if m:
-            present.setdefault(int(m.group(1)), name)
+    present = files.numbered_files(stem)
     if not present:
         raise CrashDataError(f"{label}: no channel files ({stem}.001 …) found; they belong in a Channel/ "
                              "sub-folder next to the .mme file.")
