@@ -160,7 +160,19 @@ class PulseMetrics:
         return out
 
 
-def _cumulative_trapezoid(t: NDArray[np.float64], y: NDArray[np.float64], y0: float) -> NDArray[np.float64]:
+def cumulative_trapezoid(t: NDArray[np.float64], y: NDArray[np.float64], y0: float = 0.0) -> NDArray[np.float64]:
+    """Running trapezoidal integral y0 + ∫ y dt, the one integration rule of crashdash (also :func:`integrate`).
+
+    Parameters
+    ----------
+    t : sample times [s], increasing, at least one sample
+    y : samples of the integrand [unit of y]
+    y0 : value at ``t[0]`` [unit of y · s]
+
+    Returns
+    -------
+    the integral at every sample [unit of y · s]
+    """
     out = np.empty_like(y)
     out[0] = y0
     np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t), out=out[1:])
@@ -190,8 +202,8 @@ def integrate(
     t, a = validate_series(t_s, a_mps2)
     if isinstance(v0_mps, bool) or not isinstance(v0_mps, (int, float)) or not math.isfinite(v0_mps):
         raise CrashDataError(f"v0_mps must be a finite number, got {v0_mps!r}.")
-    v = _cumulative_trapezoid(t, a, float(v0_mps))
-    return v, _cumulative_trapezoid(t, v, 0.0)
+    v = cumulative_trapezoid(t, a, float(v0_mps))
+    return v, cumulative_trapezoid(t, v, 0.0)
 
 
 INTEGRATION_LEAD_S: float = 0.010
@@ -206,14 +218,14 @@ def _integrate_from_contact(
     v = np.full_like(a, v0)
     start = int(np.searchsorted(t_rel, -lead_s))
     if start < t_rel.size and t_rel[start] == -lead_s:
-        v[start:] = _cumulative_trapezoid(t_rel[start:], a[start:], v0)
+        v[start:] = cumulative_trapezoid(t_rel[start:], a[start:], v0)
     elif start < t_rel.size:
         # the integration start falls between samples: begin at it with the interpolated acceleration
         a_start = float(np.interp(-lead_s, t_rel, a)) if start > 0 else float(a[0])
         tt = np.concatenate(([max(-lead_s, float(t_rel[0]))], t_rel[start:]))
         aa = np.concatenate(([a_start], a[start:]))
-        v[start:] = _cumulative_trapezoid(tt, aa, v0)[1:]
-    x = _cumulative_trapezoid(t_rel, v, 0.0)
+        v[start:] = cumulative_trapezoid(tt, aa, v0)[1:]
+    x = cumulative_trapezoid(t_rel, v, 0.0)
     x -= float(np.interp(0.0, t_rel, x))
     return v, x
 

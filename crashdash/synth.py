@@ -238,10 +238,6 @@ def synthetic_truth(
     return SyntheticTruth(t, float(contact_delay_s), accel, velocity, crush)
 
 
-def _kelvin_kc(mass_kg: float, zeta: float, f_hz: float) -> tuple[float, float]:
-    return kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass_kg)
-
-
 def kelvin_truth(
     *,
     mass_kg: float = 873.0,
@@ -268,7 +264,7 @@ def kelvin_truth(
     """
     require_positive(impact_speed_kmh=impact_speed_kmh, fs_hz=fs_hz, duration_s=duration_s)
     require_nonnegative(pre_trigger_s=pre_trigger_s, contact_delay_s=contact_delay_s)
-    k, c = _kelvin_kc(mass_kg, zeta, f_hz)
+    k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass_kg)
     v0 = impact_speed_kmh / KMH_PER_MPS
     t = _grid(fs_hz, pre_trigger_s, contact_delay_s, duration_s)
     r = kelvin_response(t - contact_delay_s, v0_mps=v0, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg)
@@ -324,7 +320,7 @@ def kelvin_test_file(
         The file text (see :func:`synthesize_test`); the truth is :func:`kelvin_truth` with the same arguments.
     """
     require_positive(impact_speed_kmh=impact_speed_kmh, duration_s=duration_s)
-    k, c = _kelvin_kc(mass_kg, zeta, f_hz)
+    k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass_kg)
     v0 = impact_speed_kmh / KMH_PER_MPS
 
     def accel(t_s: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_positive
+from crashdash.pulse import cumulative_trapezoid
 
 InputKind = Literal["force", "acceleration"]
 
@@ -93,11 +94,6 @@ def second_order_response(t_s: ArrayLike, u: ArrayLike, *, gain: float, time_con
     return np.asarray(y, dtype=np.float64)
 
 
-def _cumtrapz(t: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
-    out = np.zeros_like(y)
-    out[1:] = np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))
-    return out
-
 
 def identify_second_order(
     t_s: ArrayLike,
@@ -147,9 +143,9 @@ def identify_second_order(
         raise CrashDataError("The input or the output never moves: nothing to identify (check the channels).")
 
     # 1. linear start: [y, ∫y, −∬u] · [T², 2ζT, K] = −∬y
-    i1y = _cumtrapz(t, yy)
-    i2y = _cumtrapz(t, i1y)
-    i2u = _cumtrapz(t, _cumtrapz(t, uu))
+    i1y = cumulative_trapezoid(t, yy)
+    i2y = cumulative_trapezoid(t, i1y)
+    i2u = cumulative_trapezoid(t, cumulative_trapezoid(t, uu))
     a_mat = np.column_stack([yy, i1y, -i2u])
     (a, b, kk), *_ = np.linalg.lstsq(a_mat, -i2y, rcond=None)
     if not (a > 0 and kk != 0):
