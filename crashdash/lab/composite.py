@@ -52,7 +52,7 @@ from crashdash.lab.effects import (
 )
 from crashdash.models.fit import nrmse
 from crashdash.models.kelvin import kelvin_response
-from crashdash.models.occupant import OccupantSeverity, occupant_severity
+from crashdash.models.occupant import OccupantSeverity, equivalent_square_wave, occupant_severity
 from crashdash.pulse import ProcessedPulse, pulse_metrics
 
 MIN_SIM_RATE_HZ: float = 1000.0
@@ -954,7 +954,7 @@ def predict(
         crush, t_m, t_f, cor = kinematics(t, x[0], v[0], touch[0], v0_mps)
         if t_f is not None:
             break
-    esw = v0_mps**2 / (2.0 * crush) if crush else None
+    esw = equivalent_square_wave(v0_mps=v0_mps, crush_m=crush) if crush else None
     occupant = None
     if crush and t_m:
         occupant = occupant_severity(v0_mps=v0_mps, crush_m=crush, tm_s=t_m, slack_m=slack_m,
