@@ -1,7 +1,9 @@
 """End-to-end fixtures: a real ``streamlit run app.py`` on a free port and Debian's Chromium driven by Playwright.
 
 The server fixture waits on ``/_stcore/health``; the browser fixture skips (with the reason) when ``/usr/bin/chromium``
-or the Playwright package is missing. Screenshots go to ``tests/artifacts/`` (git-ignored).
+or the Playwright package is missing, except under CI (``CI=true``, set by CI services; ``.ci/run`` installs Chromium),
+where a missing browser is a failure: a CI run must never pass with its browser tests silently skipped (see
+``browser_env.py``). Screenshots go to ``tests/artifacts/`` (git-ignored).
 """
 
 from __future__ import annotations
@@ -18,10 +20,11 @@ from pathlib import Path
 
 import pytest
 
+from tests.e2e.browser_env import CHROMIUM, missing_browser_reason, require_playwright, skip_or_fail
+
 ROOT = Path(__file__).resolve().parents[2]
 APP = ROOT / "app.py"
 ARTIFACTS = ROOT / "tests" / "artifacts"
-CHROMIUM = Path(os.environ.get("CRASHDASH_CHROMIUM", "/usr/bin/chromium"))
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync", "--no-first-run"]
 SERVER_START_TIMEOUT_S = 90.0
@@ -93,12 +96,18 @@ def app_url(artifacts: Path) -> Iterator[str]:
         stop_server(proc)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def browser_available() -> None:
+    """Before any e2e fixture (no server is started for nothing): skip when no browser, fail under CI."""
+    reason = missing_browser_reason()
+    if reason is not None:
+        skip_or_fail(reason)
+
+
 @pytest.fixture(scope="session")
 def browser():
-    """Headless Debian Chromium under Playwright (sync API); skipped when either is missing."""
-    if not CHROMIUM.exists():
-        pytest.skip(f"no Chromium at {CHROMIUM}: install it (apt-get install -y chromium) to run the e2e tests")
-    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright (python) is not installed")
+    """Headless Debian Chromium under Playwright (sync API); skipped when either is missing (a failure under CI)."""
+    sync_api = require_playwright()
     sync_api.expect.set_options(timeout=EXPECT_TIMEOUT_MS)
     with sync_api.sync_playwright() as pw:
         b = pw.chromium.launch(executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS)

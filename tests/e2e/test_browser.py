@@ -6,10 +6,12 @@ from pathlib import Path
 
 import pytest
 
+from tests.e2e.browser_env import require_playwright
+
 from crashdash.synth import kelvin_test_file
 
 pytestmark = pytest.mark.e2e
-playwright_sync = pytest.importorskip("playwright.sync_api", reason="playwright (python) is not installed")
+playwright_sync = require_playwright()
 expect = playwright_sync.expect
 
 from tests.e2e.browser_helpers import (  # noqa: E402
