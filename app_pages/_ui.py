@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +47,8 @@ STATE_DEFAULTS: dict[str, Any] = {
     "accel_unit": "auto",
     "mass_kg": 1000.0,
     "v0_kmh": 50.0,
+    "mass_source": "default",
+    "v0_source": "default",
     "cfc": "60",
     "remove_offset": True,
     "detect_contact": True,
@@ -87,8 +90,13 @@ def widget_key(name: str) -> str:
     return f"w:{name}"
 
 
+_SOURCE_OF = {"mass_kg": "mass_source", "v0_kmh": "v0_source"}
+
+
 def _store(name: str) -> None:
     st.session_state[name] = st.session_state[widget_key(name)]
+    if name in _SOURCE_OF:  # the user typed the test mass / impact speed in
+        st.session_state[_SOURCE_OF[name]] = "user"
 
 
 def bind(name: str) -> dict[str, Any]:
@@ -112,6 +120,23 @@ def files_digest(files: Mapping[str, bytes]) -> str:
         h.update(name.encode("utf-8", "replace") + b"\0")
         h.update(hashlib.sha256(files[name]).digest())
     return h.hexdigest()[:16]
+
+
+_CLI_HINTS = (
+    (re.compile(r"pass --time-unit [^ ]+ \(time_unit= in Python\)"),
+     "choose it under **Time unit if the file does not say** on Test data"),
+    (re.compile(r"pass --accel-unit [^ ]+ \(accel_unit= in Python\)"),
+     "choose it under **Acceleration unit if the file does not say** on Test data"),
+    (re.compile(r"give it with --mass KG"), "enter it in the sidebar (Test mass)"),
+    (re.compile(r"give it with --v0 M_S or --v0-kmh KMH"), "enter it in the sidebar (Impact speed)"),
+)
+
+
+def app_message(message: str) -> str:
+    """A crashdash message with its command-line fix (``pass --accel-unit …``) replaced by the app's widget for it."""
+    for pattern, replacement in _CLI_HINTS:
+        message = pattern.sub(replacement, message)
+    return message
 
 
 def _unit(value: str) -> str | None:
@@ -176,17 +201,24 @@ def _make_active(test: dict[str, Any], record: CrashRecord) -> None:
     st.session_state["load_error"] = None
     st.session_state["channel"] = record.default_channel
     meta = record.metadata
+    # A file without them keeps the sidebar's values, which then belong to the previous test: say so (not silently).
     if meta.mass_kg is not None and meta.mass_kg > 0:
         st.session_state["mass_kg"] = float(meta.mass_kg)
+        st.session_state["mass_source"] = "file"
+    else:
+        st.session_state["mass_source"] = "not_in_file"
     if meta.impact_speed_mps is not None and meta.impact_speed_mps > 0:
         st.session_state["v0_kmh"] = round(float(meta.impact_speed_mps) * KMH_PER_MPS, 3)
+        st.session_state["v0_source"] = "file"
+    else:
+        st.session_state["v0_source"] = "not_in_file"
     st.session_state["kelvin_for"] = None
     st.session_state["maxwell_for"] = None
 
 
 def _fail(label: str, exc: Exception) -> str:
     if isinstance(exc, CrashDataError):
-        message = str(exc)
+        message = app_message(str(exc))
     else:  # a reader bug must not end the session either
         message = f"{label} could not be read ({type(exc).__name__}: {exc}). This is a crashdash bug; please report it."
     st.session_state["load_error"] = message
@@ -244,7 +276,8 @@ def handle_upload(uploaded: Iterable[UploadedLike] | UploadedLike | None) -> str
     if uploaded is None:
         return None
     items = [uploaded] if hasattr(uploaded, "getvalue") else list(uploaded)
-    if not items:
+    if not items:  # the uploader was cleared: its error no longer applies
+        st.session_state["load_error"] = None
         return None
     files = {f.name: f.getvalue() for f in items}
     label = items[0].name if len(items) == 1 else f"{items[0].name} + {len(items) - 1} more"
@@ -277,7 +310,7 @@ def active_record() -> Active | None:
     try:
         record = _read_test(test, _unit(st.session_state["time_unit"]), _unit(st.session_state["accel_unit"]))
     except CrashDataError as exc:
-        st.error(str(exc))
+        st.error(app_message(str(exc)))
         return None
     channel = st.session_state.get("channel")
     if channel not in record.channel_names():
@@ -292,7 +325,7 @@ def active_signal(active: Active) -> Signal | None:
         return _signal(active.test["id"], st.session_state["time_unit"], st.session_state["accel_unit"],
                        active.channel, _record=active.record)
     except CrashDataError as exc:
-        st.error(str(exc))
+        st.error(app_message(str(exc)))
         return None
 
 
@@ -355,7 +388,7 @@ def current_analysis() -> Analysis | None:
                          float(st.session_state["slack_m"]), float(st.session_state["restraint_hz"]),
                          _record=active.record, _settings=settings)
     except CrashDataError as exc:
-        st.error(str(exc))
+        st.error(app_message(str(exc)))
         return None
 
 
@@ -388,9 +421,36 @@ def pulse_view_range(pulse: ProcessedPulse, metrics) -> tuple[float, float]:
 
 
 def show_warnings(warnings: Iterable[str]) -> None:
-    """Each warning in its own ``st.warning`` box."""
+    """Each warning in its own ``st.warning`` box (command-line fixes replaced by the app's widgets)."""
     for line in warnings:
-        st.warning(line)
+        st.warning(app_message(line))
+
+
+def unstated_inputs() -> list[str]:
+    """The test mass / impact speed the active file does not state (the sidebar holds an earlier or default value)."""
+    s = st.session_state
+    missing = []
+    if s.get("mass_source") in ("not_in_file", "default"):
+        missing.append(f"test mass ({float(s['mass_kg']):g} kg)")
+    if s.get("v0_source") in ("not_in_file", "default"):
+        missing.append(f"impact speed ({float(s['v0_kmh']):g} km/h)")
+    return missing
+
+
+def confirm_inputs() -> None:
+    """The user says the sidebar's test mass and impact speed are right for the active test."""
+    st.session_state["mass_source"] = "user"
+    st.session_state["v0_source"] = "user"
+
+
+def warn_unstated_inputs(*, key: str) -> None:
+    """An ``st.warning`` (and a confirm button, widget key ``key``) when the file does not give the mass or speed."""
+    missing = unstated_inputs()
+    if missing and st.session_state.get("test") is not None:
+        st.warning(f"{st.session_state['test']['label']} does not state its {' or '.join(missing)}: the sidebar "
+                   "still holds that value, from the previous test or the default. Enter this test's value in the "
+                   "sidebar; every figure depends on it.", icon=":material/edit_note:")
+        st.button("The sidebar values are right for this test", key=key, on_click=confirm_inputs)
 
 
 # ---------------------------------------------------------------------------------------------------- the sidebar
@@ -413,12 +473,14 @@ def sidebar() -> None:
                 st.caption(f"{record.format} · channel {signal.name} · {signal.sample_rate_hz / 1000:.3g} kHz · "
                            f"{duration_ms:.0f} ms")
             except CrashDataError as exc:
-                st.caption(f"cannot read: {exc}")
+                st.caption(f"cannot read: {app_message(str(exc))}")
         st.number_input("Test mass [kg]", min_value=1.0, max_value=100_000.0, step=10.0, **bind("mass_kg"),
                         help="Vehicle test mass (with dummies and instrumentation); prefilled from the file.")
         st.number_input("Impact speed v0 [km/h]", min_value=0.1, max_value=400.0, step=1.0, **bind("v0_kmh"),
                         help="Prefilled from the file. Used as the initial velocity of the integration.")
         st.caption(f"v0 = {v0_mps():.3f} m/s")
+        if test is not None and unstated_inputs():
+            st.caption(":orange[Not in the file: " + ", ".join(unstated_inputs()) + " — check it.]")
         st.selectbox("Filter (SAE J211 CFC)", CFC_OPTIONS, **bind("cfc"),
                      format_func=lambda v: "no filter" if v == "none" else f"CFC {v}",
                      help="CFC 60 for whole-vehicle comparison and model fitting, CFC 180 for integration (J211).")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import pandas as pd
 import streamlit as st
 
 from crashdash.analysis import analyze_record
@@ -32,29 +33,38 @@ st.caption("Pick several tests — uploaded files, the bundled samples, the acti
 
 @st.cache_resource(max_entries=32, show_spinner="Analysing…")
 def _analyse_files(digest: str, settings_key: str, mass_kg: float, v0_mps: float, *, _files: Mapping[str, bytes],
-                   _settings: PulseSettings) -> ComparedTest | str:
+                   _settings: PulseSettings) -> tuple[ComparedTest, tuple[str, ...]] | str:
+    """The test and what it took from the sidebar (``"test mass"``, ``"impact speed"``), or the one-line error."""
     try:
         record = read_crash_bytes(dict(_files))
         meta = record.metadata
         analysis = analyze_record(record, mass_kg=None if meta.mass_kg else mass_kg,
                                   v0_mps=None if meta.impact_speed_mps else v0_mps, settings=_settings)
     except CrashDataError as exc:
-        return str(exc)
-    return from_analysis(record.metadata.title or record.source, analysis)
+        return _ui.app_message(str(exc))
+    borrowed = tuple(name for name, given in (("test mass", meta.mass_kg), ("impact speed", meta.impact_speed_mps))
+                     if not given)
+    return from_analysis(record.metadata.title or record.source, analysis), borrowed
 
 
 def _analyse(label: str, files: Mapping[str, bytes], settings: PulseSettings) -> ComparedTest | str:
     result = _analyse_files(_ui.files_digest(files), repr(settings), float(st.session_state["mass_kg"]),
                             _ui.v0_mps(), _files=files, _settings=settings)
-    if isinstance(result, ComparedTest):
-        return ComparedTest(name=label, metrics=result.metrics, time_s=result.time_s, accel_mps2=result.accel_mps2,
-                            velocity_mps=result.velocity_mps, crush_m=result.crush_m)
-    return result
+    if isinstance(result, str):
+        return result
+    test, borrowed = result
+    if borrowed:
+        notes.append(f"{label} does not state its {' or '.join(borrowed)}: the sidebar's "
+                     f"{float(st.session_state['mass_kg']):g} kg / {float(st.session_state['v0_kmh']):g} km/h are "
+                     "used for it.")
+    return ComparedTest(name=label, metrics=test.metrics, time_s=test.time_s, accel_mps2=test.accel_mps2,
+                        velocity_mps=test.velocity_mps, crush_m=test.crush_m)
 
 
 settings = _ui.pulse_settings()
 tests: list[ComparedTest] = []
 problems: list[str] = []
+notes: list[str] = []  # tests that took the sidebar's mass or speed
 
 src_tests, src_batch = st.tabs(["Test files", "Batch result folder"])
 with src_tests:
@@ -109,6 +119,8 @@ with src_batch:
 
 for line in problems:
     st.error(line)
+for line in notes:
+    st.warning(line, icon=":material/edit_note:")
 names = [t.name for t in tests]
 if len(set(names)) != len(names):
     seen: dict[str, int] = {}
@@ -162,6 +174,8 @@ def _style(df):
 
 
 numeric = [c for c in frame.columns if c not in ("metric", "unit")]
+# a figure a test does not have (no separation, no t_m) is None: make it NaN so it shows as "—", not "None"
+frame[numeric] = frame[numeric].apply(pd.to_numeric, errors="coerce")
 st.dataframe(frame.style.apply(_style, axis=None).format("{:.5g}", subset=numeric, na_rep="—"), width="stretch",
              hide_index=True)
 n_flagged = sum(any(row) for row in comparison.highlight)

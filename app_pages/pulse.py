@@ -26,6 +26,7 @@ else:
 
 analysis = _ui.require_analysis()
 pulse, m = analysis.pulse, analysis.metrics
+_ui.warn_unstated_inputs(key="confirm_inputs_pulse")
 
 if pulse.settings.route == "gaussian":
     label = f"Gaussian sum ×{pulse.settings.n_gaussians}"

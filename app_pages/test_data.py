@@ -51,11 +51,14 @@ if len(tab_widgets) > 2:
 
 if st.session_state.get("load_error"):
     st.error(st.session_state["load_error"])
+    if st.session_state.get("test") is not None:
+        st.caption(f"The previous test stays active: **{st.session_state['test']['label']}**.")
 
 active = _ui.active_record()
 if active is None:
     st.stop()
 record = active.record
+_ui.warn_unstated_inputs(key="confirm_inputs_test_data")
 
 st.subheader(f"Detected: {record.format}")
 left, right = st.columns([3, 2])
@@ -94,7 +97,12 @@ c1, c2, c3, c4 = st.columns(4)
 c1.metric("Sample rate", f"{signal.sample_rate_hz / 1000:.4g} kHz")
 c2.metric("Samples", f"{signal.time_s.size:,}")
 c3.metric("Duration", f"{(signal.time_s[-1] - signal.time_s[0]) * 1000:.1f} ms")
-c4.metric("Unit in file", signal.unit_in_file or "not stated")
+stated_unit = next((c.unit for c in record.channels if c.name == signal.name), "") or ""
+chosen_unit = st.session_state["accel_unit"]
+c4.metric("Unit in file", stated_unit or (f"not stated: {chosen_unit} chosen" if chosen_unit != "auto"
+                                          else "not stated"),
+          help="The acceleration unit the file states for this channel; when it states none, the unit chosen above "
+               "is used.")
 _ui.show_warnings(signal.warnings)
 
 s1, s2 = st.columns(2)

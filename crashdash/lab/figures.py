@@ -1,7 +1,9 @@
 """Plotly figures of the model lab (the Model lab page only draws these).
 
 Presentation only: arrays in SI in, figures out (accelerations in g, forces in kN, crush in m). Measured traces are
-WebGL and min–max decimated with :mod:`crashdash.downsample`, like :mod:`crashdash.figures`.
+min–max decimated with :mod:`crashdash.downsample`, like :mod:`crashdash.figures`; only the three time plots (fit,
+residual, what-if) are WebGL, so the Model lab page stays within four WebGL traces (browsers drop WebGL contexts
+beyond a handful per page). Legends go under the plots so they never cover the titles.
 """
 
 from __future__ import annotations
@@ -25,10 +27,10 @@ _FONT = dict(family="Inter, Segoe UI, Helvetica, Arial, sans-serif", size=13)
 
 
 def _layout(*, x_title: str, y_title: str, height: int = 360, title: str | None = None) -> dict:
-    return dict(height=height, margin=dict(l=60, r=20, t=40 if title else 20, b=50), font=_FONT,
+    return dict(height=height, margin=dict(l=60, r=20, t=40 if title else 20, b=80), font=_FONT,
                 title=dict(text=title) if title else None, template="plotly_white",
                 xaxis=dict(title=x_title), yaxis=dict(title=y_title),
-                legend=dict(orientation="h", yanchor="bottom", y=1.02, x=0))
+                legend=dict(orientation="h", yanchor="top", y=-0.2, xanchor="left", x=0.0))
 
 
 def _line(x, y, *, name: str, color: str, gl: bool = True, dash: str | None = None, width: float = 1.8,
@@ -57,7 +59,7 @@ def residual_figure(evidence: Evidence) -> go.Figure:
 
 def residual_against_figure(x, residual_mps2, *, x_title: str, title: str) -> go.Figure:
     """Residual [g] against another quantity (crush [m], velocity [m/s]) as a line in time order."""
-    fig = go.Figure(_line(x, np.asarray(residual_mps2) / G_MPS2, name="residual", color=MODEL_COLORS[0]))
+    fig = go.Figure(_line(x, np.asarray(residual_mps2) / G_MPS2, name="residual", color=MODEL_COLORS[0], gl=False))
     fig.add_hline(y=0.0, line=dict(color=MARK_COLOR, width=1, dash="dot"))
     fig.update_layout(**_layout(x_title=x_title, y_title="model − measured [g]", height=300, title=title))
     return fig
@@ -67,7 +69,7 @@ def force_deflection_lab_figure(evidence: Evidence, *, model_label: str) -> go.F
     """Measured force m·(−a) against measured crush, and the model's against its own crush [kN vs m]."""
     fig = go.Figure()
     fig.add_trace(_line(evidence.measured_crush_m, evidence.measured_force_n / 1e3, name="measured",
-                        color=MEASURED_COLOR))
+                        color=MEASURED_COLOR, gl=False))
     fig.add_trace(_line(evidence.model_crush_m, evidence.model_force_n / 1e3, name=model_label,
                         color=MODEL_COLORS[0], gl=False, dash="dash"))
     fig.update_layout(**_layout(x_title="crush [m]", y_title="force m·|a| [kN]", title="Force–deflection"))
@@ -89,12 +91,15 @@ def lab_fit_figure(data: LabData, fits: Mapping[str, LabFit]) -> go.Figure:
 def error_history_figure(models: Sequence[str], nrmse: Sequence[float], *, floor: float) -> go.Figure:
     """The error of every model tried, step by step, with the noise floor [%]."""
     steps = list(range(1, len(models) + 1))
+    # labels lean inwards at both ends, so a long model name is not cut off at the plot's edge
+    positions = ["top center" if len(steps) == 1 else "top right" if i == 0 else
+                 "top left" if i == len(steps) - 1 else "top center" for i in range(len(steps))]
     fig = go.Figure(go.Scatter(x=steps, y=[100.0 * e for e in nrmse], mode="lines+markers+text", name="nrmse",
-                               text=list(models), textposition="top center", line=dict(color=MODEL_COLORS[0]),
+                               text=list(models), textposition=positions, line=dict(color=MODEL_COLORS[0]),
                                hovertemplate="%{text}: %{y:.2f} %<extra></extra>"))
     fig.add_hline(y=100.0 * floor, line=dict(color=MARK_COLOR, dash="dot"), annotation_text="noise floor")
     fig.update_layout(**_layout(x_title="step", y_title="nrmse [%]", height=320, title="Error history"))
-    fig.update_xaxes(tickmode="array", tickvals=steps)
+    fig.update_xaxes(tickmode="array", tickvals=steps, range=[0.75, len(steps) + 0.25])
     fig.update_yaxes(rangemode="tozero")
     return fig
 

@@ -1,0 +1,166 @@
+"""App regressions found in QA: missing units and test inputs, stale errors, CLI agreement, Compare and lab figures.
+
+Each test names the behaviour a crash engineer saw go wrong (see the QA report) and checks it end to end under
+``streamlit.testing.v1.AppTest`` (or on the figure objects the pages draw).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+import plotly.graph_objects as go
+import pytest
+
+from crashdash.cli import main as cli_main
+from crashdash.synth import kelvin_test_file
+
+pytest.importorskip("streamlit")
+from streamlit.testing.v1 import AppTest  # noqa: E402
+
+from tests.test_app import APP, _go, _upload  # noqa: E402
+
+MASS_KG, V0_KMH = 1200.0, 56.0
+
+
+def _fresh() -> AppTest:
+    at = AppTest.from_file(str(APP), default_timeout=180)
+    at.run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
+
+
+def _headerless_ms_g(seed: int = 5) -> str:
+    """A headerless two-column export (time in ms, acceleration in g, no metadata) of a synthetic Kelvin test."""
+    text = kelvin_test_file(mass_kg=MASS_KG, impact_speed_kmh=V0_KMH, zeta=0.15, f_hz=4.0, fs_hz=10_000.0,
+                            time_unit="ms", accel_unit="g", seed=seed)
+    rows = [line.split(",")[:2] for line in text.splitlines() if line and not line.startswith("#")][1:]
+    return "\n".join(",".join(r) for r in rows) + "\n"
+
+
+def _no_metadata_csv() -> str:
+    text = kelvin_test_file(mass_kg=MASS_KG, impact_speed_kmh=V0_KMH, zeta=0.15, f_hz=4.0, seed=6)
+    return "\n".join(line for line in text.splitlines() if not line.startswith("#")) + "\n"
+
+
+def _number(cell: str) -> float:
+    return float(re.match(r"[-+0-9.eE]+", cell.replace(",", "")).group(0))
+
+
+def test_missing_unit_error_names_the_app_widget_not_a_command_line_flag():
+    # Seen: "pass --accel-unit g|m/s2|ft/s2 (accel_unit= in Python)" in the browser, where no flag can be passed.
+    at = _upload(_fresh(), ("headerless.csv", _headerless_ms_g().encode(), "text/csv"))
+    texts = [e.value for e in at.error] + [w.value for w in at.warning]
+    assert any("Acceleration unit if the file does not say" in t for t in texts), texts
+    assert not any("--accel-unit" in t or "--time-unit" in t or "in Python" in t for t in texts), texts
+    # the assumed time unit is said, not silent
+    assert any("assumed ms" in w.value for w in at.warning)
+
+
+def test_headerless_file_with_the_unit_chosen_gives_the_cli_numbers(capsys, tmp_path):
+    path = tmp_path / "headerless.csv"
+    path.write_text(_headerless_ms_g())
+    at = _upload(_fresh(), ("headerless.csv", path.read_bytes(), "text/csv"))
+    at.selectbox(key="w:accel_unit").set_value("g").run()
+    at.number_input(key="w:mass_kg").set_value(MASS_KG).run()
+    at.number_input(key="w:v0_kmh").set_value(V0_KMH).run()
+    assert not at.error, [e.value for e in at.error]
+    assert {m.label: m.value for m in at.metric}["Unit in file"] == "not stated: g chosen"
+    _go(at, "app_pages/pulse.py")
+    assert not at.error, [e.value for e in at.error]
+    shown = dict(zip(at.dataframe[0].value["symbol"], at.dataframe[0].value["value"], strict=True))
+
+    assert cli_main(["analyze", str(path), "--accel-unit", "g", "--mass", str(MASS_KG), "--v0-kmh", str(V0_KMH),
+                     "--json"]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    assert _number(shown["t_m"]) == pytest.approx(cli["time_of_max_crush_s"] * 1e3, rel=1e-3)
+    assert _number(shown["C"]) == pytest.approx(cli["max_crush_m"], rel=1e-3)
+    assert _number(shown["t_f"]) == pytest.approx(cli["separation_time_s"] * 1e3, rel=1e-3)
+    assert _number(shown["COR"]) == pytest.approx(cli["restitution"], rel=2e-3)
+    assert _number(shown["a_peak"]) == pytest.approx(cli["peak_decel_g"], rel=1e-3)
+    assert _number(shown["v0"]) == pytest.approx(cli["impact_speed_mps"], rel=1e-3)
+
+
+def test_a_file_without_mass_and_speed_says_the_sidebar_values_are_not_its_own():
+    # Seen: after the sample (873 kg, 35 km/h), a 56 km/h file without metadata was analysed at 35 km/h silently.
+    at = _upload(_fresh(), ("no_meta.csv", _no_metadata_csv().encode(), "text/csv"))
+    warnings = [w.value for w in at.warning]
+    assert any("does not state its test mass (873 kg) or impact speed (35 km/h)" in w for w in warnings), warnings
+    assert any("Not in the file" in c.value for c in at.sidebar.caption)
+    _go(at, "app_pages/pulse.py")
+    assert any("does not state" in w.value for w in at.warning)
+    at.number_input(key="w:v0_kmh").set_value(V0_KMH).run()  # typing the speed in settles the speed only
+    assert any("does not state its test mass (873 kg):" in w.value for w in at.warning)
+    at.button(key="confirm_inputs_pulse").click().run()
+    assert not any("does not state" in w.value for w in at.warning)
+    assert not any("Not in the file" in c.value for c in at.sidebar.caption)
+
+
+def test_a_file_with_mass_and_speed_raises_no_such_warning():
+    at = _fresh()  # the bundled sample states both
+    assert not any("does not state" in w.value for w in at.warning)
+    text = kelvin_test_file(mass_kg=MASS_KG, impact_speed_kmh=V0_KMH, seed=2)
+    _upload(at, ("with_meta.csv", text.encode(), "text/csv"))
+    assert not any("does not state" in w.value for w in at.warning)
+
+
+def test_clearing_the_uploader_clears_its_error_and_the_previous_test_is_named():
+    at = _upload(_fresh(), ("empty.csv", b"", "text/csv"))
+    assert [e.value for e in at.error] == ["empty.csv is empty."]
+    assert any("The previous test stays active" in c.value for c in at.caption)
+    _upload(at, [])
+    assert not at.error
+
+
+def test_compare_names_tests_that_borrow_the_sidebar_inputs_and_shows_missing_figures_as_blank():
+    at = _go(_fresh(), "app_pages/compare.py")
+    no_sep = kelvin_test_file(mass_kg=MASS_KG, impact_speed_kmh=V0_KMH, zeta=0.15, f_hz=4.0, duration_s=0.04,
+                              seed=8)  # ends before t_m: no C, no t_f
+    at.file_uploader(key="compare_uploads").set_value([
+        ("no_meta.csv", _no_metadata_csv().encode(), "text/csv"), ("short.csv", no_sep.encode(), "text/csv")]).run()
+    assert not at.exception, [e.value for e in at.exception]
+    assert any(w.value.startswith("no_meta.csv does not state its test mass or impact speed") for w in at.warning)
+    assert not any(w.value.startswith("short.csv") for w in at.warning)
+    frame = at.dataframe[0].value
+    numeric = [c for c in frame.columns if c not in ("metric", "unit")]
+    row = frame.set_index("metric").loc["max dynamic crush C", "short.csv"]
+    assert row != row  # NaN (drawn as "—"), not the object None (drawn as "None")
+    assert all(frame[c].dtype.kind == "f" for c in numeric)
+
+
+def test_model_lab_shows_the_window_nrmse_its_verdict_quotes():
+    # Seen on NHTSA 7292 at 56 km/h: metric "nrmse 22.47 %" beside "misses the test ... (nrmse 19.8 % ...)".
+    at = _go(_fresh(), "app_pages/model_lab.py")
+    values = {m.label: m.value for m in at.metric}
+    explanation = (at.success or at.warning)[0].value
+    quoted = re.search(r"nrmse ([0-9.]+) %", explanation).group(1)
+    assert float(values["window nrmse"].rstrip(" %")) == pytest.approx(float(quoted), abs=0.051)
+
+
+def test_model_lab_figures_keep_legends_off_the_titles_and_within_four_webgl_traces():
+    from crashdash.lab import figures as lf
+    from crashdash.lab.composite import predict
+    from crashdash.lab.diagnose import diagnose
+    from crashdash.pulse import process_pulse
+    from crashdash.readers import read_crash_bytes
+
+    text = kelvin_test_file(mass_kg=900.0, impact_speed_kmh=40.0, zeta=0.25, f_hz=6.0, seed=4)
+    pulse = process_pulse(read_crash_bytes({"k.csv": text.encode()}).signal(), v0_mps=40 / 3.6, mass_kg=900.0)
+    d = diagnose(pulse, candidates=["sensor_offset"])
+    ev = d.evidence
+    page = [  # every figure the Model lab page draws
+        lf.lab_fit_figure(d.data, {d.baseline.model: d.baseline}),
+        lf.residual_figure(ev),
+        lf.residual_against_figure(ev.measured_crush_m, ev.residual_mps2, x_title="crush [m]", title="vs crush"),
+        lf.residual_against_figure(ev.measured_velocity_mps, ev.residual_mps2, x_title="v [m/s]", title="vs v"),
+        lf.force_deflection_lab_figure(ev, model_label=d.baseline.model),
+        lf.candidates_figure(d.candidates),
+        lf.error_history_figure(["kelvin", "kelvin+sensor_offset"], [0.05, 0.02], floor=0.01),
+        lf.what_if_figure(d.data, predict(d.baseline.effects, d.baseline.parameters, v0_mps=15.0, mass_kg=900.0)),
+    ]
+    assert sum(isinstance(t, go.Scattergl) for fig in page for t in fig.data) <= 4
+    for fig in page:
+        if fig.layout.title.text and len(fig.data) > 1:
+            assert fig.layout.legend.y < 0, fig.layout.title.text  # under the plot, not over the title
+    history = page[6].data[0]
+    assert list(history.textposition) == ["top right", "top left"]  # end labels lean inwards
