@@ -99,15 +99,15 @@ def analyze_signal(
 
     Parameters
     ----------
-    signal : the channel, SI units, sign as in the file
+    signal : the channel [SI], sign as in the file
     mass_kg : test mass [kg], > 0
     v0_mps : impact speed [m/s], > 0
-    settings : every processing choice (CFC class, offset, contact, sign, route)
+    settings : every processing choice [-] (CFC class, offset, contact, sign, route)
     slack_m : occupant slack δ [m], > 0
     restraint_hz : restraint natural frequency [Hz], > 0
-    fit_models : also fit Kelvin and Maxwell by least squares (the slow part, well under a second)
-    source, format : where the signal came from, for the report
-    extra_warnings : warnings from the reader, put first
+    fit_models : also fit Kelvin and Maxwell by least squares [-] (the slow part, well under a second)
+    source, format : where the signal came from, for the report [-]
+    extra_warnings : warnings from the reader, put first [-]
     """
     require_positive(mass_kg=mass_kg, v0_mps=v0_mps, slack_m=slack_m, restraint_hz=restraint_hz)
     pulse = process_pulse(signal, v0_mps=v0_mps, mass_kg=mass_kg, settings=settings)
@@ -152,7 +152,7 @@ def resolve_test_inputs(record: CrashRecord, *, mass_kg: float | None, v0_mps: f
 
     Parameters
     ----------
-    record : the file as read
+    record : the file as read [SI]
     mass_kg : test mass given by the user [kg], or None
     v0_mps : impact speed given by the user [m/s], or None
     """
@@ -181,14 +181,14 @@ def analyze_record(
 
     Parameters
     ----------
-    record : the file as read by :func:`crashdash.readers.read_crash_file`
-    channel : channel name (default: the record's default, the longitudinal acceleration)
+    record : the file as read by :func:`crashdash.readers.read_crash_file` [SI]
+    channel : channel name [-] (default: the record's default, the longitudinal acceleration)
     mass_kg : test mass [kg]; None takes the file's metadata
     v0_mps : impact speed [m/s]; None takes the file's metadata
-    settings : processing choices
+    settings : processing choices [-]
     slack_m : occupant slack δ [m]
     restraint_hz : restraint natural frequency [Hz]
-    fit_models : also fit Kelvin and Maxwell
+    fit_models : also fit Kelvin and Maxwell [-]
     """
     signal = record.signal(channel)  # problems with the file itself are reported first
     mass, v0 = resolve_test_inputs(record, mass_kg=mass_kg, v0_mps=v0_mps)

@@ -173,7 +173,7 @@ def cfc_filter(x: ArrayLike, *, fs_hz: float, cfc: float, extend_s: float = 0.01
 
     Parameters
     ----------
-    x : samples, any unit (the output has the same unit), 1-D, finite
+    x : samples [any unit; the output has the same unit], 1-D, finite
     fs_hz : sample rate [Hz], ≥ 9.9·CFC (6 × the −3 dB frequency)
     cfc : channel frequency class [Hz], > 0; the standard ones are :data:`CFC_CLASSES`
     extend_s : end extension [s], ≥ 0; J211-1 asks for at least 10 ms. Capped at the record length minus one sample.

@@ -119,7 +119,7 @@ def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn: ModelFn
     model_fn : ``t_s -> Response`` of the model (closed form) [s → SI]
     model_tm_s : the model's t_m [s] (closed form), ``inf`` when it never peaks
     model_crush_m : the model's C [m] (closed form)
-    cell_average : on the CFC route, compare sample-interval averages of the model acceleration, as a fit with a
+    cell_average : on the CFC route, compare sample-interval averages of the model acceleration [-], as a fit with a
         contact shift does (:func:`crashdash.models.fit.score_model`)
 
     Returns

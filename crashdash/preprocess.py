@@ -318,7 +318,7 @@ def detect_sign(
     time_s : sample times, file time base [s]
     accel_mps2 : acceleration [m/s²], offset removed
     contact_time_s : contact instant, file time base [s]
-    sign : ``"auto"`` (detect), or force ``"sae"`` / ``"decel_positive"``
+    sign : ``"auto"`` [-] (detect), or force ``"sae"`` / ``"decel_positive"``
 
     Notes
     -----

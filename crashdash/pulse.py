@@ -237,10 +237,10 @@ def process_pulse(
 
     Parameters
     ----------
-    signal : the channel as read (SI units, sign as in the file)
+    signal : the channel as read [SI] (sign as in the file)
     v0_mps : impact speed [m/s], > 0
     mass_kg : vehicle mass [kg], > 0, or ``None`` (only carried along)
-    settings : processing choices
+    settings : processing choices [-]
 
     Returns
     -------
@@ -373,7 +373,7 @@ def pulse_metrics(pulse: ProcessedPulse) -> PulseMetrics:
 
     Parameters
     ----------
-    pulse : result of :func:`process_pulse`
+    pulse : result of :func:`process_pulse` [SI]
 
     Returns
     -------
@@ -428,8 +428,8 @@ def consistency_warnings(pulse: ProcessedPulse, metrics: PulseMetrics) -> tuple[
 
     Parameters
     ----------
-    pulse : processed pulse
-    metrics : its metrics
+    pulse : processed pulse [SI]
+    metrics : its metrics [SI]
 
     Returns
     -------

@@ -102,7 +102,7 @@ class CrashRecord:
 
         Parameters
         ----------
-        name : channel key; ``None`` for :attr:`default_channel`
+        name : channel key [-]; ``None`` for :attr:`default_channel`
 
         Raises
         ------

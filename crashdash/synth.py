@@ -126,15 +126,15 @@ def synthesize_test(
     ringing_hz : ringing frequency [Hz], > 0
     ringing_decay_s : exponential decay time constant of the ringing [s], > 0
     offset_g : constant sensor offset added to X [g] (any sign)
-    sign : ``"sae"`` (deceleration negative) or ``"decel_positive"`` (all channels multiplied by −1)
-    time_unit : ``"s"`` or ``"ms"`` (header ``time_s`` / ``time_ms``)
-    accel_unit : ``"g"`` or ``"mps2"`` (header ``accel_x_g`` / ``accel_x_mps2``)
+    sign : ``"sae"`` [-] (deceleration negative) or ``"decel_positive"`` (all channels multiplied by −1)
+    time_unit : ``"s"`` or ``"ms"`` [-] (header ``time_s`` / ``time_ms``)
+    accel_unit : ``"g"`` or ``"mps2"`` [-] (header ``accel_x_g`` / ``accel_x_mps2``)
     contact_delay_s : contact instant after the trigger t = 0 [s], ≥ 0
     cross_axis_fraction : the Y channel carries this fraction of the pulse [-], ≥ 0
     mass_kg : vehicle mass written as ``# mass_kg:`` [kg], or ``None``
     impact_speed_kmh : impact speed written as ``# impact_speed_kmh:`` [km/h], or ``None``
-    title : ``# title:`` line (a default one says "synthetic")
-    seed : random seed; the same arguments always give the same text
+    title : ``# title:`` line [-] (a default one says "synthetic")
+    seed : random seed [-]; the same arguments always give the same text
 
     Returns
     -------
@@ -213,7 +213,7 @@ def synthetic_truth(
 
     Parameters
     ----------
-    truth_t_s, truth_accel_mps2 : as for :func:`synthesize_test`
+    truth_t_s, truth_accel_mps2 : as for :func:`synthesize_test` [s], [m/s²]
     v0_mps : impact speed [m/s], > 0
     fs_hz, pre_trigger_s, contact_delay_s : as for :func:`synthesize_test` [Hz, s, s]
 
@@ -308,11 +308,11 @@ def kelvin_test_file(
     ringing_g : ringing amplitude [g], ≥ 0
     ringing_hz : ringing frequency [Hz], > 0
     offset_g : sensor offset [g]
-    sign : ``"sae"`` or ``"decel_positive"``
-    time_unit : ``"s"`` or ``"ms"``
-    accel_unit : ``"g"`` or ``"mps2"``
+    sign : ``"sae"`` or ``"decel_positive"`` [-]
+    time_unit : ``"s"`` or ``"ms"`` [-]
+    accel_unit : ``"g"`` or ``"mps2"`` [-]
     contact_delay_s : contact instant after the trigger [s], ≥ 0
-    seed : random seed
+    seed : random seed [-]
 
     Returns
     -------

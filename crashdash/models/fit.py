@@ -98,7 +98,7 @@ def model_accel_as_measured(t_s: ArrayLike, model_fn: ModelFn, *, cfc: int | Non
     model_fn : the model, ``t_s -> Response`` [s -> SI]
     cfc : CFC class the measurement was filtered with; the model is filtered the same way (None: not filtered) [-]
     sample_rate_hz : sample rate [Hz], > 0
-    cell_average : take the average over each sample interval, Δv/Δt of the model velocity, instead of the point
+    cell_average : take the average over each sample interval [-], Δv/Δt of the model velocity, instead of the point
         value (continuous in a contact shift although a damped Kelvin pulse starts with a step)
 
     Returns
@@ -157,7 +157,7 @@ def score_model(t_s: ArrayLike, accel_mps2: ArrayLike, model_fn: ModelFn, *, end
     end_s : end of the contact window [s] (measured separation, or the end of the record)
     cfc : CFC class the measurement was filtered with (None: compare the raw closed form) [-]
     sample_rate_hz : sample rate [Hz], > 0
-    cell_average : compare sample-interval averages of the model acceleration (see :func:`model_accel_as_measured`)
+    cell_average : compare sample-interval averages of the model acceleration [-] (see :func:`model_accel_as_measured`)
 
     Returns
     -------
@@ -303,11 +303,11 @@ def fit_model_to_pulse(
     accel_mps2 : measured (processed) acceleration, SAE sign [m/s²]
     v0_mps : impact speed [m/s], > 0
     mass_kg : vehicle mass [kg], > 0
-    model : "kelvin" or "maxwell"
+    model : "kelvin" or "maxwell" [-]
     separation_s : measured separation time t_f [s], > 0: the window end (default: the end of the record)
     tm_s : measured time of maximum crush [s], > 0, optional: method-1 start and ``tm_error``
     crush_m : measured maximum crush [m], > 0, optional: method-1 start and ``crush_error``
-    cfc : CFC class the measurement was filtered with; the model is filtered the same way (None: not filtered)
+    cfc : CFC class the measurement was filtered with [Hz]; the model is filtered the same way (None: not filtered)
     sample_rate_hz : sample rate [Hz] (default 1/median sample spacing); needed for the filter
     fit_shift : also fit a contact-time shift s (model = closed form at t − s, |s| ≤ :data:`SHIFT_BOUND_S`): absorbs a
         contact instant detected a little late or early (low-damping pulses start gently and noise hides the
@@ -427,9 +427,9 @@ def fit_kelvin(pulse: "ProcessedPulse", *, filter_model: bool = True, fit_shift:
 
     Parameters
     ----------
-    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg``
-    filter_model : pass the model through the pulse's CFC filter before comparing (CFC route only)
-    fit_shift : also fit a contact-time shift (see :func:`fit_model_to_pulse`). Off by default: a damped Kelvin
+    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg`` [SI]
+    filter_model : pass the model through the pulse's CFC filter before comparing [-] (CFC route only)
+    fit_shift : also fit a contact-time shift [-] (see :func:`fit_model_to_pulse`). Off by default: a damped Kelvin
         pulse starts with a step, which contact detection finds to within a sample, and a free shift trades off
         against k for heavily damped pulses.
     """
@@ -444,11 +444,11 @@ def fit_maxwell(pulse: "ProcessedPulse", *, filter_model: bool = True, fit_shift
 
     Parameters
     ----------
-    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg``
-    filter_model : pass the model through the pulse's CFC filter before comparing (CFC route only)
-    fit_shift : also fit a contact-time shift (see :func:`fit_model_to_pulse`). On by default: a Maxwell pulse starts
-        from zero acceleration (a ramp), so a threshold detector finds its contact systematically late (≈ 0.3–0.5 ms
-        in the tests), which otherwise biases k by 1–2 %.
+    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg`` [SI]
+    filter_model : pass the model through the pulse's CFC filter before comparing [-] (CFC route only)
+    fit_shift : also fit a contact-time shift [-] (see :func:`fit_model_to_pulse`). On by default: a Maxwell pulse
+        starts from zero acceleration (a ramp), so a threshold detector finds its contact systematically late
+        (≈ 0.3–0.5 ms in the tests), which otherwise biases k by 1–2 %.
     """
     kw = _pulse_inputs(pulse)
     if not filter_model:
@@ -495,7 +495,7 @@ def compare_fits(t_s: ArrayLike, accel_mps2: ArrayLike, kelvin: ModelFit, maxwel
     ----------
     t_s : sample times relative to contact [s] (the axis the fits were made on)
     accel_mps2 : measured acceleration [m/s²]
-    kelvin, maxwell : fits from :func:`fit_model_to_pulse` on these arrays
+    kelvin, maxwell : fits from :func:`fit_model_to_pulse` on these arrays [-]
     tm_s : measured time of maximum crush [s] splitting loading from unloading, or None
 
     Notes
@@ -537,8 +537,8 @@ def compare_models(pulse: "ProcessedPulse", *, filter_model: bool = True) -> Mod
 
     Parameters
     ----------
-    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg``
-    filter_model : filter the models like the measurement before comparing (CFC route only)
+    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg`` [SI]
+    filter_model : filter the models like the measurement before comparing [-] (CFC route only)
 
     Notes
     -----

@@ -110,7 +110,7 @@ def identify_second_order(
     t_s : sample times [s], strictly increasing and uniform (at least 20 samples)
     u : input: force [N] (``input_kind="force"``) or acceleration F/m [m/s²] (``"acceleration"``)
     y : output displacement [m]
-    input_kind : what u is; decides the units of K and which physical parameters follow
+    input_kind : what u is [-]; decides the units of K and which physical parameters follow
     mass_kg : known mass [kg], > 0, for an acceleration input (gives k and c); ignored for a force input
 
     Returns

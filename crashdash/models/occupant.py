@@ -115,7 +115,7 @@ def occupant_severity(
     tm_s : time of maximum dynamic crush t_m [s], > 0 (used by the "ridedown" t*)
     slack_m : restraint slack δ, the occupant's free travel [m], > 0
     restraint_hz : restraint natural frequency f [Hz], > 0
-    method : "ridedown": t* = √(δ/C)·t_m (the paper's worked example); "square_wave": t* = √(2δ/ESW) (eq. 23).
+    method : [-] "ridedown": t* = √(δ/C)·t_m (the paper's worked example); "square_wave": t* = √(2δ/ESW) (eq. 23).
         The two agree only when t_m = 2C/v0 (a true square wave).
 
     Notes
