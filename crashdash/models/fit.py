@@ -309,7 +309,7 @@ def fit_model_to_pulse(
     crush_m : measured maximum crush [m], > 0, optional: method-1 start and ``crush_error``
     cfc : CFC class the measurement was filtered with [Hz]; the model is filtered the same way (None: not filtered)
     sample_rate_hz : sample rate [Hz] (default 1/median sample spacing); needed for the filter
-    fit_shift : also fit a contact-time shift s (model = closed form at t − s, |s| ≤ :data:`SHIFT_BOUND_S`): absorbs a
+    fit_shift : also fit a contact-time shift s [-] (model = closed form at t − s, |s| ≤ :data:`SHIFT_BOUND_S`): absorbs a
         contact instant detected a little late or early (low-damping pulses start gently and noise hides the
         first millisecond). The window stays [0, end] of the given time axis. The model acceleration is then taken
         as the average over each sample interval (Δv/Δt of the closed-form velocity), which keeps the residual
