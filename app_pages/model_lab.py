@@ -89,16 +89,16 @@ if not history or history[-1] != current:
     history.append(current)
 
 # ---------------------------------------------------------------------------------------------------------------------
-top = st.columns([2, 1, 1, 1, 1, 1])
-top[0].markdown(f"**Current model:** `{current}`")
-top[1].metric("nrmse", f"{diagnosis.baseline.nrmse * 100:.2f} %",
+st.markdown(f"**Current model:** `{current}`")
+top = st.columns([1, 1, 1, 1, 1.6])  # the verdict ("missing effect") needs the room
+top[0].metric("nrmse", f"{diagnosis.baseline.nrmse * 100:.2f} %",
               help="RMS(model − measured)/max|measured| over [contact, measured separation] (as `crashdash fit`)")
-top[2].metric("window nrmse", f"{diagnosis.baseline.window_nrmse * 100:.2f} %",
+top[1].metric("window nrmse", f"{diagnosis.baseline.window_nrmse * 100:.2f} %",
               help="The same error over the lab window: the figure the verdict compares with the noise floor")
-top[3].metric("noise floor", f"{diagnosis.noise_floor_nrmse * 100:.2f} %",
+top[2].metric("noise floor", f"{diagnosis.noise_floor_nrmse * 100:.2f} %",
               help=f"limit for 'adequate': {diagnosis.threshold_nrmse * 100:.2f} % over the lab window")
-top[4].metric("ISO/TS 18571", f"{diagnosis.rating.overall:.3f}", help=diagnosis.rating.grade)
-top[5].metric("verdict", diagnosis.verdict.replace("_", " "))
+top[3].metric("ISO/TS 18571", f"{diagnosis.rating.overall:.3f}", help=diagnosis.rating.grade)
+top[4].metric("verdict", diagnosis.verdict.replace("_", " "))
 (st.success if diagnosis.adequate else st.warning)(diagnosis.explanation)
 
 b1, b2, _ = st.columns([1, 1, 3])
@@ -151,7 +151,7 @@ for step, name in enumerate(history, start=1):
         continue
     rows.append({"step": step, "model": name, "nrmse [%]": round(fit.nrmse * 100, 3),
                  **{p: f"{v:.4g}" for p, v in fit.parameters.items()}})
-st.dataframe(pd.DataFrame(rows), hide_index=True, width="stretch")
+st.dataframe(pd.DataFrame(rows).fillna("—"), hide_index=True, width="stretch")  # "—": not in that model
 
 
 @st.fragment

@@ -162,5 +162,17 @@ def test_model_lab_figures_keep_legends_off_the_titles_and_within_four_webgl_tra
     for fig in page:
         if fig.layout.title.text and len(fig.data) > 1:
             assert fig.layout.legend.y < 0, fig.layout.title.text  # under the plot, not over the title
+    band = page[1].data[0]
+    assert band.name == "noise band" and band.mode == "lines"  # no marker dots at the band's corners
     history = page[6].data[0]
     assert list(history.textposition) == ["top right", "top left"]  # end labels lean inwards
+    assert page[6].layout.yaxis.range[1] >= 1.2 * 5.0  # room above the highest point (5 %) for its label
+
+
+def test_model_lab_history_table_marks_parameters_a_model_does_not_have():
+    at = _go(_fresh(), "app_pages/model_lab.py")
+    next(b for b in at.button if b.key == "lab_add_sensor_offset").click().run()
+    assert not at.exception, [e.value for e in at.exception]
+    table = next(d.value for d in at.dataframe if "step" in d.value.columns)
+    kelvin_row = table[table["model"] == "kelvin"].iloc[0]
+    assert kelvin_row["bias_mps2"] == "—"  # the Kelvin step has no sensor bias

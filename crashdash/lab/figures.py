@@ -47,7 +47,7 @@ def residual_figure(evidence: Evidence) -> go.Figure:
     band_g = evidence.band_mps2 / G_MPS2
     fig = go.Figure()
     fig.add_trace(go.Scatter(x=[t_ms[0], t_ms[-1], t_ms[-1], t_ms[0]], y=[band_g, band_g, -band_g, -band_g],
-                             fill="toself", fillcolor=BAND_COLOR, line=dict(width=0), name="noise band",
+                             mode="lines", fill="toself", fillcolor=BAND_COLOR, line=dict(width=0), name="noise band",
                              hoverinfo="skip"))
     fig.add_trace(_line(t_ms, evidence.residual_mps2 / G_MPS2, name="residual", color=MODEL_COLORS[0]))
     for start, end in evidence.out_of_band_s:
@@ -100,7 +100,8 @@ def error_history_figure(models: Sequence[str], nrmse: Sequence[float], *, floor
     fig.add_hline(y=100.0 * floor, line=dict(color=MARK_COLOR, dash="dot"), annotation_text="noise floor")
     fig.update_layout(**_layout(x_title="step", y_title="nrmse [%]", height=320, title="Error history"))
     fig.update_xaxes(tickmode="array", tickvals=steps, range=[0.75, len(steps) + 0.25])
-    fig.update_yaxes(rangemode="tozero")
+    top = 100.0 * max([*nrmse, floor, 1e-6])
+    fig.update_yaxes(range=[0.0, 1.25 * top])  # headroom for the labels above the highest point
     return fig
 
 
