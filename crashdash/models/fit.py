@@ -410,7 +410,7 @@ def fit_model_to_pulse(
     )
 
 
-def _pulse_inputs(pulse: "ProcessedPulse") -> dict:
+def _pulse_inputs(pulse: "ProcessedPulse", *, filter_model: bool) -> dict:
     from crashdash.pulse import pulse_metrics
 
     if pulse.mass_kg is None:
@@ -418,8 +418,8 @@ def _pulse_inputs(pulse: "ProcessedPulse") -> dict:
     metrics = pulse_metrics(pulse)
     route_cfc = pulse.settings.cfc if pulse.settings.route == "cfc" else None
     return dict(v0_mps=pulse.v0_mps, mass_kg=pulse.mass_kg, separation_s=metrics.separation_time_s,
-                tm_s=metrics.time_of_max_crush_s, crush_m=metrics.max_crush_m, cfc=route_cfc,
-                sample_rate_hz=pulse.sample_rate_hz)
+                tm_s=metrics.time_of_max_crush_s, crush_m=metrics.max_crush_m,
+                cfc=route_cfc if filter_model else None, sample_rate_hz=pulse.sample_rate_hz)
 
 
 def fit_kelvin(pulse: "ProcessedPulse", *, filter_model: bool = True, fit_shift: bool = False) -> ModelFit:
@@ -433,9 +433,7 @@ def fit_kelvin(pulse: "ProcessedPulse", *, filter_model: bool = True, fit_shift:
         pulse starts with a step, which contact detection finds to within a sample, and a free shift trades off
         against k for heavily damped pulses.
     """
-    kw = _pulse_inputs(pulse)
-    if not filter_model:
-        kw["cfc"] = None
+    kw = _pulse_inputs(pulse, filter_model=filter_model)
     return fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="kelvin", fit_shift=fit_shift, **kw)
 
 
@@ -450,9 +448,7 @@ def fit_maxwell(pulse: "ProcessedPulse", *, filter_model: bool = True, fit_shift
         starts from zero acceleration (a ramp), so a threshold detector finds its contact systematically late
         (≈ 0.3–0.5 ms in the tests), which otherwise biases k by 1–2 %.
     """
-    kw = _pulse_inputs(pulse)
-    if not filter_model:
-        kw["cfc"] = None
+    kw = _pulse_inputs(pulse, filter_model=filter_model)
     return fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="maxwell", fit_shift=fit_shift, **kw)
 
 
@@ -544,9 +540,7 @@ def compare_models(pulse: "ProcessedPulse", *, filter_model: bool = True) -> Mod
     -----
     Each model is fitted as :func:`fit_kelvin` and :func:`fit_maxwell` do by default (contact shift for Maxwell only).
     """
-    kw = _pulse_inputs(pulse)
-    if not filter_model:
-        kw["cfc"] = None
+    kw = _pulse_inputs(pulse, filter_model=filter_model)
     kel = fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="kelvin", fit_shift=False, **kw)
     max_ = fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="maxwell", fit_shift=True, **kw)
     return compare_fits(pulse.time_s, pulse.accel_mps2, kel, max_, tm_s=kw["tm_s"])

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_nonnegative, require_positive
-from crashdash.models.response import Response, ZetaLike, same_kind, zeta_array
+from crashdash.models.response import Response, ZetaLike, contact_response, same_kind, zeta_array
 
 
 def kelvin_natural_frequency(*, k_n_per_m: float, mass_kg: float) -> float:
@@ -135,16 +135,8 @@ def kelvin_response(
     require_positive(v0_mps=v0_mps)
     zeta = kelvin_damping_ratio(k_n_per_m=k_n_per_m, c_ns_per_m=c_ns_per_m, mass_kg=mass_kg)
     omega = math.sqrt(k_n_per_m / mass_kg)
-    t = np.asarray(t_s, dtype=np.float64)
-    t_f = kelvin_separation_time(zeta=zeta, omega_rad_s=omega)
-    tc = np.clip(t, 0.0, t_f)
-    x, v, a = _kelvin_free_response(tc, v0_mps, zeta, omega)
-    before, after = t < 0.0, t > t_f
-    x = np.where(before, v0_mps * t, x)
-    v = np.where(before, v0_mps, v)
-    a = np.where(before | after, 0.0, a)
-    x = np.where(after, x + v * (t - t_f), x)
-    return Response(t_s=t, crush_m=x, velocity_mps=v, accel_mps2=a, separation_time_s=t_f)
+    return contact_response(t_s, v0_mps=v0_mps, separation_time_s=kelvin_separation_time(zeta=zeta, omega_rad_s=omega),
+                            free=lambda tc: _kelvin_free_response(tc, v0_mps, zeta, omega))
 
 
 # ----------------------------------------------------------------------------------------------------------------------

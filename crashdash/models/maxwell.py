@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_nonnegative, require_positive
-from crashdash.models.response import Response, ZetaLike, same_kind, zeta_array
+from crashdash.models.response import Response, ZetaLike, contact_response, same_kind, zeta_array
 
 MAXWELL_TC_OVER_TM_MAX: float = 2.0 / math.pi
 """Largest t_c/t_m of a Maxwell response (ζ → 0: an undamped spring, like Kelvin at ζ = 0) [-]."""
@@ -197,17 +197,8 @@ def maxwell_response(
     require_positive(v0_mps=v0_mps)
     zeta = maxwell_damping_ratio(k_n_per_m=k_n_per_m, c_ns_per_m=c_ns_per_m, mass_kg=mass_kg)
     omega = math.sqrt(k_n_per_m / mass_kg)
-    t = np.asarray(t_s, dtype=np.float64)
-    t_f = maxwell_separation_time(zeta=zeta, omega_rad_s=omega)
-    tc = np.clip(t, 0.0, t_f)
-    x, v, a = _maxwell_free(tc, v0_mps, zeta, omega)
-    before, after = t < 0.0, t > t_f
-    x = np.where(before, v0_mps * t, x)
-    v = np.where(before, v0_mps, v)
-    a = np.where(before | after, 0.0, a)
-    if math.isfinite(t_f):
-        x = np.where(after, x + v * (t - t_f), x)
-    return Response(t_s=t, crush_m=x, velocity_mps=v, accel_mps2=a, separation_time_s=t_f)
+    return contact_response(t_s, v0_mps=v0_mps, separation_time_s=maxwell_separation_time(zeta=zeta, omega_rad_s=omega),
+                            free=lambda tc: _maxwell_free(tc, v0_mps, zeta, omega))
 
 
 @dataclass(frozen=True)

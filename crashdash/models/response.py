@@ -6,6 +6,8 @@ and return the same kind: :data:`ZetaLike`, checked by :func:`zeta_array` and re
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TypeVar, cast
 
@@ -63,3 +65,33 @@ class Response:
 
     def __iter__(self):  # unpack like a tuple: x, v, a = response
         return iter((self.crush_m, self.velocity_mps, self.accel_mps2))
+
+
+FreeResponse = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]]
+"""The closed form of a model while in contact: ``t_s -> (x, ẋ, ẍ)`` for 0 ≤ t ≤ t_f [s -> m, m/s, m/s²]."""
+
+
+def contact_response(t_s: ArrayLike, *, v0_mps: float, separation_time_s: float, free: FreeResponse) -> Response:
+    """A model's :class:`Response` on any time axis, from its closed form during contact.
+
+    Before contact (t < 0) the vehicle moves at v0 (x = v0·t, no force); from contact to separation t_f the model's
+    closed form ``free``; after t_f it flies free at its rebound velocity (a = 0: the barrier cannot pull).
+
+    Parameters
+    ----------
+    t_s : time since contact [s]
+    v0_mps : impact speed [m/s]
+    separation_time_s : t_f [s]; ``inf`` when the model never separates
+    free : the closed form during contact, evaluated on t clipped to [0, t_f] [s -> m, m/s, m/s²]
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    t_f = separation_time_s
+    x, v, a = free(np.clip(t, 0.0, t_f))
+    before, after = t < 0.0, t > t_f
+    x = np.where(before, v0_mps * t, x)
+    v = np.where(before, v0_mps, v)
+    a = np.where(before | after, 0.0, a)
+    if math.isfinite(t_f):
+        x = np.where(after, x + v * (t - t_f), x)
+    return Response(t_s=t, crush_m=x, velocity_mps=v, accel_mps2=a, separation_time_s=t_f)
+
