@@ -61,6 +61,46 @@ def _analyse(label: str, files: Mapping[str, bytes], settings: PulseSettings) ->
                         velocity_mps=test.velocity_mps, crush_m=test.crush_m)
 
 
+# Streamlit forgets a widget's value on a page switch; the files and choices of this page live in plain keys.
+def _kept(uploader_key: str) -> dict[str, bytes]:
+    """The files uploaded through ``uploader_key`` on this page (name → bytes), kept across page switches."""
+    return st.session_state.setdefault(f"kept:{uploader_key}", {})
+
+
+def _on_upload_change(uploader_key: str) -> None:
+    """The user added or removed (×) files: keep the added ones, forget the removed ones."""
+    kept, seen = _kept(uploader_key), st.session_state.get(f"seen:{uploader_key}", set())
+    current = {f.name: f.getvalue() for f in (st.session_state.get(uploader_key) or [])}
+    for name in seen - current.keys():
+        kept.pop(name, None)
+    kept.update(current)
+    st.session_state[f"seen:{uploader_key}"] = set(current)
+
+
+def _after_uploader(uploader_key: str) -> None:
+    """After drawing the uploader: note what it shows; offer to forget files kept from an earlier visit."""
+    shown = {f.name for f in (st.session_state.get(uploader_key) or [])}
+    st.session_state[f"seen:{uploader_key}"] = shown
+    earlier = [name for name in _kept(uploader_key) if name not in shown]
+    if earlier:
+        c1, c2 = st.columns([4, 1])
+        c1.caption("Kept from earlier on this page: " + ", ".join(earlier))
+        c2.button("Forget them", key=f"forget:{uploader_key}", on_click=_forget, args=(uploader_key, earlier))
+
+
+def _forget(uploader_key: str, names: list[str]) -> None:
+    for name in names:
+        _kept(uploader_key).pop(name, None)
+
+
+def _keep(key: str, default):
+    """Widget kwargs that keep the value of widget ``key`` in ``"kept:" + key`` across page switches."""
+    store = f"kept:{key}"
+    st.session_state.setdefault(store, default)
+    st.session_state[key] = st.session_state[store]
+    return {"key": key, "on_change": lambda: st.session_state.__setitem__(store, st.session_state[key])}
+
+
 settings = _ui.pulse_settings()
 tests: list[ComparedTest] = []
 problems: list[str] = []
@@ -68,19 +108,24 @@ notes: list[str] = []  # tests that took the sidebar's mass or speed
 
 src_tests, src_batch = st.tabs(["Test files", "Batch result folder"])
 with src_tests:
-    uploads = st.file_uploader("Crash-test files (one test per file; zip an EV5 set)", accept_multiple_files=True,
-                               key="compare_uploads")
+    st.file_uploader("Crash-test files (one test per file; zip an EV5 set)", accept_multiple_files=True,
+                     key="compare_uploads", on_change=_on_upload_change, args=("compare_uploads",))
+    _after_uploader("compare_uploads")
     samples = _ui.list_samples()
-    chosen_samples = st.multiselect("Bundled samples", [p.name for p in samples], key="compare_samples")
-    include_active = st.checkbox("Include the active test", value=True, key="compare_active")
+    sample_names = [p.name for p in samples]
+    st.session_state.setdefault("kept:compare_samples", [])
+    st.session_state["kept:compare_samples"] = [n for n in st.session_state["kept:compare_samples"]
+                                                if n in sample_names]
+    chosen_samples = st.multiselect("Bundled samples", sample_names, **_keep("compare_samples", []))
+    include_active = st.checkbox("Include the active test", **_keep("compare_active", True))
     if include_active:
         current = _ui.current_analysis()
         if current is not None:
             tests.append(from_analysis(f"active: {st.session_state['test']['label']}", current))
-    for up in uploads or []:
-        result = _analyse(up.name, {up.name: up.getvalue()}, settings)
+    for name, data in list(_kept("compare_uploads").items()):
+        result = _analyse(name, {name: data}, settings)
         (tests.append if isinstance(result, ComparedTest) else problems.append)(
-            result if isinstance(result, ComparedTest) else f"{up.name}: {result}")
+            result if isinstance(result, ComparedTest) else f"{name}: {result}")
     for path in samples:
         if path.name in chosen_samples:
             result = _analyse(path.name, read_test_files(path), settings)
@@ -98,10 +143,12 @@ with src_batch:
                 tests += load_batch_folder(folders[labels.index(picked)])
             except CrashDataError as exc:
                 problems.append(str(exc))
-    batch_files = st.file_uploader("results CSV and its *.signals.csv files", accept_multiple_files=True,
-                                   type=["csv"], key="compare_batch")
+    st.file_uploader("results CSV and its *.signals.csv files", accept_multiple_files=True, type=["csv"],
+                     key="compare_batch", on_change=_on_upload_change, args=("compare_batch",))
+    _after_uploader("compare_batch")
+    batch_files = _kept("compare_batch")
     if batch_files:
-        by_name = {f.name: f.getvalue().decode("utf-8", "replace") for f in batch_files}
+        by_name = {name: data.decode("utf-8", "replace") for name, data in batch_files.items()}
         results = [n for n in by_name if not n.endswith(".signals.csv")]
         signals = {n: t for n, t in by_name.items() if n.endswith(".signals.csv")}
         if len(results) != 1:
@@ -136,10 +183,12 @@ if len(tests) < 2:
     st.stop()
 
 c1, c2 = st.columns([2, 1])
+if st.session_state.get("kept:compare_reference") not in [t.name for t in tests]:
+    st.session_state["kept:compare_reference"] = tests[0].name
 reference_name = c1.selectbox("Reference test (differences are relative to it)", [t.name for t in tests],
-                              key="compare_reference")
-threshold_pct = c2.slider("Highlight differences above [%]", 1.0, 50.0, value=DEFAULT_THRESHOLD * 100, step=1.0,
-                          key="compare_threshold")
+                              **_keep("compare_reference", tests[0].name))
+threshold_pct = c2.slider("Highlight differences above [%]", 1.0, 50.0, step=1.0,
+                          **_keep("compare_threshold", DEFAULT_THRESHOLD * 100))
 reference = [t.name for t in tests].index(reference_name)
 comparison = compare_metrics(tests, reference=reference, threshold=threshold_pct / 100.0)
 

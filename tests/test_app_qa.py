@@ -176,3 +176,34 @@ def test_model_lab_history_table_marks_parameters_a_model_does_not_have():
     table = next(d.value for d in at.dataframe if "step" in d.value.columns)
     kelvin_row = table[table["model"] == "kelvin"].iloc[0]
     assert kelvin_row["bias_mps2"] == "—"  # the Kelvin step has no sensor bias
+
+
+def test_compare_keeps_its_tests_and_choices_across_page_switches():
+    # Seen: two uploaded tests and the threshold were gone after a look at the Pulse page.
+    at = _go(_fresh(), "app_pages/compare.py")
+    other = kelvin_test_file(mass_kg=MASS_KG, impact_speed_kmh=V0_KMH, seed=9)
+    at.file_uploader(key="compare_uploads").set_value([("other.csv", other.encode(), "text/csv")]).run()
+    at.slider(key="compare_threshold").set_value(20.0).run()
+    at.selectbox(key="compare_reference").set_value("other.csv").run()
+    before = list(at.dataframe[0].value.columns)
+    assert "other.csv" in before
+    _go(at, "app_pages/pulse.py")
+    _go(at, "app_pages/compare.py")
+    assert list(at.dataframe[0].value.columns) == before
+    assert at.slider(key="compare_threshold").value == 20.0
+    assert at.selectbox(key="compare_reference").value == "other.csv"
+    assert any("Kept from earlier on this page: other.csv" in c.value for c in at.caption)
+    at.button(key="forget:compare_uploads").click().run()
+    assert not at.dataframe  # only the active test is left
+    assert any("Add at least two tests" in i.value for i in at.info)
+
+
+def test_compare_forgets_a_file_removed_from_its_uploader():
+    at = _go(_fresh(), "app_pages/compare.py")
+    a = kelvin_test_file(seed=10).encode()
+    b = kelvin_test_file(seed=11).encode()
+    at.file_uploader(key="compare_uploads").set_value([("a.csv", a, "text/csv"), ("b.csv", b, "text/csv")]).run()
+    assert {"a.csv", "b.csv"} <= set(at.dataframe[0].value.columns)
+    at.file_uploader(key="compare_uploads").set_value([("a.csv", a, "text/csv")]).run()  # × on b.csv
+    columns = set(at.dataframe[0].value.columns)
+    assert "a.csv" in columns and "b.csv" not in columns
