@@ -34,6 +34,10 @@ TIME_UNITS = ("auto", "s", "ms", "us")
 ACCEL_UNITS = ("auto", "g", "m/s2", "ft/s2")
 CFC_OPTIONS = ("60", "180", "600", "1000", "none")
 SIGN_OPTIONS = ("auto", "sae", "decel_positive")
+MASS_RANGE_KG = (1.0, 100_000.0)
+"""Bounds of every test-mass input [kg] (sidebar, Model lab what-if)."""
+V0_RANGE_KMH = (0.1, 400.0)
+"""Bounds of every impact-speed input [km/h] (sidebar, Model lab what-if)."""
 SIGN_LABELS = {"auto": "detect", "sae": "as in file (SAE: deceleration negative)",
                "decel_positive": "flip (file has deceleration positive)"}
 
@@ -49,6 +53,7 @@ STATE_DEFAULTS: dict[str, Any] = {
     "v0_kmh": 50.0,
     "mass_source": "default",
     "v0_source": "default",
+    "rejected_inputs": (),
     "cfc": "60",
     "remove_offset": True,
     "detect_contact": True,
@@ -202,16 +207,25 @@ def _make_active(test: dict[str, Any], record: CrashRecord) -> None:
     st.session_state["channel"] = record.default_channel
     meta = record.metadata
     # A file without them keeps the sidebar's values, which then belong to the previous test: say so (not silently).
-    if meta.mass_kg is not None and meta.mass_kg > 0:
-        st.session_state["mass_kg"] = float(meta.mass_kg)
+    # A value outside the sidebar's limits (a unit slip in the metadata, most likely) is not taken either.
+    rejected: list[str] = []
+    mass = meta.mass_kg
+    if mass is not None and MASS_RANGE_KG[0] <= mass <= MASS_RANGE_KG[1]:
+        st.session_state["mass_kg"] = float(mass)
         st.session_state["mass_source"] = "file"
     else:
         st.session_state["mass_source"] = "not_in_file"
-    if meta.impact_speed_mps is not None and meta.impact_speed_mps > 0:
-        st.session_state["v0_kmh"] = round(float(meta.impact_speed_mps) * KMH_PER_MPS, 3)
+        if mass is not None:
+            rejected.append(f"test mass {mass:g} kg")
+    v0_kmh = None if meta.impact_speed_mps is None else float(meta.impact_speed_mps) * KMH_PER_MPS
+    if v0_kmh is not None and V0_RANGE_KMH[0] <= v0_kmh <= V0_RANGE_KMH[1]:
+        st.session_state["v0_kmh"] = round(v0_kmh, 3)
         st.session_state["v0_source"] = "file"
     else:
         st.session_state["v0_source"] = "not_in_file"
+        if v0_kmh is not None:
+            rejected.append(f"impact speed {v0_kmh:g} km/h")
+    st.session_state["rejected_inputs"] = rejected
     st.session_state["kelvin_for"] = None
     st.session_state["maxwell_for"] = None
 
@@ -447,9 +461,16 @@ def warn_unstated_inputs(*, key: str) -> None:
     """An ``st.warning`` (and a confirm button, widget key ``key``) when the file does not give the mass or speed."""
     missing = unstated_inputs()
     if missing and st.session_state.get("test") is not None:
-        st.warning(f"{st.session_state['test']['label']} does not state its {' or '.join(missing)}: the sidebar "
-                   "still holds that value, from the previous test or the default. Enter this test's value in the "
-                   "sidebar; every figure depends on it.", icon=":material/edit_note:")
+        label = st.session_state["test"]["label"]
+        rejected = st.session_state.get("rejected_inputs") or ()
+        if rejected:
+            head = (f"{label} states {' and '.join(rejected)}, outside {MASS_RANGE_KG[0]:g}–{MASS_RANGE_KG[1]:g} kg / "
+                    f"{V0_RANGE_KMH[0]:g}–{V0_RANGE_KMH[1]:g} km/h (check the file's units), so for its "
+                    f"{' and '.join(missing)}")
+        else:
+            head = f"{label} does not state its {' or '.join(missing)}"
+        st.warning(f"{head}: the sidebar still holds that value, from the previous test or the default. Enter this "
+                   "test's value in the sidebar; every figure depends on it.", icon=":material/edit_note:")
         st.button("The sidebar values are right for this test", key=key, on_click=confirm_inputs)
 
 
@@ -474,9 +495,11 @@ def sidebar() -> None:
                            f"{duration_ms:.0f} ms")
             except CrashDataError as exc:
                 st.caption(f"cannot read: {app_message(str(exc))}")
-        st.number_input("Test mass [kg]", min_value=1.0, max_value=100_000.0, step=10.0, **bind("mass_kg"),
+        st.number_input("Test mass [kg]", min_value=MASS_RANGE_KG[0], max_value=MASS_RANGE_KG[1], step=10.0,
+                        **bind("mass_kg"),
                         help="Vehicle test mass (with dummies and instrumentation); prefilled from the file.")
-        st.number_input("Impact speed v0 [km/h]", min_value=0.1, max_value=400.0, step=1.0, **bind("v0_kmh"),
+        st.number_input("Impact speed v0 [km/h]", min_value=V0_RANGE_KMH[0], max_value=V0_RANGE_KMH[1], step=1.0,
+                        **bind("v0_kmh"),
                         help="Prefilled from the file. Used as the initial velocity of the integration.")
         st.caption(f"v0 = {v0_mps():.3f} m/s")
         if test is not None and unstated_inputs():
@@ -484,6 +507,11 @@ def sidebar() -> None:
         st.selectbox("Filter (SAE J211 CFC)", CFC_OPTIONS, **bind("cfc"),
                      format_func=lambda v: "no filter" if v == "none" else f"CFC {v}",
                      help="CFC 60 for whole-vehicle comparison and model fitting, CFC 180 for integration (J211).")
+
+
+def clip(value: float, bounds: tuple[float, float]) -> float:
+    """``value`` limited to ``bounds`` (a widget's default must lie within its own limits)."""
+    return float(min(max(value, bounds[0]), bounds[1]))
 
 
 def fmt(value: float | None, unit: str = "", *, digits: int = 3, scale: float = 1.0) -> str:

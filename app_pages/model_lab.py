@@ -159,10 +159,12 @@ def what_if() -> None:
     st.subheader("What-if")
     st.caption("Run the current model at another impact speed or test mass: the pulse the test would have given.")
     w1, w2 = st.columns(2)
-    v_kmh = w1.number_input("Impact speed [km/h]", min_value=1.0, max_value=200.0,
-                            value=float(round(data.v0_mps * KMH_PER_MPS, 1)), step=1.0, key="lab_whatif_kmh")
-    mass = w2.number_input("Test mass [kg]", min_value=50.0, max_value=50_000.0, value=float(data.mass_kg),
-                           step=10.0, key="lab_whatif_mass")
+    # the same limits as the sidebar, so the test's own speed and mass are always a valid start
+    v_kmh = w1.number_input("Impact speed [km/h]", min_value=_ui.V0_RANGE_KMH[0], max_value=_ui.V0_RANGE_KMH[1],
+                            value=_ui.clip(round(data.v0_mps * KMH_PER_MPS, 1), _ui.V0_RANGE_KMH), step=1.0,
+                            key="lab_whatif_kmh")
+    mass = w2.number_input("Test mass [kg]", min_value=_ui.MASS_RANGE_KG[0], max_value=_ui.MASS_RANGE_KG[1],
+                           value=_ui.clip(data.mass_kg, _ui.MASS_RANGE_KG), step=10.0, key="lab_whatif_mass")
     try:
         pred = predict(diagnosis.baseline.effects, diagnosis.baseline.parameters, v0_mps=v_kmh / KMH_PER_MPS,
                        mass_kg=mass, slack_m=float(st.session_state.get("slack_m", 0.3)),

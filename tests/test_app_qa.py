@@ -207,3 +207,26 @@ def test_compare_forgets_a_file_removed_from_its_uploader():
     at.file_uploader(key="compare_uploads").set_value([("a.csv", a, "text/csv")]).run()  # × on b.csv
     columns = set(at.dataframe[0].value.columns)
     assert "a.csv" in columns and "b.csv" not in columns
+
+
+@pytest.mark.parametrize(("v0_kmh", "mass_kg"), [(400.0, 873.0), (0.5, 873.0), (35.0, 20.0), (35.0, 80_000.0)])
+def test_model_lab_what_if_accepts_every_speed_and_mass_the_sidebar_accepts(v0_kmh, mass_kg):
+    # Seen: a 400 km/h sidebar speed crashed the What-if with StreamlitValueAboveMaxError (its limit was 200 km/h).
+    at = _fresh()
+    at.number_input(key="w:v0_kmh").set_value(v0_kmh).run()
+    at.number_input(key="w:mass_kg").set_value(mass_kg).run()
+    _go(at, "app_pages/model_lab.py")
+    assert at.number_input(key="lab_whatif_kmh").value == pytest.approx(v0_kmh, abs=0.05)
+    assert at.number_input(key="lab_whatif_mass").value == pytest.approx(mass_kg)
+
+
+@pytest.mark.parametrize(("line", "value", "stated"), [("# mass_kg: 873", "# mass_kg: 200000", "test mass 200000 kg"),
+                                                       ("# impact_speed_kmh: 35", "# impact_speed_kmh: 3500",
+                                                        "impact speed 3500 km/h")])
+def test_metadata_outside_the_input_limits_is_not_taken_and_is_named(line, value, stated):
+    # Seen: "# mass_kg: 200000" put 200 t into the analysis while the sidebar box showed 1 kg.
+    text = kelvin_test_file(seed=1).replace(line, value)
+    at = _upload(_fresh(), ("unit_slip.csv", text.encode(), "text/csv"))
+    assert at.session_state["mass_kg"] <= 100_000.0 and at.session_state["v0_kmh"] <= 400.0
+    assert at.number_input(key="w:mass_kg").value == at.session_state["mass_kg"]
+    assert any(f"unit_slip.csv states {stated}, outside" in w.value for w in at.warning), [w.value for w in at.warning]
