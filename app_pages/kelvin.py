@@ -120,7 +120,8 @@ st.subheader("Design charts with this test")
 chart = kelvin_design_chart()
 c1, c2 = st.columns(2)
 c1.plotly_chart(figures.centroid_chart_figure(chart.zeta, chart.tc_over_tm, measured_tc_over_tm=metrics.tc_over_tm,
-                                              zeta_marked=None if m1 is None else min(m1.zeta, 1.0)),
+                                              zeta_marked=None if m1 is None else min(m1.zeta, 1.0),
+                                              marked_label="method 1 ζ"),
                 width="stretch", config={"displaylogo": False})
 if m1 is not None and metrics.time_of_max_crush_s is not None:
     fig11 = figures.frequency_chart_figure(chart.zeta, chart.f_tm, zeta_marked=m1.zeta,

@@ -292,6 +292,7 @@ def centroid_chart_figure(
     *,
     measured_tc_over_tm: float | None = None,
     zeta_marked: float | None = None,
+    marked_label: str = "current ζ",
     height: int = 380,
 ) -> go.Figure:
     """The paper's Fig. 10: damping ratio ζ against the relative centroid location t_c/t_m of a Kelvin response.
@@ -303,6 +304,7 @@ def centroid_chart_figure(
     measured_tc_over_tm : this test's t_c/t_m [-]; drawn as a vertical line (it may lie outside the curve's range,
         which means no Kelvin model reproduces it)
     zeta_marked : the current ζ [-], marked on the curve
+    marked_label : legend name of that mark (e.g. ``"method 1 ζ"`` when it is not a slider's value)
     height : figure height [px]
     """
     z, r = _arr(zeta, "zeta"), _arr(tc_over_tm, "tc_over_tm")
@@ -316,7 +318,7 @@ def centroid_chart_figure(
         _vline(fig, measured_tc_over_tm, label=f"this test: {measured_tc_over_tm:.3f}", color=MEASURED_COLOR)
     if zeta_marked is not None and z.size > 1:
         order = np.argsort(z)
-        fig.add_trace(_point(float(np.interp(zeta_marked, z[order], r[order])), zeta_marked, name="current ζ",
+        fig.add_trace(_point(float(np.interp(zeta_marked, z[order], r[order])), zeta_marked, name=marked_label,
                              color=MEASURED_COLOR))
     return fig
 

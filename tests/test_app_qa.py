@@ -230,3 +230,13 @@ def test_metadata_outside_the_input_limits_is_not_taken_and_is_named(line, value
     assert at.session_state["mass_kg"] <= 100_000.0 and at.session_state["v0_kmh"] <= 400.0
     assert at.number_input(key="w:mass_kg").value == at.session_state["mass_kg"]
     assert any(f"unit_slip.csv states {stated}, outside" in w.value for w in at.warning), [w.value for w in at.warning]
+
+
+def test_kelvin_fig10_names_its_mark_method_1_not_the_slider():
+    # Seen: Fig. 10 under "Design charts with this test" marked method 1's ζ but its legend said "current ζ" while
+    # the slider (the current ζ) was elsewhere.
+    at = _go(_fresh(), "app_pages/kelvin.py")
+    at.slider(key="w:kelvin_zeta").set_value(0.8).run()
+    fig10 = next(json.loads(c.proto.spec) for c in at.get("plotly_chart") if "Fig. 10" in c.proto.spec)
+    names = [t.get("name") for t in fig10["data"]]
+    assert "method 1 ζ" in names and "current ζ" not in names
