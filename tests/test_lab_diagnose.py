@@ -70,3 +70,27 @@ def test_model_strings_round_trip(effects):
     name = model_name(effects)
     assert parse_model(name) == tuple(e for e in EFFECTS if e in effects)
     assert model_name(list(parse_model(name))) == name
+
+
+def test_residual_and_its_batched_jacobian_match_separate_forward_differences():
+    # the fit computes a residual together with its Jacobian rows in one simulation: the Jacobian must be the forward
+    # difference of separate residual evaluations, with the step turned backwards at an upper bound
+    from crashdash.lab.composite import _Problem
+
+    data = prepare(_pulse(noise_g=0.3, ringing_g=2.0, seed=1))
+    problem = _Problem(data, ("plastic_unloading",))
+    upper = np.array([math.log(1e9), 1e7, 0.005, math.log(100.0)])
+    steps = np.array([1e-3, 30.0, 5e-7, 3e-4])
+    u = np.array([math.log(4.0e5), 8.0e3, 0.005 - 1e-7, math.log(3.0)])  # the shift sits at its upper bound
+    single = _Problem(data, ("plastic_unloading",))
+    r0 = single.fun(u)
+    problem.set_steps(upper, steps)
+    assert np.allclose(problem.fun(u), r0, rtol=0.0, atol=1e-12)
+    jac = problem.jac(u)
+    for i in range(u.size):
+        h = -steps[i] if u[i] + steps[i] > upper[i] else steps[i]
+        assert (h < 0) == (i == 2)
+        e = np.zeros(u.size)
+        e[i] = h
+        assert np.allclose(jac[:, i], (single.fun(u + e) - r0) / h, rtol=1e-9, atol=1e-9 * np.max(np.abs(jac[:, i])))
+    assert problem.n_eval == u.size + 1  # one batched run: the point and its difference rows

@@ -11,8 +11,10 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from crashdash.errors import CrashDataError
+from crashdash.filters import cfc_filter
 from crashdash.lab.composite import (
     effective_bandwidth_hz,
+    filter_matrix,
     kinematics,
     model_measurement,
     predict,
@@ -200,3 +202,32 @@ def test_fine_lab_grid_integrates_coarse_and_matches_the_closed_form_measurement
     assert np.sqrt(np.mean((ode - closed) ** 2)) < 1e-3 * np.max(np.abs(closed))
     r = kelvin_response(np.arange(600) * dt - 0.0003, v0_mps=V0, k_n_per_m=K, c_ns_per_m=C, mass_kg=M)
     assert np.max(np.abs(x[0] - r.crush_m)) < 1e-4
+
+
+def test_filter_matrix_is_the_cfc_filter_row_by_row():
+    # the matrix form of the modelled measurement's filter (crashdash.filters.cfc_filter is linear): same output as
+    # filtering each zero-padded row with the filter itself, to rounding, for lab grids of CFC 60 and CFC 180
+    rng = np.random.default_rng(5)
+    for n_pre, n_out, fs, cfc in ((20, 67, 1000.0, 60), (43, 300, 2160.0, 180)):
+        rows = rng.normal(size=(3, n_out))
+        rows[:, 0] = 0.7  # a step at contact, as the cell-averaged contact sample gives
+        expected = np.array([cfc_filter(np.concatenate((np.zeros(n_pre), r)), fs_hz=fs, cfc=cfc)[n_pre:]
+                             for r in rows])
+        assert np.allclose(rows @ filter_matrix(n_pre, n_out, fs, cfc), expected, rtol=0.0, atol=1e-12)
+        assert filter_matrix(n_pre, n_out, fs, cfc) is filter_matrix(n_pre, n_out, fs, cfc)  # built once
+
+
+def test_a_batched_measurement_row_equals_the_same_model_run_alone():
+    # a fit evaluates a residual and its Jacobian rows in one batch: each row must be what a run of that parameter set
+    # alone gives (filter matrix vs row-by-row filter, batch-wide early stop when all rows fly free)
+    effects = ("sensor_offset", "nonlinear_stiffness", "plastic_unloading")
+    batch = {"k_n_per_m": np.array([K, 1.3 * K, K]), "c_ns_per_m": np.array([C, C, 0.5 * C]),
+             "contact_shift_s": np.array([0.0, 0.0004, -0.0007]), "bias_mps2": np.array([0.0, 2.0, -3.0]),
+             "beta_per_m_n": np.array([0.0, 3.0, -0.5]), "exponent_n": np.array([2.0, 2.0, 1.5]),
+             "unloading_ratio": np.array([1.0, 6.0, 3.0])}
+    together = model_measurement(effects, batch, dt_s=1e-3, n_out=180, v0_mps=V0, mass_kg=M, cfc=60)
+    for i in range(3):
+        alone = model_measurement(effects, {k: v[i : i + 1] for k, v in batch.items()}, dt_s=1e-3, n_out=180,
+                                  v0_mps=V0, mass_kg=M, cfc=60)
+        for got, want in zip(together, alone, strict=True):
+            assert np.allclose(got[i], want[0], rtol=1e-12, atol=1e-9)

@@ -65,6 +65,9 @@ PRE_CONTACT_S: float = 0.020
 """Pre-contact zeros put in front of a modelled pulse before it is filtered [s] (the filter's reach backwards)."""
 NOISE_GUARD_S: float = 0.002
 """Pre-trigger samples this close to the detected contact are left out of the noise estimate (detector lag) [s]."""
+MAX_FILTER_MATRIX_SAMPLES: int = 1000
+"""Longest modelled measurement [samples] filtered as one matrix product (:func:`filter_matrix`); longer ones, and
+single rows before the matrix exists, go through :func:`crashdash.filters.cfc_filter` row by row."""
 
 
 FIT_TOLERANCE: float = 1e-5
@@ -149,7 +152,9 @@ def simulate_batch(
     s_max = np.zeros(b)
     g_max = np.zeros(b)
     slope_unload = spring_slope(np.zeros(b)) * ratio
-    contact = np.ones(b)
+    # −1/m₁ while the front touches the barrier, 0 once it flies free (for good): the body's acceleration per unit
+    # contact force, so the contact switch costs no extra operation per stage
+    gain = -inv_m1 * np.ones(b)
 
     def spring_force(st: NDArray[np.float64]) -> NDArray[np.float64]:
         sd = st[i_s] if series else st[0]
@@ -158,12 +163,15 @@ def simulate_batch(
             fs = np.minimum(fs, g_max + slope_unload * (sd - s_max))
         return fs
 
-    def deriv(st: NDArray[np.float64]) -> NDArray[np.float64]:
+    def deriv(st: NDArray[np.float64], fs: NDArray[np.float64] | None = None,
+              force: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        # fs, force: the spring force and spring + damper force at st when already known
         d = np.empty_like(st)
         v = st[1]
-        fs = spring_force(st)
-        f = np.maximum(fs + c * v, 0.0) * contact
-        a1 = -f * inv_m1
+        if fs is None or force is None:
+            fs = spring_force(st)
+            force = fs + c * v
+        a1 = np.maximum(force, 0.0) * gain
         d[0] = v
         if series:
             d[i_s] = v - fs * inv_cs
@@ -180,16 +188,21 @@ def simulate_batch(
 
     h = float(dt_s)
     for j in range(n):
-        if not engine and not contact.any():  # all flying free: a = 0, v constant from here on
+        fs = spring_force(state)
+        force = fs + c * state[1]
+        if j > 0:
+            # separation: the barrier cannot pull; once the contact force is gone the body flies free for good
+            gain = gain * (force > 0.0)
+        if not engine and not gain.any():  # all flying free: a = 0, v constant from here on
             rest = np.arange(n - j) * h
             out[0, j:] = state[0][None, :] + state[1][None, :] * rest[:, None]
             out[1, j:] = state[1][None, :]
             out[2, j:] = 0.0
             touching[j:] = False
             break
-        k1 = deriv(state)
+        k1 = deriv(state, fs, force)
         out[0, j], out[1, j], out[2, j] = state[0], state[1], k1[1]
-        touching[j] = contact > 0.0
+        touching[j] = gain != 0.0
         if j == n - 1:
             break
         k2 = deriv(state + (0.5 * h) * k1)
@@ -199,16 +212,16 @@ def simulate_batch(
         if engine:
             x2, v2 = state[i_x2], state[i_x2 + 1]
             hit = x2 >= gap
-            state[i_x2] = np.where(hit & (v2 > 0.0), gap, x2)
-            state[i_x2 + 1] = np.where(hit, np.minimum(v2, 0.0), v2)
+            if hit.any():
+                state[i_x2] = np.where(hit & (v2 > 0.0), gap, x2)
+                state[i_x2 + 1] = np.where(hit, np.minimum(v2, 0.0), v2)
         if plastic:
             sd = state[i_s] if series else state[0]
             grow = sd > s_max
-            s_max = np.where(grow, sd, s_max)
-            g_max = np.where(grow, spring(sd), g_max)
-            slope_unload = np.where(grow, spring_slope(sd) * ratio, slope_unload)
-        # separation: the barrier cannot pull; once the contact force is gone the body flies free for good
-        contact = contact * ((spring_force(state) + c * state[1]) > 0.0)
+            if grow.any():
+                s_max = np.where(grow, sd, s_max)
+                g_max = np.where(grow, spring(sd), g_max)
+                slope_unload = np.where(grow, spring_slope(sd) * ratio, slope_unload)
     return out[0].T.copy(), out[1].T.copy(), out[2].T.copy(), touching.T.copy()
 
 
@@ -316,9 +329,55 @@ def model_measurement(
         meas = meas + after * np.asarray(params["bias_mps2"])[:, None]
     if cfc is not None:
         n_pre = int(round(PRE_CONTACT_S / dt_s))
-        padded = np.concatenate((np.zeros((bsz, n_pre)), meas), axis=1)
-        meas = np.array([cfc_filter(row, fs_hz=1.0 / dt_s, cfc=cfc)[n_pre:] for row in padded])
+        key = (n_pre, int(n_out), 1.0 / dt_s, float(cfc))
+        if n_out <= MAX_FILTER_MATRIX_SAMPLES and (bsz > 1 or key in _FILTER_MATRICES):
+            meas = meas @ filter_matrix(*key)
+        else:
+            padded = np.concatenate((np.zeros((bsz, n_pre)), meas), axis=1)
+            meas = np.array([cfc_filter(row, fs_hz=1.0 / dt_s, cfc=cfc)[n_pre:] for row in padded])
     return xo, vo, ao, meas, to
+
+
+FilterKey = tuple[int, int, float, float]
+_FILTER_MATRICES: dict[FilterKey, NDArray[np.float64]] = {}
+_FILTER_MATRICES_KEPT = 8
+
+
+def filter_matrix(n_pre: int, n_out: int, fs_hz: float, cfc: float) -> NDArray[np.float64]:
+    """The CFC filter of a modelled measurement as a matrix: ``meas @ L`` = the filtered rows of ``meas``.
+
+    :func:`crashdash.filters.cfc_filter` is linear in its input (odd end extension, passes started in the steady
+    state of their first sample), so for a fixed length it is a matrix; row i of ``L`` is the filter's output for a
+    unit sample at i behind ``n_pre`` zeros (the pre-contact padding), with the padding cut off again. Built once per
+    lab grid from ``n_out`` calls of the filter itself and kept (the last few grids); a fit then filters a whole batch
+    in one product instead of one filter call per row (equal to rounding).
+
+    Parameters
+    ----------
+    n_pre : pre-contact zero samples in front of each row [-]
+    n_out : samples per row [-]
+    fs_hz : grid rate [Hz]
+    cfc : CFC class [Hz]
+
+    Returns
+    -------
+    L : (n_out, n_out), read-only [-]
+    """
+    key = (int(n_pre), int(n_out), float(fs_hz), float(cfc))
+    found = _FILTER_MATRICES.get(key)
+    if found is not None:
+        return found
+    rows = np.empty((n_out, n_out))
+    unit = np.zeros(n_pre + n_out)
+    for i in range(n_out):
+        unit[n_pre + i] = 1.0
+        rows[i] = cfc_filter(unit, fs_hz=fs_hz, cfc=cfc)[n_pre:]
+        unit[n_pre + i] = 0.0
+    rows.setflags(write=False)
+    while len(_FILTER_MATRICES) >= _FILTER_MATRICES_KEPT:
+        del _FILTER_MATRICES[next(iter(_FILTER_MATRICES))]
+    _FILTER_MATRICES[key] = rows
+    return rows
 
 
 # ----------------------------------------------------------------------------------------------------------------------
@@ -604,7 +663,13 @@ def kinematics(t_s: NDArray[np.float64], x: NDArray[np.float64], v: NDArray[np.f
 
 
 class _Problem:
-    """Residuals and a batched finite-difference Jacobian of one composite on one measured pulse."""
+    """Residuals and a batched finite-difference Jacobian of one composite on one measured pulse.
+
+    A simulation costs about the same for one parameter set as for a handful (the time loop dominates, not the batch
+    width), so once the finite-difference steps are set (:meth:`set_steps`) every residual is computed together with
+    the forward-difference rows of its Jacobian in one batch: when the optimiser accepts the point and asks for its
+    Jacobian, it is already there (the same numbers a separate batched run would give).
+    """
 
     def __init__(self, data: LabData, effects: tuple[str, ...], fixed: Mapping[str, float] | None = None):
         self.data = data
@@ -613,7 +678,8 @@ class _Problem:
         self.fixed = dict(fixed or {})
         self.free = [p for p in self.params if p.name not in self.fixed]
         self.n_eval = 0
-        self._cache: tuple[bytes, NDArray[np.float64]] | None = None
+        self._steps: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._cache: tuple[bytes, NDArray[np.float64], NDArray[np.float64] | None] | None = None
 
     def external(self, u_batch: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
         out = {p.name: np.asarray(_to_external(p, u_batch[:, i]), dtype=np.float64) for i, p in enumerate(self.free)}
@@ -629,23 +695,36 @@ class _Problem:
                                           v0_mps=d.v0_mps, mass_kg=d.mass_kg, cfc=d.cfc)
         return (meas - d.accel_mps2[None, :]) / d.peak_mps2
 
-    def fun(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+    def set_steps(self, upper: NDArray[np.float64], steps: NDArray[np.float64]) -> None:
+        """Forward-difference steps (internal units) and upper bounds (a step that would cross one goes backwards)."""
+        self._steps = (upper, steps)
+        self._cache = None
+
+    def _evaluate(self, u: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         key = u.tobytes()
         if self._cache is not None and self._cache[0] == key:
-            return self._cache[1]
-        r = self.residual_batch(u[None, :])[0]
-        self._cache = (key, r)
-        return r
+            return self._cache[1], self._cache[2]
+        if self._steps is None:
+            r0, jac = self.residual_batch(u[None, :])[0], None
+        else:
+            upper, steps = self._steps
+            h = steps.copy()
+            flip = u + h > upper
+            h[flip] = -h[flip]
+            r = self.residual_batch(np.vstack((u[None, :], u[None, :] + np.diag(h))))
+            r0 = r[0]
+            jac = ((r[1:] - r0[None, :]) / h[:, None]).T
+        self._cache = (key, r0, jac)
+        return r0, jac
 
-    def jac(self, u: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[np.float64],
-            steps: NDArray[np.float64]) -> NDArray[np.float64]:
-        r0 = self.fun(u)
-        h = steps.copy()
-        flip = u + h > upper
-        h[flip] = -h[flip]
-        batch = np.repeat(u[None, :], u.size, axis=0) + np.diag(h)
-        r = self.residual_batch(batch)
-        return ((r - r0[None, :]) / h[:, None]).T
+    def fun(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self._evaluate(u)[0]
+
+    def jac(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        jac = self._evaluate(u)[1]
+        if jac is None:
+            raise CrashDataError("The lab fit asked for a Jacobian before its steps were set; call set_steps first.")
+        return jac
 
 
 def _start_vector(problem: _Problem, start: Mapping[str, float]) -> NDArray[np.float64]:
@@ -774,8 +853,8 @@ def fit_composite(
     for start in starts:
         u0 = _start_vector(problem, start)
         scale = np.array([_typical(p, float(_to_external(p, u0[i]))) for i, p in enumerate(problem.free)])
-        steps = 1e-3 * scale
-        res = least_squares(problem.fun, u0, jac=lambda u: problem.jac(u, lower, upper, steps), bounds=(lower, upper),
+        problem.set_steps(upper, 1e-3 * scale)
+        res = least_squares(problem.fun, u0, jac=problem.jac, bounds=(lower, upper),
                             x_scale=scale, method="trf", max_nfev=max_nfev, ftol=FIT_TOLERANCE, xtol=FIT_TOLERANCE, gtol=1e-8)
         cost = float(np.sum(res.fun**2))
         if best is None or cost < best[0]:
