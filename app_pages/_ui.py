@@ -219,7 +219,7 @@ def _make_active(test: dict[str, Any], record: CrashRecord) -> None:
             rejected.append(f"test mass {mass:g} kg")
     v0_kmh = None if meta.impact_speed_mps is None else float(meta.impact_speed_mps) * KMH_PER_MPS
     if v0_kmh is not None and V0_RANGE_KMH[0] <= v0_kmh <= V0_RANGE_KMH[1]:
-        st.session_state["v0_kmh"] = round(v0_kmh, 3)
+        st.session_state["v0_kmh"] = v0_kmh  # unrounded: the analysis must use the file's value, as the CLI does
         st.session_state["v0_source"] = "file"
     else:
         st.session_state["v0_source"] = "not_in_file"

@@ -240,3 +240,15 @@ def test_kelvin_fig10_names_its_mark_method_1_not_the_slider():
     fig10 = next(json.loads(c.proto.spec) for c in at.get("plotly_chart") if "Fig. 10" in c.proto.spec)
     names = [t.get("name") for t in fig10["data"]]
     assert "method 1 ζ" in names and "current ζ" not in names
+
+
+def test_the_files_impact_speed_is_used_unrounded_and_the_report_says_it_came_from_the_file():
+    # Seen: a file stating 35.123456 km/h was analysed at 35.123 km/h and the report said "given by the user".
+    text = kelvin_test_file(seed=1).replace("# impact_speed_kmh: 35", "# impact_speed_kmh: 35.123456")
+    at = _upload(_fresh(), ("precise.csv", text.encode(), "text/csv"))
+    assert at.session_state["v0_kmh"] == pytest.approx(35.123456, rel=1e-12)
+    _go(at, "app_pages/report.py")
+    at.button(key="report_preview_button").click().run()
+    html = at.session_state["report_preview"][1]
+    row = html[html.index("impact speed v0"):][:400]
+    assert "(from the file)" in row and "given by the user" not in row
