@@ -75,7 +75,7 @@ def test_model_strings_round_trip(effects):
 def test_residual_and_its_batched_jacobian_match_separate_forward_differences():
     # the fit computes a residual together with its Jacobian rows in one simulation: the Jacobian must be the forward
     # difference of separate residual evaluations, with the step turned backwards at an upper bound
-    from crashdash.lab.composite import _Problem
+    from crashdash.lab.composite import _Evaluator, _Problem
 
     data = prepare(_pulse(noise_g=0.3, ringing_g=2.0, seed=1))
     problem = _Problem(data, ("plastic_unloading",))
@@ -83,14 +83,33 @@ def test_residual_and_its_batched_jacobian_match_separate_forward_differences():
     steps = np.array([1e-3, 30.0, 5e-7, 3e-4])
     u = np.array([math.log(4.0e5), 8.0e3, 0.005 - 1e-7, math.log(3.0)])  # the shift sits at its upper bound
     single = _Problem(data, ("plastic_unloading",))
-    r0 = single.fun(u)
-    problem.set_steps(upper, steps)
-    assert np.allclose(problem.fun(u), r0, rtol=0.0, atol=1e-12)
-    jac = problem.jac(u)
+
+    def alone(x):
+        return single.residual_batch(x[None, :])[0]
+
+    r0 = alone(u)
+    ev = _Evaluator(problem.residual_batch, upper, steps)
+    assert np.allclose(ev.fun(u), r0, rtol=0.0, atol=1e-12)
+    jac = ev.jac(u)
     for i in range(u.size):
         h = -steps[i] if u[i] + steps[i] > upper[i] else steps[i]
         assert (h < 0) == (i == 2)
         e = np.zeros(u.size)
         e[i] = h
-        assert np.allclose(jac[:, i], (single.fun(u + e) - r0) / h, rtol=1e-9, atol=1e-9 * np.max(np.abs(jac[:, i])))
+        assert np.allclose(jac[:, i], (alone(u + e) - r0) / h, rtol=1e-9, atol=1e-9 * np.max(np.abs(jac[:, i])))
     assert problem.n_eval == u.size + 1  # one batched run: the point and its difference rows
+
+
+def test_starts_fitted_side_by_side_give_the_fits_of_each_start_alone():
+    # fit_composite runs several starts of an integrated model in lockstep (one simulation per round for all): the
+    # best of the starts fitted one at a time must be what it returns
+    data = prepare(_pulse(noise_g=0.3, ringing_g=2.0, seed=1))
+    kelvin = fit_composite(data, ())
+    starts = [{**kelvin.parameters, "relaxation_time_s": tau} for tau in (0.02, 0.3, 3.0)]
+    together = fit_composite(data, ("series_damping",), starts=starts)
+    alone = [fit_composite(data, ("series_damping",), starts=[s]) for s in starts]
+    best = min(alone, key=lambda f: f.rss)
+    assert together.rss == pytest.approx(best.rss, rel=1e-9)
+    for name, value in best.parameters.items():
+        assert together.parameters[name] == pytest.approx(value, rel=1e-6, abs=1e-9)
+    assert together.n_evaluations == sum(f.n_evaluations for f in alone)

@@ -32,7 +32,9 @@ Core II definition: RMS(model − measured) / max|measured| over [contact, measu
 
 from __future__ import annotations
 
+import functools
 import math
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -663,13 +665,7 @@ def kinematics(t_s: NDArray[np.float64], x: NDArray[np.float64], v: NDArray[np.f
 
 
 class _Problem:
-    """Residuals and a batched finite-difference Jacobian of one composite on one measured pulse.
-
-    A simulation costs about the same for one parameter set as for a handful (the time loop dominates, not the batch
-    width), so once the finite-difference steps are set (:meth:`set_steps`) every residual is computed together with
-    the forward-difference rows of its Jacobian in one batch: when the optimiser accepts the point and asks for its
-    Jacobian, it is already there (the same numbers a separate batched run would give).
-    """
+    """One composite on one measured pulse: parameters (internal → SI) and batched residuals."""
 
     def __init__(self, data: LabData, effects: tuple[str, ...], fixed: Mapping[str, float] | None = None):
         self.data = data
@@ -678,8 +674,6 @@ class _Problem:
         self.fixed = dict(fixed or {})
         self.free = [p for p in self.params if p.name not in self.fixed]
         self.n_eval = 0
-        self._steps: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
-        self._cache: tuple[bytes, NDArray[np.float64], NDArray[np.float64] | None] | None = None
 
     def external(self, u_batch: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
         out = {p.name: np.asarray(_to_external(p, u_batch[:, i]), dtype=np.float64) for i, p in enumerate(self.free)}
@@ -695,25 +689,41 @@ class _Problem:
                                           v0_mps=d.v0_mps, mass_kg=d.mass_kg, cfc=d.cfc)
         return (meas - d.accel_mps2[None, :]) / d.peak_mps2
 
-    def set_steps(self, upper: NDArray[np.float64], steps: NDArray[np.float64]) -> None:
-        """Forward-difference steps (internal units) and upper bounds (a step that would cross one goes backwards)."""
-        self._steps = (upper, steps)
-        self._cache = None
 
-    def _evaluate(self, u: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+RowRunner = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+"""Residual rows of a batch of internal parameter vectors (B, p) → (B, n)."""
+
+
+class _Evaluator:
+    """Residual and forward-difference Jacobian of one least-squares solve, computed in one batched run.
+
+    A simulation costs about the same for one parameter set as for a handful (the time loop dominates, not the batch
+    width), so every residual is run together with the difference rows of its Jacobian: when the optimiser accepts
+    the point and asks for its Jacobian, it is already there (the numbers a separate batched run would give).
+
+    Parameters
+    ----------
+    run : residual rows of a batch (:meth:`_Problem.residual_batch`, or a :class:`_Lockstep` request)
+    upper : upper bounds (internal units); a step that would cross one goes backwards
+    steps : forward-difference steps (internal units)
+    """
+
+    def __init__(self, run: RowRunner, upper: NDArray[np.float64], steps: NDArray[np.float64]):
+        self._run = run
+        self._upper = upper
+        self._steps = steps
+        self._cache: tuple[bytes, NDArray[np.float64], NDArray[np.float64]] | None = None
+
+    def _evaluate(self, u: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         key = u.tobytes()
         if self._cache is not None and self._cache[0] == key:
             return self._cache[1], self._cache[2]
-        if self._steps is None:
-            r0, jac = self.residual_batch(u[None, :])[0], None
-        else:
-            upper, steps = self._steps
-            h = steps.copy()
-            flip = u + h > upper
-            h[flip] = -h[flip]
-            r = self.residual_batch(np.vstack((u[None, :], u[None, :] + np.diag(h))))
-            r0 = r[0]
-            jac = ((r[1:] - r0[None, :]) / h[:, None]).T
+        h = self._steps.copy()
+        flip = u + h > self._upper
+        h[flip] = -h[flip]
+        r = self._run(np.vstack((u[None, :], u[None, :] + np.diag(h))))
+        r0 = r[0]
+        jac = ((r[1:] - r0[None, :]) / h[:, None]).T
         self._cache = (key, r0, jac)
         return r0, jac
 
@@ -721,10 +731,83 @@ class _Problem:
         return self._evaluate(u)[0]
 
     def jac(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
-        jac = self._evaluate(u)[1]
-        if jac is None:
-            raise CrashDataError("The lab fit asked for a Jacobian before its steps were set; call set_steps first.")
-        return jac
+        return self._evaluate(u)[1]
+
+
+class _Lockstep:
+    """Several least-squares solves (one per start) run side by side, their model runs gathered into one batch.
+
+    Each solve runs in its own thread but only ever waits for residuals; the calling thread collects one request
+    from every solve still running, runs them as one batch (sorted by solve, so the batches are the same on every
+    run) and hands the rows back. A batched simulation costs about as much as a single one, so k starts cost about
+    as much as the longest of them instead of their sum; each solve gets the residuals it would get alone.
+
+    Parameters
+    ----------
+    run : residual rows of a batch of internal parameter vectors
+    """
+
+    def __init__(self, run: RowRunner):
+        self._run = run
+        self._cond = threading.Condition()
+        self._pending: dict[int, NDArray[np.float64]] = {}
+        self._results: dict[int, NDArray[np.float64] | BaseException] = {}
+        self._live: set[int] = set()
+
+    def _request(self, i: int, rows: NDArray[np.float64]) -> NDArray[np.float64]:
+        with self._cond:
+            self._pending[i] = rows
+            self._cond.notify_all()
+            while i not in self._results:
+                self._cond.wait()
+            out = self._results.pop(i)
+        if isinstance(out, BaseException):
+            raise out
+        return out
+
+    def run(self, tasks: Sequence[Callable[[RowRunner], Any]]) -> list[Any]:
+        """Run each task (given its residual runner) to its end; their results in task order."""
+        outcomes: list[Any] = [None] * len(tasks)
+        errors: list[BaseException | None] = [None] * len(tasks)
+
+        def work(i: int) -> None:
+            try:
+                outcomes[i] = tasks[i](lambda rows: self._request(i, rows))
+            except BaseException as exc:  # handed to the calling thread, raised there
+                errors[i] = exc
+            finally:
+                with self._cond:
+                    self._live.discard(i)
+                    self._cond.notify_all()
+
+        self._live = set(range(len(tasks)))
+        threads = [threading.Thread(target=work, args=(i,), daemon=True) for i in range(len(tasks))]
+        for t in threads:
+            t.start()
+        while True:
+            with self._cond:
+                while self._live and len(self._pending) < len(self._live):
+                    self._cond.wait()
+                if not self._live:
+                    break
+                order = sorted(self._pending)
+                batch = [self._pending.pop(i) for i in order]
+            try:
+                rows: NDArray[np.float64] | BaseException = self._run(np.vstack(batch))
+            except BaseException as exc:  # every waiting solve gets it; the calling thread raises it below
+                rows = exc
+            with self._cond:
+                first = 0
+                for i, part in zip(order, batch, strict=True):
+                    self._results[i] = rows if isinstance(rows, BaseException) else rows[first : first + len(part)]
+                    first += len(part)
+                self._cond.notify_all()
+        for t in threads:
+            t.join()
+        for exc in errors:
+            if exc is not None:
+                raise exc
+        return outcomes
 
 
 def _start_vector(problem: _Problem, start: Mapping[str, float]) -> NDArray[np.float64]:
@@ -849,13 +932,25 @@ def fit_composite(
         raise CrashDataError("fit_composite needs at least one starting point (or none given, for the defaults).")
     lower = np.array([_to_internal(p, p.lower) if p.scale == "log" else p.lower for p in problem.free])
     upper = np.array([_to_internal(p, p.upper) if p.scale == "log" else p.upper for p in problem.free])
-    best: tuple[float, NDArray[np.float64]] | None = None
+
+    def solve(run: RowRunner, u0: NDArray[np.float64], scale: NDArray[np.float64]) -> Any:
+        ev = _Evaluator(run, upper, 1e-3 * scale)
+        return least_squares(ev.fun, u0, jac=ev.jac, bounds=(lower, upper), x_scale=scale, method="trf",
+                             max_nfev=max_nfev, ftol=FIT_TOLERANCE, xtol=FIT_TOLERANCE, gtol=1e-8)
+
+    tasks = []
     for start in starts:
         u0 = _start_vector(problem, start)
         scale = np.array([_typical(p, float(_to_external(p, u0[i]))) for i, p in enumerate(problem.free)])
-        problem.set_steps(upper, 1e-3 * scale)
-        res = least_squares(problem.fun, u0, jac=problem.jac, bounds=(lower, upper),
-                            x_scale=scale, method="trf", max_nfev=max_nfev, ftol=FIT_TOLERANCE, xtol=FIT_TOLERANCE, gtol=1e-8)
+        tasks.append(functools.partial(solve, u0=u0, scale=scale))
+    if len(tasks) > 1 and _uses_ode(eff):
+        # integrated models: the starts side by side, one simulation per round for all of them
+        results = _Lockstep(problem.residual_batch).run(tasks)
+    else:
+        # the closed form costs per parameter set: nothing to gain from batching the starts
+        results = [task(problem.residual_batch) for task in tasks]
+    best: tuple[float, NDArray[np.float64]] | None = None
+    for res in results:
         cost = float(np.sum(res.fun**2))
         if best is None or cost < best[0]:
             best = (cost, res.x)
