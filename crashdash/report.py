@@ -391,7 +391,7 @@ def _figure_centroid(data: Mapping[str, Any]) -> str:
     chart = kelvin_design_chart()
     fig = figures.centroid_chart_figure(chart.zeta, chart.tc_over_tm, measured_tc_over_tm=data.get("tc_over_tm"),
                                         zeta_marked=None if m1 is None else min(max(m1["zeta"], 0.0), 1.0),
-                                        height=330)
+                                        marked_label="method 1 ζ", height=330)
     return _figure_html(fig, "fig-centroid", "The paper's Fig. 10: ζ against t_c/t_m for the Kelvin model; this "
                                              "test's t_c/t_m drawn as a line (outside the curve: no Kelvin solution).")
 

@@ -399,7 +399,7 @@ def fit_model_to_pulse(
            + (f", contact shift {shift_s * 1e3:+.2f} ms" if fit_shift else "")
            + (" (at its bound: the pulse onset does not suit this model)"
               if fit_shift and abs(abs(shift_s) - SHIFT_BOUND_S) < 1e-6 else "")
-           + f", NRMSE {err:.3f}"
+           + f", NRMSE {err:.2%}"
            + ("; the optimum is at a search bound, so the model family may not suit this pulse." if at_bound else "."))
     return ModelFit(
         model=model, k_n_per_m=k, c_ns_per_m=c, zeta=zeta, f_hz=f_hz, nrmse=err, max_crush_m=props.max_crush_m,
@@ -520,8 +520,8 @@ def compare_fits(t_s: ArrayLike, accel_mps2: ArrayLike, kelvin: ModelFit, maxwel
     overall = "kelvin" if kelvin.nrmse <= maxwell.nrmse else "maxwell"
     b_load = better(loading)
     b_unload = better(unloading) if unloading is not None else None
-    summary = (f"{overall.capitalize()} fits better overall (NRMSE Kelvin {kelvin.nrmse:.3f}, Maxwell "
-               f"{maxwell.nrmse:.3f}); loading: {b_load.capitalize()}"
+    summary = (f"{overall.capitalize()} fits better overall (NRMSE Kelvin {kelvin.nrmse:.2%}, Maxwell "
+               f"{maxwell.nrmse:.2%}); loading: {b_load.capitalize()}"
                + (f", unloading: {b_unload.capitalize()}." if b_unload else "."))
     return ModelComparison(kelvin=kelvin, maxwell=maxwell, better_overall=overall, loading_nrmse=loading,
                            unloading_nrmse=unloading, better_loading=b_load, better_unloading=b_unload,
