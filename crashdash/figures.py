@@ -469,7 +469,9 @@ def a0_surface_figure(
         _same_length(esw_mps2=esw, allowable_v_star_mps=contour)
     contour_name = ("allowable a0" if allowable_a0_mps2 is None
                     else f"allowable a0 = {allowable_a0_mps2 / G_MPS2:.1f} g")
-    point = (test_esw_mps2 is not None and test_v_star_mps is not None)
+    point: tuple[float, float] | None = (
+        None if test_esw_mps2 is None or test_v_star_mps is None
+        else (test_esw_mps2 / G_MPS2, test_v_star_mps * KMH_PER_MPS))  # this test's (ESW [g], v* [km/h])
     if kind == "contour":
         layout = _chart_layout(x_title="ESW [g]", y_title="occupant contact velocity v* [km/h]", height=height,
                                title=title)
@@ -482,8 +484,8 @@ def a0_surface_figure(
             fig.add_trace(go.Scatter(x=x_g, y=contour * KMH_PER_MPS, mode="lines", name=contour_name,
                                      line=dict(color="#000000", width=3, dash="dash"),
                                      hovertemplate="ESW = %{x:.1f} g<br>v* = %{y:.1f} km/h<extra>allowable</extra>"))
-        if point:
-            fig.add_trace(_point(test_esw_mps2 / G_MPS2, test_v_star_mps * KMH_PER_MPS, name="this test",
+        if point is not None:
+            fig.add_trace(_point(point[0], point[1], name="this test",
                                  color=MEASURED_COLOR, symbol="x"))
         return fig
     layout = _base_layout(height=height, title=title)
@@ -495,8 +497,8 @@ def a0_surface_figure(
     if contour is not None and allowable_a0_mps2 is not None:
         fig.add_trace(go.Scatter3d(x=x_g, y=contour * KMH_PER_MPS, z=np.full(x_g.size, allowable_a0_mps2 / G_MPS2),
                                    mode="lines", name=contour_name, line=dict(color="#000000", width=6)))
-    if point and test_a0_mps2 is not None:
-        fig.add_trace(go.Scatter3d(x=[test_esw_mps2 / G_MPS2], y=[test_v_star_mps * KMH_PER_MPS],
+    if point is not None and test_a0_mps2 is not None:
+        fig.add_trace(go.Scatter3d(x=[point[0]], y=[point[1]],
                                    z=[test_a0_mps2 / G_MPS2], mode="markers", name="this test",
                                    marker=dict(color=MEASURED_COLOR, size=6, symbol="x")))
     return fig
