@@ -627,11 +627,16 @@ def _to_external(p: Parameter, u: float | NDArray[np.float64]):
 
 
 def _typical(p: Parameter, value: float) -> float:
-    """Step scale of a parameter in internal units."""
+    """Step scale of a parameter in internal units (the optimiser's x_scale; finite-difference steps are 1e-3 × it).
+
+    The stiffening coefficient β spans decades (its bounds are −0.9 … 50 m⁻ⁿ), so like the damping its scale follows
+    its magnitude: with a fixed 0.5, fits that end at β of some tens crawled along the β–k valley (the 60-iteration
+    limit reached without converging).
+    """
     if p.scale == "log":
         return 0.3
     typical = {"c_ns_per_m": max(abs(value), 1.0e3) * 0.3, "contact_shift_s": 5.0e-4, "bias_mps2": 2.0,
-               "beta_per_m_n": 0.5, "exponent_n": 0.5, "mass_fraction": 0.05, "gap_m": 0.05}
+               "beta_per_m_n": max(abs(value) * 0.3, 0.5), "exponent_n": 0.5, "mass_fraction": 0.05, "gap_m": 0.05}
     return typical.get(p.name, max(abs(value), 1e-6) * 0.3)
 
 
