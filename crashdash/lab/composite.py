@@ -69,7 +69,8 @@ NOISE_GUARD_S: float = 0.002
 """Pre-trigger samples this close to the detected contact are left out of the noise estimate (detector lag) [s]."""
 MAX_FILTER_MATRIX_SAMPLES: int = 1000
 """Longest modelled measurement [samples] filtered as one matrix product (:func:`filter_matrix`); longer ones, and
-single rows before the matrix exists, go through :func:`crashdash.filters.cfc_filter` row by row."""
+the first rows on a new grid (until as many rows as the matrix costs filter calls have been filtered), go through
+:func:`crashdash.filters.cfc_filter` row by row."""
 
 
 FIT_TOLERANCE: float = 1e-5
@@ -332,9 +333,15 @@ def model_measurement(
     if cfc is not None:
         n_pre = int(round(PRE_CONTACT_S / dt_s))
         key = (n_pre, int(n_out), 1.0 / dt_s, float(cfc))
-        if n_out <= MAX_FILTER_MATRIX_SAMPLES and (bsz > 1 or key in _FILTER_MATRICES):
+        # the matrix costs n_out filter calls: build it once as many rows have been filtered one by one on this grid
+        # (a fit filters hundreds, a diagnosis thousands), so a short job never pays more than twice the cheaper way
+        done = _FILTERED_ROWS.get(key, 0)
+        if n_out <= MAX_FILTER_MATRIX_SAMPLES and (key in _FILTER_MATRICES or done + bsz >= n_out):
             meas = meas @ filter_matrix(*key)
         else:
+            if len(_FILTERED_ROWS) > 64:
+                _FILTERED_ROWS.clear()
+            _FILTERED_ROWS[key] = done + bsz
             padded = np.concatenate((np.zeros((bsz, n_pre)), meas), axis=1)
             meas = np.array([cfc_filter(row, fs_hz=1.0 / dt_s, cfc=cfc)[n_pre:] for row in padded])
     return xo, vo, ao, meas, to
@@ -343,6 +350,8 @@ def model_measurement(
 FilterKey = tuple[int, int, float, float]
 _FILTER_MATRICES: dict[FilterKey, NDArray[np.float64]] = {}
 _FILTER_MATRICES_KEPT = 8
+_FILTERED_ROWS: dict[FilterKey, int] = {}
+_FILTER_LOCK = threading.Lock()
 
 
 def filter_matrix(n_pre: int, n_out: int, fs_hz: float, cfc: float) -> NDArray[np.float64]:
@@ -376,9 +385,10 @@ def filter_matrix(n_pre: int, n_out: int, fs_hz: float, cfc: float) -> NDArray[n
         rows[i] = cfc_filter(unit, fs_hz=fs_hz, cfc=cfc)[n_pre:]
         unit[n_pre + i] = 0.0
     rows.setflags(write=False)
-    while len(_FILTER_MATRICES) >= _FILTER_MATRICES_KEPT:
-        del _FILTER_MATRICES[next(iter(_FILTER_MATRICES))]
-    _FILTER_MATRICES[key] = rows
+    with _FILTER_LOCK:  # the app may fit in several sessions at once
+        while len(_FILTER_MATRICES) >= _FILTER_MATRICES_KEPT:
+            del _FILTER_MATRICES[next(iter(_FILTER_MATRICES))]
+        _FILTER_MATRICES[key] = rows
     return rows
 
 
