@@ -6,13 +6,15 @@
 The record is the hidden-effect case ``nonlinear+plastic`` of :mod:`crashdash.lab.hidden` (a truth with two effects,
 DAQ noise and ringing), read and processed once; the timings cover the lab only.
 
-Run: ``.venv/bin/python benchmarks/bench_lab.py [--repeat 5]``; prints medians of wall and CPU time.
+Run: ``.venv/bin/python benchmarks/bench_lab.py [--repeat 5]``; prints medians of wall and CPU time and the machine's
+load average before and after (on a shared machine wall time follows the load; CPU time much less).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import statistics
 import sys
 import time
@@ -44,6 +46,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
+    print(f"load average (1, 5, 15 min): {_load()}")
     case = next(c for c in standard_cases() if c.name == "nonlinear+plastic")
     case = dataclasses.replace(case, fs_hz=20_000.0, pre_trigger_s=0.020, duration_s=0.280)
     record = read_crash_bytes({"bench.csv": case_file_text(case).encode()})
@@ -60,6 +63,15 @@ def main() -> None:
     for name in EFFECTS:
         t = median_time(lambda: fit_stepwise(data, (name,)), args.repeat)
         print(f"fit kelvin+{name}: median {t} (goal ≤ 0.5 s)")
+    print(f"load average (1, 5, 15 min): {_load()}")
+
+
+def _load() -> str:
+    """The load average, or ``n/a`` where the platform has none."""
+    try:
+        return ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "n/a"
 
 
 if __name__ == "__main__":

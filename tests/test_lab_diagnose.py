@@ -113,3 +113,23 @@ def test_starts_fitted_side_by_side_give_the_fits_of_each_start_alone():
     for name, value in best.parameters.items():
         assert together.parameters[name] == pytest.approx(value, rel=1e-6, abs=1e-9)
     assert together.n_evaluations == sum(f.n_evaluations for f in alone)
+
+
+def test_a_failing_model_run_in_lockstep_raises_instead_of_hanging():
+    from crashdash.errors import CrashDataError
+    from crashdash.lab.composite import _Lockstep
+
+    calls = []
+
+    def run(rows):
+        calls.append(rows.shape[0])
+        if len(calls) == 2:
+            raise CrashDataError("model run failed")
+        return rows.sum(axis=1, keepdims=True) * np.ones((1, 3))
+
+    def task(runner):
+        return [runner(np.ones((2, 4))) for _ in range(3)]
+
+    with pytest.raises(CrashDataError, match="model run failed"):
+        _Lockstep(run).run([task, task])
+    assert calls == [4, 4]  # one batch per round for both tasks, stopped at the failing round

@@ -819,9 +819,9 @@ class _Lockstep:
                 self._cond.notify_all()
         for t in threads:
             t.join()
-        for exc in errors:
-            if exc is not None:
-                raise exc
+        for error in errors:
+            if error is not None:
+                raise error
         return outcomes
 
 
