@@ -19,7 +19,9 @@ the spring force:
 
 Kelvin alone (and with a sensor offset) uses the closed form :func:`crashdash.models.kelvin.kelvin_response`; every
 other composite is integrated with classical fixed-step RK4 on a uniform grid (1 kHz for CFC 60), vectorised over a
-batch of parameter sets so a finite-difference Jacobian costs one batched run.
+batch of parameter sets so a finite-difference Jacobian costs one batched run. The time loop, not the batch
+width, sets the cost of a run, so a fit runs each residual together with its Jacobian rows and fits its starts side
+by side, one run per round for all of them; the CFC filter of a batch is one matrix product (:func:`filter_matrix`).
 
 Comparison
 ----------
