@@ -133,3 +133,25 @@ def test_a_failing_model_run_in_lockstep_raises_instead_of_hanging():
     with pytest.raises(CrashDataError, match="model run failed"):
         _Lockstep(run).run([task, task])
     assert calls == [4, 4]  # one batch per round for both tasks, stopped at the failing round
+
+
+def test_an_interrupted_lockstep_releases_its_solves():
+    import threading
+    import time
+
+    from crashdash.lab.composite import _Lockstep
+
+    before = threading.active_count()
+
+    def run(rows):
+        raise KeyboardInterrupt
+
+    def task(runner):
+        return runner(np.ones((1, 2)))
+
+    with pytest.raises(KeyboardInterrupt):
+        _Lockstep(run).run([task, task, task])
+    deadline = time.monotonic() + 5.0
+    while threading.active_count() > before and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert threading.active_count() == before  # no solve left waiting for a result that never comes

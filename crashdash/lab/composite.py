@@ -770,14 +770,16 @@ class _Lockstep:
         self._pending: dict[int, NDArray[np.float64]] = {}
         self._results: dict[int, NDArray[np.float64] | BaseException] = {}
         self._live: set[int] = set()
+        self._abort: BaseException | None = None  # set when the calling thread stops early (e.g. interrupted)
 
     def _request(self, i: int, rows: NDArray[np.float64]) -> NDArray[np.float64]:
         with self._cond:
             self._pending[i] = rows
             self._cond.notify_all()
-            while i not in self._results:
+            while i not in self._results and self._abort is None:
                 self._cond.wait()
-            out = self._results.pop(i)
+            out = self._results.pop(i) if i in self._results else self._abort
+        assert out is not None
         if isinstance(out, BaseException):
             raise out
         return out
@@ -801,24 +803,30 @@ class _Lockstep:
         threads = [threading.Thread(target=work, args=(i,), daemon=True) for i in range(len(tasks))]
         for t in threads:
             t.start()
-        while True:
+        try:
+            while True:
+                with self._cond:
+                    while self._live and len(self._pending) < len(self._live):
+                        self._cond.wait()
+                    if not self._live:
+                        break
+                    order = sorted(self._pending)
+                    batch = [self._pending.pop(i) for i in order]
+                try:
+                    rows: NDArray[np.float64] | BaseException = self._run(np.vstack(batch))
+                except Exception as exc:  # every waiting solve gets it; the calling thread raises it below
+                    rows = exc
+                with self._cond:
+                    first = 0
+                    for i, part in zip(order, batch, strict=True):
+                        self._results[i] = rows if isinstance(rows, BaseException) else rows[first : first + len(part)]
+                        first += len(part)
+                    self._cond.notify_all()
+        except BaseException as exc:  # interrupted: release the waiting solves (they end with it), then re-raise
             with self._cond:
-                while self._live and len(self._pending) < len(self._live):
-                    self._cond.wait()
-                if not self._live:
-                    break
-                order = sorted(self._pending)
-                batch = [self._pending.pop(i) for i in order]
-            try:
-                rows: NDArray[np.float64] | BaseException = self._run(np.vstack(batch))
-            except BaseException as exc:  # every waiting solve gets it; the calling thread raises it below
-                rows = exc
-            with self._cond:
-                first = 0
-                for i, part in zip(order, batch, strict=True):
-                    self._results[i] = rows if isinstance(rows, BaseException) else rows[first : first + len(part)]
-                    first += len(part)
+                self._abort = exc
                 self._cond.notify_all()
+            raise
         for t in threads:
             t.join()
         for error in errors:
