@@ -155,7 +155,8 @@ class Diagnosis:
         """The ``crashdash diagnose --json`` object."""
         return {
             "baseline": {"model": self.baseline.model, "nrmse": self.baseline.nrmse, "adequate": self.adequate,
-                         "iso18571": self.rating.to_dict()},
+                         # the verdict compares this one (over the lab window) with the noise floor and threshold
+                         "window_nrmse": self.baseline.window_nrmse, "iso18571": self.rating.to_dict()},
             "noise_floor_nrmse": self.noise_floor_nrmse,
             "candidates": [c.to_dict() for c in self.candidates],
             "verdict": self.verdict,
@@ -242,6 +243,9 @@ def explain(effect: str, data: LabData, current: LabFit, cand: LabFit, ev: Evide
     t, a_meas = data.t_s, data.accel_mps2
     a_cur = current.history.measured_model_mps2
     gain = f"nrmse {_pct(current.nrmse)} → {_pct(cand.nrmse)}"
+    if _explains(1.0 - cand.rss / current.rss if current.rss > 0 else 0.0) == "none":
+        # its fitted parameters then mean nothing (often at a bound): do not describe a mechanism the data do not show
+        return f"Adding {effect} explains none of the misfit ({gain}): the measurement shows no sign of it."
     if effect == "sensor_offset":
         t_sep = data.separation_time_s or current.separation_time_s or 0.8 * float(t[-1])
         tail = t > t_sep
