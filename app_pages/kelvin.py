@@ -6,6 +6,7 @@ import pandas as pd
 import streamlit as st
 
 from crashdash import figures, live
+from crashdash.errors import CrashDataError
 from crashdash.models.kelvin import kelvin_design_chart, kelvin_timing_chart
 from app_pages import _ui
 
@@ -84,7 +85,7 @@ def live_model() -> None:
     zeta, f_hz = float(st.session_state["kelvin_zeta"]), float(st.session_state["kelvin_f_hz"])
     try:
         trial = live.kelvin_trial(pulse, metrics, zeta=zeta, f_hz=f_hz)
-    except Exception as exc:  # noqa: BLE001 - CrashDataError for impossible settings
+    except CrashDataError as exc:  # impossible slider settings
         st.error(str(exc))
         return
     e = trial.errors

@@ -8,6 +8,7 @@ import pandas as pd
 import streamlit as st
 
 from crashdash import figures, live
+from crashdash.errors import CrashDataError
 from crashdash.models.fit import SHIFT_BOUND_S, compare_fits
 from crashdash.models.maxwell import maxwell_method1
 from app_pages import _ui
@@ -106,7 +107,7 @@ def live_model() -> None:
     try:
         trial = live.maxwell_trial(pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=shift_s)
         curve = live.maxwell_transition_curve(k_n_per_m=trial.k_n_per_m, mass_kg=float(pulse.mass_kg))
-    except Exception as exc:  # noqa: BLE001 - CrashDataError for impossible settings
+    except CrashDataError as exc:  # impossible slider settings
         st.error(str(exc))
         return
     e = trial.errors

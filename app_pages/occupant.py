@@ -7,6 +7,7 @@ import pandas as pd
 import streamlit as st
 
 from crashdash import figures
+from crashdash.errors import CrashDataError
 from crashdash.models.occupant import a0_surface, occupant_severity
 from crashdash.units import G_MPS2, KMH_PER_MPS
 from app_pages import _ui
@@ -42,7 +43,7 @@ def occupant_view() -> None:
     try:
         occ = occupant_severity(v0_mps=pulse.v0_mps, crush_m=metrics.max_crush_m, tm_s=metrics.time_of_max_crush_s,
                                 slack_m=slack, restraint_hz=f_r, method=st.session_state["t_star_method"])
-    except Exception as exc:  # noqa: BLE001 - CrashDataError for impossible inputs
+    except CrashDataError as exc:  # impossible inputs
         st.error(str(exc))
         return
     cols = st.columns(6)
@@ -75,7 +76,7 @@ def occupant_view() -> None:
         st.markdown("**Time domain on the measured pulse**")
         try:
             resp = _ui.occupant_response(pulse, slack_m=slack, restraint_hz=f_r)
-        except Exception as exc:  # noqa: BLE001
+        except CrashDataError as exc:  # impossible inputs
             st.error(str(exc))
             return
         st.plotly_chart(figures.occupant_response_figure(
