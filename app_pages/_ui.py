@@ -8,6 +8,7 @@ module only reads widgets, keeps state and shows messages.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import re
 from collections.abc import Iterable, Mapping
@@ -519,6 +520,20 @@ def fmt(value: float | None, unit: str = "", *, digits: int = 3, scale: float = 
     if value is None:
         return "—"
     return f"{value * scale:.{digits}g} {unit}".strip()
+
+
+def trial_metrics(trial: Any, *, c_help: str | None = None) -> None:
+    """The live-slider metric row of a model trial (Kelvin or Maxwell page): k, c and the error figures."""
+    e = trial.errors
+    cols = st.columns(6)
+    cols[0].metric("k [kN/m]", f"{trial.k_n_per_m / 1000:.4g}")
+    cols[1].metric("c [kN·s/m]", f"{trial.c_ns_per_m / 1000:.4g}", help=c_help)
+    cols[2].metric("NRMSE acceleration", f"{e.nrmse_accel * 100:.2f} %")
+    cols[3].metric("NRMSE crush", f"{e.nrmse_crush * 100:.2f} %")
+    cols[4].metric("C error", pct(e.crush_error), help=f"model C = {e.model_crush_m:.3f} m")
+    cols[5].metric("t_m error", pct(e.tm_error),
+                   help="infinite at or beyond the transition damping" if not math.isfinite(e.model_tm_s)
+                   else f"model t_m = {e.model_tm_s * 1000:.1f} ms")
 
 
 def pct(fraction: float | None, *, signed: bool = True) -> str:

@@ -88,16 +88,7 @@ def live_model() -> None:
     except CrashDataError as exc:  # impossible slider settings
         st.error(str(exc))
         return
-    e = trial.errors
-    cols = st.columns(6)
-    cols[0].metric("k [kN/m]", f"{trial.k_n_per_m / 1000:.4g}")
-    cols[1].metric("c [kN·s/m]", f"{trial.c_ns_per_m / 1000:.4g}")
-    cols[2].metric("NRMSE acceleration", f"{e.nrmse_accel * 100:.2f} %")
-    cols[3].metric("NRMSE crush", f"{e.nrmse_crush * 100:.2f} %")
-    cols[4].metric("C error", _ui.pct(e.crush_error),
-                   help=f"model C = {e.model_crush_m:.3f} m")
-    cols[5].metric("t_m error", _ui.pct(e.tm_error),
-                   help=f"model t_m = {e.model_tm_s * 1000:.1f} ms")
+    _ui.trial_metrics(trial)
     sel = live.contact_window(pulse, metrics)
     st.plotly_chart(figures.model_comparison_figure(
         pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel], pulse.crush_m[sel],

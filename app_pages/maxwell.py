@@ -111,17 +111,7 @@ def live_model() -> None:
         st.error(str(exc))
         return
     e = trial.errors
-    cols = st.columns(6)
-    cols[0].metric("k [kN/m]", f"{trial.k_n_per_m / 1000:.4g}")
-    cols[1].metric("c [kN·s/m]", f"{trial.c_ns_per_m / 1000:.4g}",
-                   help=f"transition damping √(km)/2 = {curve.transition_c_ns_per_m / 1000:.4g} kN·s/m")
-    cols[2].metric("NRMSE acceleration", f"{e.nrmse_accel * 100:.2f} %")
-    cols[3].metric("NRMSE crush", f"{e.nrmse_crush * 100:.2f} %")
-    cols[4].metric("C error", _ui.pct(e.crush_error),
-                   help=f"model C = {e.model_crush_m:.3f} m")
-    cols[5].metric("t_m error", _ui.pct(e.tm_error),
-                   help="infinite at or beyond the transition damping" if not math.isfinite(e.model_tm_s)
-                   else f"model t_m = {e.model_tm_s * 1000:.1f} ms")
+    _ui.trial_metrics(trial, c_help=f"transition damping √(km)/2 = {curve.transition_c_ns_per_m / 1000:.4g} kN·s/m")
     if zeta >= 1.0:
         st.warning("ζ ≥ 1: the damping is at or below the transition damping, so the crush never reaches a maximum "
                    "and the vehicle never separates from the barrier.")
