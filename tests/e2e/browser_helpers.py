@@ -5,7 +5,7 @@ from __future__ import annotations
 from playwright.sync_api import Locator, Page, expect
 
 PAGE_TITLES = {"test-data": "Test data", "pulse": "Pulse", "kelvin": "Kelvin model", "maxwell": "Maxwell model",
-               "occupant": "Occupant"}
+               "occupant": "Occupant", "report": "Report", "compare": "Compare tests", "model-lab": "Model lab"}
 """url path → page title (and sidebar link text) of every page the e2e tests visit."""
 
 EXCEPTION = '[data-testid="stException"]'
@@ -41,6 +41,18 @@ def metric_value(page: Page, label: str) -> Locator:
 def slider(page: Page, label: str) -> Locator:
     """The draggable thumb of the ``st.slider`` with this label."""
     return page.locator('[data-testid="stSlider"]').filter(has_text=label).get_by_role("slider").first
+
+
+def move_slider(page: Page, label: str, key: str, *, times: int = 1, watch_metric: str) -> None:
+    """Press ``key`` ``times`` on the slider with this label, then wait until the metric ``watch_metric`` has changed
+    and the rerun is over, with no exception on the page."""
+    before = metric_value(page, watch_metric).inner_text()
+    slider(page, label).focus()
+    for _ in range(times):
+        page.keyboard.press(key)
+    expect(metric_value(page, watch_metric)).not_to_have_text(before)
+    wait_idle(page)
+    assert_no_exception(page)
 
 
 def plotly_rendered(page: Page) -> Locator:

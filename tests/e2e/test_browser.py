@@ -20,8 +20,8 @@ from tests.e2e.browser_helpers import (  # noqa: E402
     go_to,
     metric_value,
     open_app,
+    move_slider,
     plotly_rendered,
-    slider,
     wait_idle,
 )
 
@@ -37,7 +37,9 @@ def test_every_page_on_the_sample_with_screenshots(app_url, page, artifacts):
     open_app(page, app_url)
     for url_path, title in PAGE_TITLES.items():
         go_to(page, url_path)
-        expect(plotly_rendered(page).first).to_be_visible()
+        # Report draws its figures on "Show the report here", Compare once tests are picked
+        if url_path not in ("report", "compare"):
+            expect(plotly_rendered(page).first).to_be_visible()
         assert_no_exception(page)
         page.screenshot(path=str(artifacts / f"page-{url_path}.png"))
 
@@ -83,25 +85,12 @@ def test_a_bad_file_shows_an_error_and_the_app_keeps_working(app_url, page, tmp_
 def test_moving_the_kelvin_slider_redraws_the_errors(app_url, page, artifacts):
     open_app(page, app_url)
     go_to(page, "kelvin")
-    nrmse = metric_value(page, "NRMSE acceleration")
-    expect(nrmse).to_be_visible()
-    before = nrmse.inner_text()
-    thumb = slider(page, "Damping ratio")
-    thumb.focus()
-    for _ in range(10):
-        page.keyboard.press("ArrowRight")
-    expect(nrmse).not_to_have_text(before)
-    wait_idle(page)
-    assert_no_exception(page)
+    expect(metric_value(page, "NRMSE acceleration")).to_be_visible()
+    move_slider(page, "Damping ratio", "ArrowRight", times=10, watch_metric="NRMSE acceleration")
     page.screenshot(path=str(artifacts / "kelvin-after-slider.png"))
     go_to(page, "maxwell")
-    thumb = slider(page, "Maxwell damping ratio")
-    before = metric_value(page, "NRMSE acceleration").inner_text()
-    thumb.focus()
-    page.keyboard.press("End")
-    expect(metric_value(page, "NRMSE acceleration")).not_to_have_text(before)
+    move_slider(page, "Maxwell damping ratio", "End", watch_metric="NRMSE acceleration")
     expect(page.get_by_text("transition damping, so the crush never").first).to_be_visible()
-    assert_no_exception(page)
 
 
 def _shot_from(page, heading: str, path: Path) -> None:
@@ -121,24 +110,10 @@ def test_readme_screenshots(app_url, browser, artifacts):
         expect(plotly_rendered(page).first).to_be_visible()
         page.screenshot(path=str(artifacts / "readme-pulse.png"))
         go_to(page, "kelvin")
-        thumb = slider(page, "Damping ratio")
-        before = metric_value(page, "NRMSE acceleration").inner_text()
-        thumb.focus()
-        for _ in range(16):
-            page.keyboard.press("ArrowRight")
-        expect(metric_value(page, "NRMSE acceleration")).not_to_have_text(before)
-        wait_idle(page)
-        assert_no_exception(page)
+        move_slider(page, "Damping ratio", "ArrowRight", times=16, watch_metric="NRMSE acceleration")
         _shot_from(page, "Live model", artifacts / "readme-kelvin.png")
         go_to(page, "occupant")
-        thumb = slider(page, "Restraint slack")
-        before = metric_value(page, "t*").inner_text()
-        thumb.focus()
-        for _ in range(15):
-            page.keyboard.press("ArrowLeft")
-        expect(metric_value(page, "t*")).not_to_have_text(before)
-        wait_idle(page)
-        assert_no_exception(page)
+        move_slider(page, "Restraint slack", "ArrowLeft", times=15, watch_metric="t*")
         page.locator('[data-testid="stPlotlyChart"]').first.evaluate("e => e.scrollIntoView({block: 'center'})")
         page.wait_for_timeout(300)
         page.screenshot(path=str(artifacts / "readme-occupant.png"))

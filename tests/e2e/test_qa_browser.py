@@ -11,15 +11,9 @@ pytestmark = pytest.mark.e2e
 playwright_sync = require_playwright()
 expect = playwright_sync.expect
 
-from tests.e2e.browser_helpers import assert_no_exception, open_app, wait_idle  # noqa: E402
+from tests.e2e.browser_helpers import assert_no_exception, go_to, open_app, wait_idle  # noqa: E402
 
 ERROR = '[data-testid="stAlertContentError"]'
-
-
-def _nav(page, title: str) -> None:
-    page.locator('[data-testid="stSidebarNavLink"]').filter(has_text=title).first.click()
-    expect(page.get_by_role("heading", name=title, level=1)).to_be_visible()
-    wait_idle(page)
 
 
 def _headerless(tmp_path):
@@ -50,13 +44,13 @@ def test_compare_keeps_uploaded_tests_across_a_page_switch(app_url, page, tmp_pa
     other = tmp_path / "other_test.csv"
     other.write_text(kelvin_test_file(mass_kg=1100.0, impact_speed_kmh=48.0, seed=12))
     open_app(page, app_url)
-    _nav(page, "Compare tests")
+    go_to(page, "compare")
     page.locator('[data-testid="stFileUploaderDropzoneInput"]').first.set_input_files(str(other))
     wait_idle(page)
     legend = page.locator('[data-testid="stPlotlyChart"]').get_by_text("other_test.csv")
     expect(legend.first).to_be_visible()
-    _nav(page, "Pulse")
-    _nav(page, "Compare tests")
+    go_to(page, "pulse")
+    go_to(page, "compare")
     expect(page.get_by_text("Kept from earlier on this page: other_test.csv")).to_be_visible()
     expect(legend.first).to_be_visible()
     assert_no_exception(page)
