@@ -231,3 +231,17 @@ def test_a_batched_measurement_row_equals_the_same_model_run_alone():
                                   v0_mps=V0, mass_kg=M, cfc=60)
         for got, want in zip(together, alone, strict=True):
             assert np.allclose(got[i], want[0], rtol=1e-12, atol=1e-9)
+
+
+def test_a_modelled_measurement_does_not_depend_on_what_ran_before():
+    # reproducibility (same file, same report): the filter path must not switch with the process's history
+    from crashdash.lab import composite
+
+    params = {"k_n_per_m": np.array([K]), "c_ns_per_m": np.array([C]), "contact_shift_s": np.array([0.0])}
+    composite._FILTER_MATRICES.clear()
+    cold = model_measurement((), params, dt_s=1e-3, n_out=150, v0_mps=V0, mass_kg=M, cfc=60)[3]
+    for _ in range(3):  # many rows filtered on this grid since
+        model_measurement((), {k: np.repeat(v, 200) for k, v in params.items()}, dt_s=1e-3, n_out=150, v0_mps=V0,
+                          mass_kg=M, cfc=60)
+    warm = model_measurement((), params, dt_s=1e-3, n_out=150, v0_mps=V0, mass_kg=M, cfc=60)[3]
+    assert np.array_equal(cold, warm)

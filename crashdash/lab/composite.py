@@ -335,15 +335,12 @@ def model_measurement(
     if cfc is not None:
         n_pre = int(round(PRE_CONTACT_S / dt_s))
         key = (n_pre, int(n_out), 1.0 / dt_s, float(cfc))
-        # the matrix costs n_out filter calls: build it once as many rows have been filtered one by one on this grid
-        # (a fit filters hundreds, a diagnosis thousands), so a short job never pays more than twice the cheaper way
-        done = _FILTERED_ROWS.get(key, 0)
-        if n_out <= MAX_FILTER_MATRIX_SAMPLES and (key in _FILTER_MATRICES or done + bsz >= n_out):
+        # One path per grid, whatever ran before in this process, so a result never depends on history: grids up to
+        # MAX_FILTER_MATRIX_SAMPLES filter through the matrix (built once from n_out filter calls, kept), longer ones
+        # row by row.
+        if n_out <= MAX_FILTER_MATRIX_SAMPLES:
             meas = meas @ filter_matrix(*key)
         else:
-            if len(_FILTERED_ROWS) > 64:
-                _FILTERED_ROWS.clear()
-            _FILTERED_ROWS[key] = done + bsz
             padded = np.concatenate((np.zeros((bsz, n_pre)), meas), axis=1)
             meas = np.array([cfc_filter(row, fs_hz=1.0 / dt_s, cfc=cfc)[n_pre:] for row in padded])
     return xo, vo, ao, meas, to
@@ -352,7 +349,6 @@ def model_measurement(
 FilterKey = tuple[int, int, float, float]
 _FILTER_MATRICES: dict[FilterKey, NDArray[np.float64]] = {}
 _FILTER_MATRICES_KEPT = 8
-_FILTERED_ROWS: dict[FilterKey, int] = {}
 _FILTER_LOCK = threading.Lock()
 
 
