@@ -208,6 +208,14 @@ def add_occupant_arguments(parser: argparse.ArgumentParser) -> None:
                         help="restraint natural frequency [Hz] (default 7, the paper's Fig. 8)")
 
 
+def occupant_inputs_from_args(args: argparse.Namespace) -> tuple[float, float]:
+    """Occupant slack δ [m] and restraint frequency [Hz] from ``--slack`` / ``--restraint-hz``, else the defaults."""
+    from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M
+
+    return (args.slack if args.slack is not None else DEFAULT_SLACK_M,
+            args.restraint_hz if args.restraint_hz is not None else DEFAULT_RESTRAINT_HZ)
+
+
 def add_analysis_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the flags of one full analysis (``analyze``, ``report``): the input flags, the occupant flags, ``--no-fit``.
 
@@ -228,17 +236,18 @@ def analysis_from_args(args: argparse.Namespace) -> tuple[CrashRecord, Analysis]
     (record, analysis) : the :class:`~crashdash.record.CrashRecord` read and its
         :class:`~crashdash.analysis.Analysis`
     """
-    from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M, analyze_record
+    from crashdash.analysis import analyze_record
 
     record = record_from_args(args)
+    slack_m, restraint_hz = occupant_inputs_from_args(args)
     analysis = analyze_record(
         record,
         channel=args.channel,
         mass_kg=args.mass,
         v0_mps=v0_from_args(args),
         settings=settings_from_args(args),
-        slack_m=args.slack if args.slack is not None else DEFAULT_SLACK_M,
-        restraint_hz=args.restraint_hz if args.restraint_hz is not None else DEFAULT_RESTRAINT_HZ,
+        slack_m=slack_m,
+        restraint_hz=restraint_hz,
         fit_models=not args.no_fit,
     )
     return record, analysis

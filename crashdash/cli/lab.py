@@ -9,7 +9,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from crashdash.cli import _positive_float, add_input_arguments, print_json, record_from_args, settings_from_args
+from crashdash.cli import (
+    _positive_float,
+    add_input_arguments,
+    add_occupant_arguments,
+    occupant_inputs_from_args,
+    print_json,
+    record_from_args,
+    settings_from_args,
+)
 from crashdash.cli import v0_from_args
 from crashdash.errors import CrashDataError
 from crashdash.lab.effects import EFFECTS
@@ -49,10 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="what-if: run the fitted model at this impact speed [m/s]")
     f.add_argument("--predict-mass", type=_positive_float, metavar="KG",
                    help="what-if: run the fitted model at this test mass [kg] (default: the test's)")
-    f.add_argument("--slack", type=_positive_float, default=None, metavar="M",
-                   help="occupant slack δ for the what-if a0 [m] (default 0.3)")
-    f.add_argument("--restraint-hz", type=_positive_float, default=None, metavar="HZ",
-                   help="restraint natural frequency for the what-if a0 [Hz] (default 7)")
+    add_occupant_arguments(f)  # the what-if's occupant a0
     f.set_defaults(handler=_fit)
 
 
@@ -143,7 +148,6 @@ def fit_result_dict(fit: LabFit, adequate: bool, rating: ObjectiveRating,
 
 
 def _fit(args: argparse.Namespace) -> int:
-    from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M
     from crashdash.lab.composite import fit_stepwise, predict, prepare
     from crashdash.lab.diagnose import is_adequate
     from crashdash.lab.effects import parse_model
@@ -157,12 +161,13 @@ def _fit(args: argparse.Namespace) -> int:
     rating = iso18571_rating(data.t_s[core], data.accel_mps2[core], fit.history.measured_model_mps2[core])
     prediction = None
     if args.predict_v0 is not None or args.predict_mass is not None:
+        slack_m, restraint_hz = occupant_inputs_from_args(args)
         prediction = predict(
             fit.effects, fit.parameters,
             v0_mps=args.predict_v0 if args.predict_v0 is not None else data.v0_mps,
             mass_kg=args.predict_mass if args.predict_mass is not None else data.mass_kg,
-            slack_m=args.slack if args.slack is not None else DEFAULT_SLACK_M,
-            restraint_hz=args.restraint_hz if args.restraint_hz is not None else DEFAULT_RESTRAINT_HZ,
+            slack_m=slack_m,
+            restraint_hz=restraint_hz,
         )
     if args.out:
         _write_csv(args.out, pulse, fit)
