@@ -18,7 +18,7 @@ RUN pip install --no-cache-dir -r requirements.txt .
 
 # The app: entry point, pages, bundled samples, Streamlit settings.
 COPY app.py ./
-COPY app_pages ./app_pages
+COPY pages ./pages
 COPY samples ./samples
 COPY .streamlit ./.streamlit
 

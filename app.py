@@ -1,14 +1,17 @@
 """crashdash web app: ``streamlit run app.py``.
 
-Routes with ``st.navigation`` to one thin file per page in ``app_pages/`` and draws the shared sidebar (active test,
+Routes with ``st.navigation`` to one thin file per page in ``pages/`` and draws the shared sidebar (active test,
 test mass, impact speed, CFC class). Pages only read widgets, call ``crashdash`` and draw ``crashdash.figures``
-figures; shared UI helpers (state, parse-once caching, sidebar) are in ``app_pages/_ui.py``.
+figures; shared UI helpers (state, parse-once caching, sidebar) are in ``pages/_ui.py``.
 
-The folder is deliberately not called ``pages/``: Streamlit treats a ``pages/`` folder beside the entry script as a
-legacy (v1) multipage app, which wraps this script in its own navigation of every file there (helpers included) and
-makes ``AppTest.switch_page`` run a page without this script.
+The folder is ``pages/``. Streamlit still has a legacy (v1) path for a ``pages/`` folder beside the entry script: on a
+process's first run (and on every ``AppTest`` run) it wraps this script in a navigation of every ``pages/*.py`` file,
+each under the URL path of its file stem, and runs a requested page *without* this script (no sidebar, no state
+defaults) when that URL path matches. Our URL paths therefore never equal a page file's stem (``kelvin`` is served
+by ``pages/kelvin_model.py``); then the legacy path falls through to this script, whose ``st.navigation`` takes
+over. ``tests/test_app.py::test_no_url_path_is_a_page_file_stem`` guards the rule.
 
-Session-state keys (defaults in ``app_pages/_ui.py: STATE_DEFAULTS``). Widgets bind to them with ``_ui.bind(name)``
+Session-state keys (defaults in ``pages/_ui.py: STATE_DEFAULTS``). Widgets bind to them with ``_ui.bind(name)``
 (widget key ``"w:" + name``), so a value survives page switches and fragment reruns:
 
 =================  ============================================================================================
@@ -41,22 +44,22 @@ from __future__ import annotations
 
 import streamlit as st
 
-from app_pages import _ui
+from pages import _ui
 
 st.set_page_config(page_title="crashdash", page_icon=":material/car_crash:", layout="wide")
 
 # The navigation list: one line per page (add new pages here).
 PAGES = [
-    st.Page("app_pages/test_data.py", title="Test data", icon=":material/upload_file:", url_path="test-data",
+    st.Page("pages/test_data.py", title="Test data", icon=":material/upload_file:", url_path="test-data",
             default=True),
-    st.Page("app_pages/pulse.py", title="Pulse", icon=":material/show_chart:", url_path="pulse"),
-    st.Page("app_pages/kelvin.py", title="Kelvin model", icon=":material/tune:", url_path="kelvin"),
-    st.Page("app_pages/maxwell.py", title="Maxwell model", icon=":material/compare_arrows:", url_path="maxwell"),
-    st.Page("app_pages/occupant.py", title="Occupant", icon=":material/airline_seat_recline_normal:",
+    st.Page("pages/crash_pulse.py", title="Pulse", icon=":material/show_chart:", url_path="pulse"),
+    st.Page("pages/kelvin_model.py", title="Kelvin model", icon=":material/tune:", url_path="kelvin"),
+    st.Page("pages/maxwell_model.py", title="Maxwell model", icon=":material/compare_arrows:", url_path="maxwell"),
+    st.Page("pages/occupant_model.py", title="Occupant", icon=":material/airline_seat_recline_normal:",
             url_path="occupant"),
-    st.Page("app_pages/report.py", title="Report", icon=":material/description:", url_path="report"),
-    st.Page("app_pages/compare.py", title="Compare tests", icon=":material/stacked_line_chart:", url_path="compare"),
-    st.Page("app_pages/model_lab.py", title="Model lab", icon=":material/science:", url_path="model-lab"),
+    st.Page("pages/html_report.py", title="Report", icon=":material/description:", url_path="report"),
+    st.Page("pages/compare_tests.py", title="Compare tests", icon=":material/stacked_line_chart:", url_path="compare"),
+    st.Page("pages/model_lab.py", title="Model lab", icon=":material/science:", url_path="model-lab"),
 ]
 
 _ui.init_state()

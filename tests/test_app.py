@@ -16,8 +16,8 @@ from streamlit.testing.v1 import AppTest  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 APP = ROOT / "app.py"
-PAGES = ["app_pages/test_data.py", "app_pages/pulse.py", "app_pages/kelvin.py", "app_pages/maxwell.py",
-         "app_pages/occupant.py"]
+PAGES = ["pages/test_data.py", "pages/crash_pulse.py", "pages/kelvin_model.py", "pages/maxwell_model.py",
+         "pages/occupant_model.py"]
 TAURUS = ROOT.parent / "shared" / "data" / "nhtsa-7292-taurus-oblique"
 needs_taurus = pytest.mark.skipif(not (TAURUS / "v07292.EV5").exists(),
                                   reason=f"shared NHTSA EV5 data not found at {TAURUS}")
@@ -81,7 +81,7 @@ def test_uploading_a_file_makes_it_the_active_test():
     # the file's metadata prefills the sidebar
     assert at_value(at, "mass_kg") == pytest.approx(1200.0)
     assert at_value(at, "v0_kmh") == pytest.approx(50.0)
-    _go(at, "app_pages/kelvin.py")
+    _go(at, "pages/kelvin_model.py")
     assert not at.error
     # method 1 on a ζ = 0.3, f = 4 Hz Kelvin pulse lands near the truth (noise and CFC 60 shift it a little)
     assert at.slider(key="w:kelvin_zeta").value == pytest.approx(0.3, abs=0.06)
@@ -109,7 +109,7 @@ def test_handle_upload_directly_one_file_zip_and_nothing(app):
     uploads = [SimpleNamespace(name="pack.zip", getvalue=lambda: buf.getvalue())]
     at = AppTest.from_string(
         "import streamlit as st\n"
-        "from app_pages import _ui\n"
+        "from pages import _ui\n"
         "_ui.init_state()\n"
         "st.session_state['result'] = _ui.handle_upload(st.session_state.get('uploads'))\n",
         default_timeout=60,
@@ -134,11 +134,11 @@ def test_an_ev5_export_uploaded_as_several_files():
     assert not at.error, [e.value for e in at.error]
     assert at.session_state["test"]["label"].startswith("v07292.EV5")
     assert at_value(at, "mass_kg") == pytest.approx(1735.0)  # NHTSA test 7292 test weight
-    _go(at, "app_pages/pulse.py")
+    _go(at, "pages/crash_pulse.py")
 
 
 def test_moving_the_kelvin_sliders_changes_the_error_figures():
-    at = _go(_fresh(), "app_pages/kelvin.py")
+    at = _go(_fresh(), "pages/kelvin_model.py")
     start = _metrics(at)
     assert {"k [kN/m]", "c [kN·s/m]", "NRMSE acceleration", "C error", "t_m error"} <= set(start)
     at.slider(key="w:kelvin_zeta").set_value(0.6).run()
@@ -156,7 +156,7 @@ def test_moving_the_kelvin_sliders_changes_the_error_figures():
 
 
 def test_moving_the_maxwell_sliders_changes_the_error_figures():
-    at = _go(_fresh(), "app_pages/maxwell.py")
+    at = _go(_fresh(), "pages/maxwell_model.py")
     start = _metrics(at)
     at.slider(key="w:maxwell_zeta").set_value(1.5).run()
     assert not at.exception
@@ -166,31 +166,31 @@ def test_moving_the_maxwell_sliders_changes_the_error_figures():
 
 
 def test_values_survive_page_switches():
-    at = _go(_fresh(), "app_pages/kelvin.py")
+    at = _go(_fresh(), "pages/kelvin_model.py")
     at.slider(key="w:kelvin_zeta").set_value(0.45).run()
     at.number_input(key="w:mass_kg").set_value(950.0).run()
-    _go(at, "app_pages/test_data.py")
+    _go(at, "pages/test_data.py")
     at.radio(key="w:sign").set_value("sae").run()
-    _go(at, "app_pages/occupant.py")
+    _go(at, "pages/occupant_model.py")
     at.slider(key="w:slack_m").set_value(0.2).run()
-    _go(at, "app_pages/pulse.py")
+    _go(at, "pages/crash_pulse.py")
     at.checkbox(key="w:remove_offset").uncheck().run()
     for page in PAGES:  # a round of every page, then every value is still there
         _go(at, page)
-    _go(at, "app_pages/kelvin.py")
+    _go(at, "pages/kelvin_model.py")
     assert at.slider(key="w:kelvin_zeta").value == pytest.approx(0.45)
     assert at.number_input(key="w:mass_kg").value == 950.0
-    _go(at, "app_pages/test_data.py")
+    _go(at, "pages/test_data.py")
     assert at.radio(key="w:sign").value == "sae"
-    _go(at, "app_pages/occupant.py")
+    _go(at, "pages/occupant_model.py")
     assert at.slider(key="w:slack_m").value == pytest.approx(0.2)
-    _go(at, "app_pages/pulse.py")
+    _go(at, "pages/crash_pulse.py")
     assert at.checkbox(key="w:remove_offset").value is False
     assert at.session_state["test"]["kind"] == "sample"
 
 
 def test_pulse_page_switches_route_and_filter():
-    at = _go(_fresh(), "app_pages/pulse.py")
+    at = _go(_fresh(), "pages/crash_pulse.py")
     at.radio(key="w:route").set_value("gaussian").run()
     assert not at.exception and not at.error
     assert at.slider(key="w:n_gaussians").value == 3
@@ -199,3 +199,17 @@ def test_pulse_page_switches_route_and_filter():
     assert not at.exception and not at.error
     table = at.dataframe[0].value
     assert "t_m" in list(table["symbol"]) and "ESW" in list(table["symbol"])
+
+
+def test_no_url_path_is_a_page_file_stem():
+    # Streamlit's legacy pages/ folder path runs a page whose file stem matches the requested URL path on its own,
+    # without app.py (no sidebar, no state defaults); test_values_survive_page_switches failed that way when
+    # pages/kelvin.py was served under url_path "kelvin". app.py's docstring explains the rule.
+    import ast
+
+    tree = ast.parse(APP.read_text(encoding="utf-8"))
+    url_paths = {kw.value.value for node in ast.walk(tree) if isinstance(node, ast.Call)
+                 for kw in node.keywords if kw.arg == "url_path" and isinstance(kw.value, ast.Constant)}
+    stems = {p.stem for p in (ROOT / "pages").glob("*.py")}
+    assert len(url_paths) >= 8
+    assert not url_paths & stems

@@ -11,7 +11,7 @@ from streamlit.testing.v1 import AppTest  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 APP = ROOT / "app.py"
-PAGE = "app_pages/model_lab.py"
+PAGE = "pages/model_lab.py"
 
 
 @pytest.fixture(scope="module")

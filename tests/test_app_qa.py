@@ -66,7 +66,7 @@ def test_headerless_file_with_the_unit_chosen_gives_the_cli_numbers(capsys, tmp_
     at.number_input(key="w:v0_kmh").set_value(V0_KMH).run()
     assert not at.error, [e.value for e in at.error]
     assert {m.label: m.value for m in at.metric}["Unit in file"] == "not stated: g chosen"
-    _go(at, "app_pages/pulse.py")
+    _go(at, "pages/crash_pulse.py")
     assert not at.error, [e.value for e in at.error]
     shown = dict(zip(at.dataframe[0].value["symbol"], at.dataframe[0].value["value"], strict=True))
 
@@ -87,7 +87,7 @@ def test_a_file_without_mass_and_speed_says_the_sidebar_values_are_not_its_own()
     warnings = [w.value for w in at.warning]
     assert any("does not state its test mass (873 kg) or impact speed (35 km/h)" in w for w in warnings), warnings
     assert any("Not in the file" in c.value for c in at.sidebar.caption)
-    _go(at, "app_pages/pulse.py")
+    _go(at, "pages/crash_pulse.py")
     assert any("does not state" in w.value for w in at.warning)
     at.number_input(key="w:v0_kmh").set_value(V0_KMH).run()  # typing the speed in settles the speed only
     assert any("does not state its test mass (873 kg):" in w.value for w in at.warning)
@@ -113,7 +113,7 @@ def test_clearing_the_uploader_clears_its_error_and_the_previous_test_is_named()
 
 
 def test_compare_names_tests_that_borrow_the_sidebar_inputs_and_shows_missing_figures_as_blank():
-    at = _go(_fresh(), "app_pages/compare.py")
+    at = _go(_fresh(), "pages/compare_tests.py")
     no_sep = kelvin_test_file(mass_kg=MASS_KG, impact_speed_kmh=V0_KMH, zeta=0.15, f_hz=4.0, duration_s=0.04,
                               seed=8)  # ends before t_m: no C, no t_f
     at.file_uploader(key="compare_uploads").set_value([
@@ -130,7 +130,7 @@ def test_compare_names_tests_that_borrow_the_sidebar_inputs_and_shows_missing_fi
 
 def test_model_lab_shows_the_window_nrmse_its_verdict_quotes():
     # Seen on NHTSA 7292 at 56 km/h: metric "nrmse 22.47 %" beside "misses the test ... (nrmse 19.8 % ...)".
-    at = _go(_fresh(), "app_pages/model_lab.py")
+    at = _go(_fresh(), "pages/model_lab.py")
     values = {m.label: m.value for m in at.metric}
     explanation = (at.success or at.warning)[0].value
     quoted = re.search(r"nrmse ([0-9.]+) %", explanation).group(1)
@@ -170,7 +170,7 @@ def test_model_lab_figures_keep_legends_off_the_titles_and_within_four_webgl_tra
 
 
 def test_model_lab_history_table_marks_parameters_a_model_does_not_have():
-    at = _go(_fresh(), "app_pages/model_lab.py")
+    at = _go(_fresh(), "pages/model_lab.py")
     next(b for b in at.button if b.key == "lab_add_sensor_offset").click().run()
     assert not at.exception, [e.value for e in at.exception]
     table = next(d.value for d in at.dataframe if "step" in d.value.columns)
@@ -180,15 +180,15 @@ def test_model_lab_history_table_marks_parameters_a_model_does_not_have():
 
 def test_compare_keeps_its_tests_and_choices_across_page_switches():
     # Seen: two uploaded tests and the threshold were gone after a look at the Pulse page.
-    at = _go(_fresh(), "app_pages/compare.py")
+    at = _go(_fresh(), "pages/compare_tests.py")
     other = kelvin_test_file(mass_kg=MASS_KG, impact_speed_kmh=V0_KMH, seed=9)
     at.file_uploader(key="compare_uploads").set_value([("other.csv", other.encode(), "text/csv")]).run()
     at.slider(key="compare_threshold").set_value(20.0).run()
     at.selectbox(key="compare_reference").set_value("other.csv").run()
     before = list(at.dataframe[0].value.columns)
     assert "other.csv" in before
-    _go(at, "app_pages/pulse.py")
-    _go(at, "app_pages/compare.py")
+    _go(at, "pages/crash_pulse.py")
+    _go(at, "pages/compare_tests.py")
     assert list(at.dataframe[0].value.columns) == before
     assert at.slider(key="compare_threshold").value == 20.0
     assert at.selectbox(key="compare_reference").value == "other.csv"
@@ -199,7 +199,7 @@ def test_compare_keeps_its_tests_and_choices_across_page_switches():
 
 
 def test_compare_forgets_a_file_removed_from_its_uploader():
-    at = _go(_fresh(), "app_pages/compare.py")
+    at = _go(_fresh(), "pages/compare_tests.py")
     a = kelvin_test_file(seed=10).encode()
     b = kelvin_test_file(seed=11).encode()
     at.file_uploader(key="compare_uploads").set_value([("a.csv", a, "text/csv"), ("b.csv", b, "text/csv")]).run()
@@ -215,7 +215,7 @@ def test_model_lab_what_if_accepts_every_speed_and_mass_the_sidebar_accepts(v0_k
     at = _fresh()
     at.number_input(key="w:v0_kmh").set_value(v0_kmh).run()
     at.number_input(key="w:mass_kg").set_value(mass_kg).run()
-    _go(at, "app_pages/model_lab.py")
+    _go(at, "pages/model_lab.py")
     assert at.number_input(key="lab_whatif_kmh").value == pytest.approx(v0_kmh, abs=0.05)
     assert at.number_input(key="lab_whatif_mass").value == pytest.approx(mass_kg)
 
@@ -235,7 +235,7 @@ def test_metadata_outside_the_input_limits_is_not_taken_and_is_named(line, value
 def test_kelvin_fig10_names_its_mark_method_1_not_the_slider():
     # Seen: Fig. 10 under "Design charts with this test" marked method 1's ζ but its legend said "current ζ" while
     # the slider (the current ζ) was elsewhere.
-    at = _go(_fresh(), "app_pages/kelvin.py")
+    at = _go(_fresh(), "pages/kelvin_model.py")
     at.slider(key="w:kelvin_zeta").set_value(0.8).run()
     fig10 = next(json.loads(c.proto.spec) for c in at.get("plotly_chart") if "Fig. 10" in c.proto.spec)
     names = [t.get("name") for t in fig10["data"]]
@@ -247,7 +247,7 @@ def test_the_files_impact_speed_is_used_unrounded_and_the_report_says_it_came_fr
     text = kelvin_test_file(seed=1).replace("# impact_speed_kmh: 35", "# impact_speed_kmh: 35.123456")
     at = _upload(_fresh(), ("precise.csv", text.encode(), "text/csv"))
     assert at.session_state["v0_kmh"] == pytest.approx(35.123456, rel=1e-12)
-    _go(at, "app_pages/report.py")
+    _go(at, "pages/html_report.py")
     at.button(key="report_preview_button").click().run()
     html = at.session_state["report_preview"][1]
     row = html[html.index("impact speed v0"):][:400]

@@ -34,7 +34,7 @@ def _iframe_html(at: AppTest) -> str:
 
 
 def test_report_page_offers_the_report_and_the_data_downloads():
-    at = _page("app_pages/report.py")
+    at = _page("pages/html_report.py")
     assert not at.error, [e.value for e in at.error]
     labels = [b.label for b in at.get("download_button")]
     assert labels == ["Download the HTML report", "Results (CSV)", "Results (JSON)", "Processed signals (CSV)",
@@ -43,7 +43,7 @@ def test_report_page_offers_the_report_and_the_data_downloads():
 
 
 def test_report_preview_is_the_report_of_the_active_test():
-    at = _page("app_pages/report.py")
+    at = _page("pages/html_report.py")
     at.button(key="report_preview_button").click().run()
     assert not at.exception
     html = _iframe_html(at)
@@ -70,12 +70,12 @@ def _upload(at: AppTest, key: str, files) -> AppTest:
 
 
 def test_compare_page_needs_two_tests():
-    at = _page("app_pages/compare.py")
+    at = _page("pages/compare_tests.py")
     assert any("at least two tests" in i.value for i in at.info)
 
 
 def test_compare_page_overlays_uploaded_tests_and_marks_differences():
-    at = _page("app_pages/compare.py")
+    at = _page("pages/compare_tests.py")
     soft = kelvin_test_file(zeta=0.2, f_hz=4.0, seed=11).encode()
     stiff = kelvin_test_file(zeta=0.2, f_hz=6.0, seed=12).encode()
     _upload(at, "compare_uploads", [("soft.csv", soft, "text/csv"), ("stiff.csv", stiff, "text/csv"),
@@ -109,7 +109,7 @@ def test_compare_page_reads_a_batch_result_folder(tmp_path: Path):
     (tmp_path / "results.csv").write_text(result.to_csv())
     uploads = [("results.csv", (tmp_path / "results.csv").read_bytes(), "text/csv")]
     uploads += [(p.name, p.read_bytes(), "text/csv") for p in sorted((tmp_path / "reports").glob("*.signals.csv"))]
-    at = _page("app_pages/compare.py")
+    at = _page("pages/compare_tests.py")
     at.checkbox(key="compare_active").uncheck().run()
     _upload(at, "compare_batch", uploads)
     assert not at.error, [e.value for e in at.error]
@@ -123,12 +123,12 @@ def test_compare_page_reads_a_batch_result_folder(tmp_path: Path):
 
 
 def test_report_takes_the_model_lab_model_in():
-    at = _page("app_pages/report.py")
+    at = _page("pages/html_report.py")
     assert not [c for c in at.checkbox if c.key == "report_include_lab"]
-    at.switch_page("app_pages/model_lab.py").run()  # the lab page keys its state to this test and settings
+    at.switch_page("pages/model_lab.py").run()  # the lab page keys its state to this test and settings
     assert not at.exception, [e.value for e in at.exception]
     at.session_state["lab_effects"] = ["sensor_offset"]
-    at.switch_page("app_pages/report.py").run()
+    at.switch_page("pages/html_report.py").run()
     assert at.checkbox(key="report_include_lab").value is True
     at.button(key="report_preview_button").click().run()
     html = _iframe_html(at)
@@ -147,7 +147,7 @@ def test_compare_page_picks_a_batch_folder_on_the_server(tmp_path: Path, monkeyp
     result = run_batch([series], reports_dir=tmp_path / "run" / "reports")
     result.write_csv(tmp_path / "run" / "results.csv")
     monkeypatch.setenv("CRASHDASH_DATA_DIR", str(tmp_path))
-    at = _page("app_pages/compare.py")
+    at = _page("pages/compare_tests.py")
     at.checkbox(key="compare_active").uncheck().run()
     at.selectbox(key="compare_server_folder").set_value("run").run()
     assert not at.exception and not at.error, [e.value for e in at.error]

@@ -11,7 +11,7 @@ from crashdash.lab.composite import extend_fit, fit_stepwise, predict, prepare
 from crashdash.lab.diagnose import diagnose_data
 from crashdash.lab.effects import EFFECTS, model_name
 from crashdash.units import G_MPS2, KMH_PER_MPS
-from app_pages import _ui
+from pages import _ui
 
 CONFIG = {"displaylogo": False}
 

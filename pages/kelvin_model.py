@@ -8,7 +8,7 @@ import streamlit as st
 from crashdash import figures, live
 from crashdash.errors import CrashDataError
 from crashdash.models.kelvin import kelvin_design_chart, kelvin_timing_chart
-from app_pages import _ui
+from pages import _ui
 
 ZETA_RANGE = (0.0, 1.5)
 F_RANGE_HZ = (0.2, 30.0)

@@ -10,7 +10,7 @@ from crashdash import figures
 from crashdash.errors import CrashDataError
 from crashdash.models.occupant import a0_surface, occupant_severity
 from crashdash.units import G_MPS2, KMH_PER_MPS
-from app_pages import _ui
+from pages import _ui
 
 st.title("Occupant")
 st.caption("The occupant moves on freely over the restraint slack δ while the vehicle decelerates, then a "

@@ -22,7 +22,7 @@ from crashdash.compare import (
 from crashdash.errors import CrashDataError
 from crashdash.pulse import PulseSettings
 from crashdash.readers import read_crash_bytes
-from app_pages import _ui
+from pages import _ui
 
 st.title("Compare tests")
 st.caption("Pick several tests — uploaded files, the bundled samples, the active test, or a batch result folder "

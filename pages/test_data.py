@@ -7,7 +7,7 @@ import streamlit as st
 
 from crashdash import figures
 from crashdash.readers import describe_formats
-from app_pages import _ui
+from pages import _ui
 
 st.title("Test data")
 st.caption("Upload a crash-test file, or pick a bundled sample. Then check what crashdash detected and correct it "

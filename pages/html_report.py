@@ -9,7 +9,7 @@ from crashdash.compare import signals_csv, signals_json
 from crashdash.errors import CrashDataError
 from crashdash.lab.effects import model_name
 from crashdash.report import analysis_csv, analysis_json, build_report, model_lab_result
-from app_pages import _ui
+from pages import _ui
 
 st.title("Report")
 st.caption("One self-contained HTML file per test: every setting, figure, metric, model and warning, the input files' "

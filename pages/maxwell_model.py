@@ -11,7 +11,7 @@ from crashdash import figures, live
 from crashdash.errors import CrashDataError
 from crashdash.models.fit import SHIFT_BOUND_S, compare_fits
 from crashdash.models.maxwell import maxwell_method1
-from app_pages import _ui
+from pages import _ui
 
 ZETA_RANGE = (0.01, 3.0)
 F_RANGE_HZ = (0.2, 30.0)

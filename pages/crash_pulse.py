@@ -7,7 +7,7 @@ import pandas as pd
 import streamlit as st
 
 from crashdash import figures
-from app_pages import _ui
+from pages import _ui
 
 st.title("Pulse")
 st.caption("Fitting and integrating: the acceleration is filtered (SAE J211 CFC, class in the sidebar) or approximated "
