@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 APP = ROOT / "app.py"
 PAGES = ["pages/test_data.py", "pages/crash_pulse.py", "pages/kelvin_model.py", "pages/maxwell_model.py",
          "pages/occupant_model.py"]
-TAURUS = ROOT.parent / "shared" / "data" / "nhtsa-7292-taurus-oblique"
+TAURUS = ROOT / "samples" / "nhtsa-7292-taurus"
 needs_taurus = pytest.mark.skipif(not (TAURUS / "v07292.EV5").exists(),
                                   reason=f"shared NHTSA EV5 data not found at {TAURUS}")
 

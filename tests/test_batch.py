@@ -372,7 +372,7 @@ def test_batch_diagnosis_columns_are_the_lab_diagnosis(lab_folder: Path):
     assert result.rows[1]["error"] and result.rows[1].get("diagnosis.verdict") is None
 
 
-TAURUS = Path(__file__).resolve().parents[2] / "shared" / "data" / "nhtsa-7292-taurus-oblique"
+TAURUS = Path(__file__).resolve().parents[1] / "samples" / "nhtsa-7292-taurus"
 
 
 @pytest.mark.skipif(not (TAURUS / "v07292.EV5").exists(), reason=f"shared NHTSA EV5 data not found at {TAURUS}")

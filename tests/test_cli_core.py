@@ -14,7 +14,7 @@ from crashdash.cli import main
 from crashdash.synth import kelvin_test_file
 
 REPO = Path(__file__).resolve().parents[1]
-NHTSA = REPO.parent / "shared" / "data" / "nhtsa-7292-taurus-oblique"
+NHTSA = REPO / "samples" / "nhtsa-7292-taurus"
 
 ANALYZE_KEYS = {
     "source", "channel", "sample_rate_hz", "cfc", "contact_time_s", "mass_kg", "impact_speed_mps", "peak_decel_g",

@@ -13,7 +13,7 @@ from crashdash.errors import CrashDataError
 from crashdash.readers import read_crash_bytes, read_crash_file
 
 G = 9.80665
-TAURUS = Path(__file__).resolve().parents[2] / "shared" / "data" / "nhtsa-7292-taurus-oblique"
+TAURUS = Path(__file__).resolve().parents[1] / "samples" / "nhtsa-7292-taurus"
 needs_taurus = pytest.mark.skipif(not (TAURUS / "v07292.EV5").exists(),
                                   reason=f"shared NHTSA data not found at {TAURUS}")
 
