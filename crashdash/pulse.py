@@ -39,7 +39,9 @@ class PulseSettings:
     ----------
     cfc : SAE J211 channel frequency class of the filter [Hz], ``None`` for no filter (CFC route only)
     remove_offset : subtract the mean of the pre-contact samples
-    detect_contact : find the contact instant in the data (otherwise t = 0 of the file is contact)
+    detect_contact : ``None`` (default): the file's t = 0 is contact where the format or the file defines it so
+        (NHTSA EV5, ISO-MME, ``# time_zero: contact``; see ``time_zero_source`` of :func:`process_pulse`), else the
+        contact instant is detected; ``True``: always detect it from the pulse; ``False``: t = 0 of the file
     contact_time_s : manual contact instant in the file's time base [s]; overrides ``detect_contact``
     sign : ``"auto"`` (detect), ``"sae"`` (deceleration negative, as is) or ``"decel_positive"`` (flip)
     route : ``"cfc"`` (J211 filter, then integrate) or ``"gaussian"`` (the paper's route: approximate the unfiltered
@@ -49,7 +51,7 @@ class PulseSettings:
 
     cfc: int | None = 60
     remove_offset: bool = True
-    detect_contact: bool = True
+    detect_contact: bool | None = None
     contact_time_s: float | None = None
     sign: Literal["auto", "sae", "decel_positive"] = "auto"
     route: Literal["cfc", "gaussian"] = "cfc"
@@ -68,6 +70,8 @@ class PulseSettings:
         if (isinstance(self.n_gaussians, bool) or not isinstance(self.n_gaussians, int)
                 or not 1 <= self.n_gaussians <= MAX_GAUSSIANS):
             raise CrashDataError(f"n_gaussians must be an integer from 1 to {MAX_GAUSSIANS}, got {self.n_gaussians!r}.")
+        if self.detect_contact not in (None, True, False):
+            raise CrashDataError(f"detect_contact must be None (auto), True or False, got {self.detect_contact!r}.")
         if self.contact_time_s is not None and (
             not isinstance(self.contact_time_s, (int, float)) or not math.isfinite(self.contact_time_s)
         ):
@@ -98,6 +102,16 @@ class ProcessedPulse:
     warnings : one line each: preprocessing notes and the consistency checks
     steps : what each processing step did, one human line each (in order)
     gaussian : the fitted Gaussian sum on the Gaussian route (times relative to contact), else ``None``
+    contact_source : where t = 0 (contact) came from: ``"file"`` (the format defines it: EV5, ISO-MME, or detection
+        switched off), ``"metadata"`` (a ``# time_zero: contact`` line), ``"detected"`` (from the pulse) or
+        ``"manual"``
+    onset_time_s : detected onset of deceleration in the file's time base [s] (:func:`detect_contact` on the pulse,
+        whatever the contact source); ``None`` when no onset was found
+    channels_used : the channel names whose mean is the pulse (one name for a single channel)
+    barrier_force_n : total barrier force on the ``time_s`` grid [N], same CFC as the pulse, positive in
+        compression; ``None`` without barrier load cells
+    engine_accel_mps2 : engine X acceleration on the ``time_s`` grid [m/s²], same CFC, SAE sign; ``None`` without
+    engine_channel : name of the engine channel, ``None`` without
     """
 
     time_s: NDArray[np.float64]
@@ -115,6 +129,12 @@ class ProcessedPulse:
     warnings: tuple[str, ...]
     steps: tuple[str, ...] = ()
     gaussian: GaussianSum | None = field(default=None, repr=False)
+    contact_source: Literal["file", "metadata", "detected", "manual"] = "detected"
+    onset_time_s: float | None = None
+    channels_used: tuple[str, ...] = ()
+    barrier_force_n: NDArray[np.float64] | None = field(default=None, repr=False)
+    engine_accel_mps2: NDArray[np.float64] | None = field(default=None, repr=False)
+    engine_channel: str | None = None
 
 
 @dataclass(frozen=True)
@@ -230,8 +250,12 @@ def _integrate_from_contact(
     return v, x
 
 
+ContactSource = Literal["file", "metadata", "detected", "manual"]
+
+
 def process_pulse(
-    signal: Signal, *, v0_mps: float, mass_kg: float | None = None, settings: PulseSettings = PulseSettings()
+    signal: Signal, *, v0_mps: float, mass_kg: float | None = None, settings: PulseSettings = PulseSettings(),
+    time_zero_source: Literal["file", "metadata"] | None = None, channels_used: tuple[str, ...] | None = None,
 ) -> ProcessedPulse:
     """Preprocess an acceleration channel and integrate it to velocity and crush from the contact instant.
 
@@ -241,6 +265,10 @@ def process_pulse(
     v0_mps : impact speed [m/s], > 0
     mass_kg : vehicle mass [kg], > 0, or ``None`` (only carried along)
     settings : processing choices [-]
+    time_zero_source : ``"file"`` when the record's format defines t = 0 as first contact (EV5, ISO-MME),
+        ``"metadata"`` when the file says so (``# time_zero: contact``), ``None`` when nothing does; with
+        ``settings.detect_contact=None`` it decides between the file's t = 0 and detection [-]
+    channels_used : the channels averaged into ``signal`` [-]; default ``(signal.name,)``
 
     Returns
     -------
@@ -272,16 +300,23 @@ def process_pulse(
     warnings: list[str] = []
     steps: list[str] = []
 
+    if time_zero_source not in (None, "file", "metadata"):
+        raise CrashDataError(f"time_zero_source must be 'file', 'metadata' or None, got {time_zero_source!r}.")
+    found = detect_contact(t, a_file)
+    onset = found.contact_time_s if found.detected else None
+    source: ContactSource
+    detect = settings.detect_contact if settings.detect_contact is not None else time_zero_source is None
     if settings.contact_time_s is not None:
         contact = float(settings.contact_time_s)
         if not t[0] <= contact < t[-1]:
             raise CrashDataError(
                 f"The contact time {contact:g} s is outside the record ({t[0]:g} … {t[-1]:g} s); give a time inside it."
             )
+        source = "manual"
         steps.append(f"Contact instant set by hand: {contact * 1e3:.2f} ms.")
-    elif settings.detect_contact:
-        found = detect_contact(t, a_file)
+    elif detect:
         contact = found.contact_time_s
+        source = "detected"
         warnings.extend(found.warnings)
         if found.detected:
             steps.append(
@@ -289,12 +324,20 @@ def process_pulse(
                 f"noise σ {found.noise.sigma_mps2 / G_MPS2:.2f} g from the {found.noise.source})."
             )
     else:
+        source = time_zero_source if settings.detect_contact is None and time_zero_source else "file"
         if t[0] <= 0.0 <= t[-1]:
             contact = 0.0
-            steps.append("Contact instant taken at t = 0 of the file (detection off).")
+            why = {"metadata": "the file's metadata (time_zero: contact) says t = 0 is first contact",
+                   "file": "the format defines t = 0 as first contact" if time_zero_source and
+                   settings.detect_contact is None else "detection off"}[source]
+            steps.append(f"Contact instant taken at t = 0 of the file ({why}).")
         else:
             contact = float(t[0])
             warnings.append(f"t = 0 is not in the record; contact is taken at the first sample ({contact:g} s).")
+    if onset is not None and source != "detected":
+        lag = onset - contact
+        steps.append(f"Onset of deceleration detected at {onset * 1e3:.2f} ms, {lag * 1e3:+.2f} ms from contact "
+                     f"(≈ v0·Δt = {v0_mps * lag * 1e3:+.0f} mm of crush that detection would lose).")
 
     if settings.remove_offset:
         off = remove_offset(t, a_file, contact_time_s=contact)
@@ -343,7 +386,8 @@ def process_pulse(
         time_s=t_rel, accel_mps2=processed, raw_accel_mps2=a, velocity_mps=v, crush_m=x, sample_rate_hz=fs,
         contact_time_s=contact, v0_mps=float(v0_mps), mass_kg=None if mass_kg is None else float(mass_kg),
         settings=settings, sign_flipped=sign.flip, offset_mps2=offset, warnings=(), steps=tuple(steps),
-        gaussian=gaussian,
+        gaussian=gaussian, contact_source=source, onset_time_s=onset,
+        channels_used=tuple(channels_used) if channels_used else (signal.name,),
     )
     checks = consistency_warnings(pulse, pulse_metrics(pulse))
     return _replace_warnings(pulse, tuple(warnings) + checks)

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,9 +12,27 @@ from numpy.typing import NDArray
 from crashdash.errors import CrashDataError
 
 
+QUANTITIES: tuple[str, ...] = ("acceleration", "force", "moment", "displacement", "angular_velocity", "other")
+"""Values of :attr:`ChannelInfo.quantity`."""
+BODIES: tuple[str, ...] = ("vehicle", "barrier", "dummy", "")
+"""Values of :attr:`ChannelInfo.body`."""
+PARTS: tuple[str, ...] = ("vehicle_cg", "sill_left", "sill_right", "rear_seat_left", "rear_seat_right", "engine",
+                          "barrier_cell", "head", "chest", "chest_deflection", "femur_left", "femur_right",
+                          "neck_upper", "pelvis", "other")
+"""Values of :attr:`ChannelInfo.part` (normalised sensor locations; ``"other"`` for everything else)."""
+AXES: tuple[str, ...] = ("x", "y", "z", "resultant", "")
+"""Values of :attr:`ChannelInfo.axis`."""
+SI_UNITS: dict[str, str] = {"acceleration": "m/s^2", "force": "N", "moment": "N*m", "displacement": "m",
+                            "angular_velocity": "rad/s", "other": ""}
+"""The SI unit :meth:`CrashRecord.series` returns for each quantity."""
+
+
 @dataclass(frozen=True)
 class ChannelInfo:
-    """One channel as listed by a reader (before its samples are loaded).
+    """One channel as listed by a reader (before its samples are loaded), with its place in the channel taxonomy.
+
+    Every taxonomy field has a default so that a reader that knows nothing more still builds one; consumers ask
+    :meth:`CrashRecord.find` instead of parsing descriptions.
 
     Attributes
     ----------
@@ -22,6 +41,17 @@ class ChannelInfo:
     unit : the unit found in the file (e.g. ``"g"``, ``"m/s^2"``); ``""`` when the file does not say
     status : data status flag from the file (EV5 ``AM`` / ``QD``), ``""`` when none
     is_acceleration : True when the channel is an acceleration the pipeline can use
+    quantity : ``"acceleration" | "force" | "moment" | "displacement" | "angular_velocity" | "other"``; ``""`` given
+        means "from ``is_acceleration``" (acceleration, else other)
+    body : ``"vehicle" | "barrier" | "dummy" | ""`` (unknown)
+    vehicle : test-object number as the file gives it (``"1"``, ``"2"``); ``""`` for a barrier or unknown
+    position : dummy seat (``"driver"``, ``"front passenger"``, ``"rear left"`` …); ``""`` for structure
+    part : normalised location, one of :data:`PARTS`
+    location_code : the file's own location code (EV5 ``DSLF``, ISO-MME ``SILL``), ``""`` when none
+    axis : ``"x" | "y" | "z" | "resultant" | ""``
+    primary : False for a redundant channel (EV5 ``R``)
+    si_unit : the SI unit :meth:`CrashRecord.series` returns (``"m/s^2"``, ``"N"``, ``"N*m"``, ``"m"``, ``"rad/s"``,
+        ``""``); ``""`` given means "from ``quantity``"
     """
 
     name: str
@@ -29,6 +59,24 @@ class ChannelInfo:
     unit: str
     status: str = ""
     is_acceleration: bool = True
+    quantity: str = ""
+    body: str = ""
+    vehicle: str = ""
+    position: str = ""
+    part: str = "other"
+    location_code: str = ""
+    axis: str = ""
+    primary: bool = True
+    si_unit: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.quantity:
+            object.__setattr__(self, "quantity", "acceleration" if self.is_acceleration else "other")
+        if not self.si_unit:
+            object.__setattr__(self, "si_unit", SI_UNITS.get(self.quantity, ""))
+        for name, allowed in (("quantity", QUANTITIES), ("body", BODIES), ("part", PARTS), ("axis", AXES)):
+            if getattr(self, name) not in allowed:
+                raise CrashDataError(f"ChannelInfo.{name} = {getattr(self, name)!r} is not one of {allowed}.")
 
 
 @dataclass(frozen=True)
@@ -54,6 +102,33 @@ class Signal:
 
 
 @dataclass(frozen=True)
+class Series:
+    """Any channel's samples in SI (force, moment, displacement … as well as acceleration). Sign as in the file.
+
+    Attributes
+    ----------
+    name : channel key
+    time_s : sample times in the file's time base [s], strictly increasing, uniform
+    values : samples [si_unit]
+    si_unit : unit of ``values`` (``"m/s^2"``, ``"N"``, ``"N*m"``, ``"m"``, ``"rad/s"``; ``""`` when not known)
+    sample_rate_hz : 1 / sample period [Hz]
+    unit_in_file : the unit the values had in the file
+    warnings : what the reader did to the data, one line each
+    """
+
+    name: str
+    time_s: NDArray[np.float64]
+    values: NDArray[np.float64]
+    si_unit: str
+    sample_rate_hz: float
+    unit_in_file: str
+    warnings: tuple[str, ...] = ()
+
+
+TimeZero = Literal["contact", "unknown"]
+
+
+@dataclass(frozen=True)
 class TestMetadata:
     """Test-level facts a file may carry; ``None`` when the file does not say.
 
@@ -63,12 +138,15 @@ class TestMetadata:
     impact_speed_mps : impact speed v0 [m/s]
     title : one-line description of the test
     extra : any other key/value pairs found (strings, as in the file)
+    time_zero : ``"contact"`` when the format (NHTSA EV5, ISO-MME) or the file (``# time_zero: contact``) defines
+        t = 0 as first contact; ``"unknown"`` otherwise
     """
 
     mass_kg: float | None = None
     impact_speed_mps: float | None = None
     title: str = ""
     extra: Mapping[str, str] = field(default_factory=dict)
+    time_zero: TimeZero = "unknown"
 
 
 @dataclass(frozen=True)
@@ -92,6 +170,7 @@ class CrashRecord:
     metadata: TestMetadata
     warnings: tuple[str, ...]
     loader: Callable[[str], Signal] = field(repr=False, compare=False)
+    series_loader: Callable[[str], Series] | None = field(default=None, repr=False, compare=False)
 
     def channel_names(self) -> list[str]:
         """Names of all channels, in file order."""
@@ -110,7 +189,74 @@ class CrashRecord:
             When the channel does not exist or its samples are unusable.
         """
         key = self.default_channel if name is None else name
+        self._check_name(key)
+        return self.loader(key)
+
+    def _check_name(self, key: str) -> None:
         if key not in self.channel_names():
             choices = ", ".join(self.channel_names()[:12])
             raise CrashDataError(f"No channel {key!r} in {self.source}; available: {choices}.")
-        return self.loader(key)
+
+    def info(self, name: str) -> ChannelInfo:
+        """The :class:`ChannelInfo` of one channel.
+
+        Parameters
+        ----------
+        name : channel key [-]
+        """
+        self._check_name(name)
+        return next(c for c in self.channels if c.name == name)
+
+    def series(self, name: str) -> Series:
+        """Load any channel's samples in SI (force in N, moment in N·m, displacement in m, acceleration in m/s²).
+
+        Parameters
+        ----------
+        name : channel key [-]
+
+        Raises
+        ------
+        CrashDataError
+            When the channel does not exist or its samples are unusable.
+        """
+        self._check_name(name)
+        if self.series_loader is not None:
+            return self.series_loader(name)
+        info = self.info(name)
+        if not info.is_acceleration:
+            raise CrashDataError(f"{self.source}: channel {name!r} ({info.unit or 'no unit'}) cannot be loaded in SI "
+                                 "by this reader; only its acceleration channels can.")
+        sig = self.loader(name)
+        return Series(name=sig.name, time_s=sig.time_s, values=sig.accel_mps2, si_unit="m/s^2",
+                      sample_rate_hz=sig.sample_rate_hz, unit_in_file=sig.unit_in_file, warnings=sig.warnings)
+
+    def find(self, **criteria: object) -> tuple[ChannelInfo, ...]:
+        """The channels whose taxonomy fields equal every criterion, in file order.
+
+        Parameters
+        ----------
+        **criteria : :class:`ChannelInfo` field name → wanted value (e.g. ``body="vehicle", axis="x"``); a tuple,
+            list or set value matches any of its members [-]
+
+        Raises
+        ------
+        CrashDataError
+            For a criterion that is not a :class:`ChannelInfo` field.
+        """
+        known = {f.name for f in fields(ChannelInfo)}
+        unknown = sorted(set(criteria) - known)
+        if unknown:
+            raise CrashDataError(f"find() got unknown criteria {unknown}; use fields of ChannelInfo: "
+                                 f"{', '.join(sorted(known))}.")
+
+        def matches(c: ChannelInfo) -> bool:
+            for key, want in criteria.items():
+                value = getattr(c, key)
+                if isinstance(want, (tuple, list, set, frozenset)):
+                    if value not in want:
+                        return False
+                elif value != want:
+                    return False
+            return True
+
+        return tuple(c for c in self.channels if matches(c))

@@ -10,7 +10,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from crashdash.errors import CrashDataError
-from crashdash.record import Signal
+from crashdash.record import Series, Signal
+from crashdash.units import _normalise, canonical_accel_unit, parse_accel_unit
 
 MIN_SAMPLES: int = 16
 """Fewest samples a channel may have (the filter stage checks its own, larger minimum)."""
@@ -71,28 +72,10 @@ def _runs(mask: NDArray[np.bool_]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
 
 
-def build_signal(name: str, t_s: NDArray[np.float64], values: NDArray[np.float64], *, factor_to_mps2: float,
-                 unit_in_file: str, label: str, warnings: tuple[str, ...] = ()) -> Signal:
-    """Turn one channel's raw column into a uniform SI :class:`Signal`, repairing what can be repaired.
-
-    The time column must already have passed :func:`check_time`.
-
-    Parameters
-    ----------
-    name : channel key [-]
-    t_s : sample times [s], strictly increasing
-    values : channel samples in the file's unit [unit_in_file]; NaN marks a missing value
-    factor_to_mps2 : multiplies ``values`` into m/s² [(m/s²)/unit]
-    unit_in_file : the unit ``values`` are in [-]
-    label : file name for messages [-]
-    warnings : reader warnings that belong to this channel, kept first [-]
-
-    Raises
-    ------
-    CrashDataError
-        Non-finite values, a gap of more than :data:`MAX_GAP_SAMPLES` missing samples, fewer than
-        :data:`MIN_SAMPLES` values, or a constant (e.g. all-zero) channel.
-    """
+def _repair(name: str, t_s: NDArray[np.float64], values: NDArray[np.float64], *, unit_in_file: str, label: str,
+            warnings: tuple[str, ...], refuse_constant: bool) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                                        list[str]]:
+    """Shared checks and repairs of :func:`build_signal` and :func:`build_series` (samples stay in the file unit)."""
     t = np.asarray(t_s, dtype=np.float64)
     y = np.asarray(values, dtype=np.float64)
     what = f"{label}, channel {name!r}"
@@ -124,7 +107,7 @@ def build_signal(name: str, t_s: NDArray[np.float64], values: NDArray[np.float64
                          f"{int(lengths.max())} samples were filled by linear interpolation.")
     if y.size < MIN_SAMPLES:
         raise CrashDataError(f"{what} has only {y.size} values; at least {MIN_SAMPLES} are needed.")
-    if np.all(y == y[0]):
+    if refuse_constant and np.all(y == y[0]):
         if y[0] == 0:
             raise CrashDataError(f"{what} is all zeros: the sensor recorded nothing; pick another channel.")
         raise CrashDataError(f"{what} is constant ({y[0]:g} {unit_in_file}): there is no pulse in it; "
@@ -132,9 +115,86 @@ def build_signal(name: str, t_s: NDArray[np.float64], values: NDArray[np.float64
     t_uniform, y_uniform, note = make_uniform(t, y, name=name)
     if note:
         notes.append(note)
-    step = (t_uniform[-1] - t_uniform[0]) / (t_uniform.size - 1)
-    return Signal(name=name, time_s=t_uniform, accel_mps2=y_uniform * factor_to_mps2, sample_rate_hz=1.0 / step,
+    return t_uniform, y_uniform, notes
+
+
+def build_signal(name: str, t_s: NDArray[np.float64], values: NDArray[np.float64], *, factor_to_mps2: float,
+                 unit_in_file: str, label: str, warnings: tuple[str, ...] = ()) -> Signal:
+    """Turn one channel's raw column into a uniform SI :class:`Signal`, repairing what can be repaired.
+
+    The time column must already have passed :func:`check_time`.
+
+    Parameters
+    ----------
+    name : channel key [-]
+    t_s : sample times [s], strictly increasing
+    values : channel samples in the file's unit [unit_in_file]; NaN marks a missing value
+    factor_to_mps2 : multiplies ``values`` into m/s² [(m/s²)/unit]
+    unit_in_file : the unit ``values`` are in [-]
+    label : file name for messages [-]
+    warnings : reader warnings that belong to this channel, kept first [-]
+
+    Raises
+    ------
+    CrashDataError
+        Non-finite values, a gap of more than :data:`MAX_GAP_SAMPLES` missing samples, fewer than
+        :data:`MIN_SAMPLES` values, or a constant (e.g. all-zero) channel.
+    """
+    t, y, notes = _repair(name, t_s, values, unit_in_file=unit_in_file, label=label, warnings=warnings,
+                          refuse_constant=True)
+    step = (t[-1] - t[0]) / (t.size - 1)
+    return Signal(name=name, time_s=t, accel_mps2=y * factor_to_mps2, sample_rate_hz=1.0 / step,
                   unit_in_file=unit_in_file, warnings=tuple(notes))
+
+
+def build_series(name: str, t_s: NDArray[np.float64], values: NDArray[np.float64], *, unit_in_file: str,
+                 label: str, warnings: tuple[str, ...] = ()) -> Series:
+    """Turn any channel's raw column into a uniform SI :class:`Series` (a constant channel, e.g. a dead load cell
+    of a barrier, is kept: a sum of cells must not fail on one of them).
+
+    Parameters
+    ----------
+    name : channel key [-]
+    t_s : sample times [s], strictly increasing (passed :func:`check_time`)
+    values : samples in ``unit_in_file``; NaN marks a missing value
+    unit_in_file : the file's unit, converted by :func:`si_factor` [-]
+    label : file name for messages [-]
+    warnings : reader warnings that belong to this channel [-]
+    """
+    factor, si_unit = si_factor(unit_in_file)
+    notes = warnings
+    if not si_unit:
+        notes = warnings + (f"{name}: unit {unit_in_file!r} not known to crashdash; values kept as in the file.",)
+    t, y, repaired = _repair(name, t_s, values, unit_in_file=unit_in_file, label=label, warnings=notes,
+                             refuse_constant=False)
+    step = (t[-1] - t[0]) / (t.size - 1)
+    return Series(name=name, time_s=t, values=y * factor, si_unit=si_unit, sample_rate_hz=1.0 / step,
+                  unit_in_file=unit_in_file, warnings=tuple(repaired))
+
+
+_SI_UNITS: dict[str, tuple[float, str]] = {
+    "n": (1.0, "N"), "nwt": (1.0, "N"), "newton": (1.0, "N"), "newtons": (1.0, "N"), "kn": (1e3, "N"),
+    "lbf": (4.4482216152605, "N"),
+    "nm": (1.0, "N*m"), "n.m": (1.0, "N*m"), "n*m": (1.0, "N*m"), "n-m": (1.0, "N*m"), "nwm": (1.0, "N*m"),
+    "nwtm": (1.0, "N*m"), "knm": (1e3, "N*m"),
+    "m": (1.0, "m"), "mm": (1e-3, "m"), "cm": (1e-2, "m"), "met": (1.0, "m"), "mmt": (1e-3, "m"),
+    "rad/s": (1.0, "rad/s"), "deg/s": (np.pi / 180.0, "rad/s"), "dps": (np.pi / 180.0, "rad/s"),
+    "deg/sec": (np.pi / 180.0, "rad/s"), "dgs": (np.pi / 180.0, "rad/s"),
+}
+"""Unit (normalised: lower case, no blanks) → (factor into SI, SI unit) for non-acceleration channels. NHTSA EV5
+codes ``NWT`` (newton), ``NWM`` (newton-metre), ``MM``, ``DPS`` / ``DGS`` (degrees per second) are included."""
+
+
+def si_factor(unit: str) -> tuple[float, str]:
+    """Factor into SI and the SI unit of a channel unit; ``(1.0, "")`` when the unit is not known.
+
+    Parameters
+    ----------
+    unit : unit as written in the file (``G'S``, ``NWT``, ``kN``, ``mm``, ``deg/s`` …) [-]
+    """
+    if canonical_accel_unit(unit) is not None:
+        return parse_accel_unit(unit), "m/s^2"
+    return _SI_UNITS.get(_normalise(unit), (1.0, ""))
 
 
 def _is_rounded_uniform(t_s: NDArray[np.float64], fitted: NDArray[np.float64], step: float) -> bool:

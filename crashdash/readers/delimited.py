@@ -8,6 +8,7 @@ What it understands
 * units in the header: ``Time [s]``, ``t (ms)``, ``time_ms``, ``Accel X [g]``, ``a_x (m/s^2)``, ``ax_mps2`` …;
 * metadata lines ``# mass_kg: 873``, ``# impact_speed_kmh: 35``, ``impact_speed_mps``, ``v0_mps``,
   ``test_mass_kg``, ``title`` … (also ``key = value``, with or without ``#``, in the preamble or after the data);
+  ``# time_zero: contact`` says that the file's t = 0 is first contact (otherwise crashdash detects contact);
 * headerless tables (time first); their units come from ``time_unit`` / ``accel_unit`` or, for time only, from
   the time span (with a warning).
 
@@ -29,7 +30,7 @@ from crashdash.errors import CrashDataError
 from crashdash.readers._files import TEXT_SUFFIXES, FileSet, binary_kind, decode_text
 from crashdash.readers._registry import register_reader
 from crashdash.readers._signal import build_signal, check_time
-from crashdash.record import ChannelInfo, CrashRecord, Signal, TestMetadata
+from crashdash.record import ChannelInfo, CrashRecord, Signal, TestMetadata, TimeZero
 from crashdash.units import (
     KMH_PER_MPS,
     LB_KG,
@@ -375,6 +376,7 @@ def parse_metadata(lines: tuple[str, ...] | list[str], *, label: str) -> tuple[T
     """
     mass_kg = v0_mps = None
     title = ""
+    time_zero: TimeZero = "unknown"
     extra: dict[str, str] = {}
     notes: list[str] = []
     for line in lines:
@@ -404,11 +406,19 @@ def parse_metadata(lines: tuple[str, ...] | list[str], *, label: str) -> tuple[T
             else:
                 v0_mps = parsed[0] * table[unit]
             extra[raw_key] = value
+        elif key == "time_zero":
+            if value.strip().lower() in ("contact", "first contact", "first_contact"):
+                time_zero = "contact"
+            else:
+                notes.append(f"{label}: ignored {raw_key} = {value!r}; the one value understood is 'contact' "
+                             "(t = 0 of the file is first contact).")
+            extra[raw_key] = value
         elif base in _TITLE_KEYS and not title:
             title = value
         else:
             extra[raw_key] = value
-    return TestMetadata(mass_kg=mass_kg, impact_speed_mps=v0_mps, title=title, extra=extra), notes
+    return TestMetadata(mass_kg=mass_kg, impact_speed_mps=v0_mps, title=title, extra=extra,
+                        time_zero=time_zero), notes
 
 
 def _sniff(files: FileSet) -> bool:

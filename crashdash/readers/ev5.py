@@ -12,6 +12,16 @@ The EV5 file is pipe-delimited in sections (``----- TEST -----``, ``----- VEHICL
 
 Channel files are two columns ``time_s<TAB>value`` without header. Only the curves whose file is present are
 listed; the others are left out with one warning.
+
+Time zero: the EV5 channel time base is referenced to first contact (NHTSA records t = 0 from the contact
+switches; samples before it are pre-trigger data), so the record says ``time_zero = "contact"``.
+
+Channel taxonomy (:class:`~crashdash.record.ChannelInfo`): sensor type ``AC`` acceleration, ``LC`` force (or moment
+when the unit is a moment), ``DS`` displacement, ``AV`` angular velocity, else from the unit; occupant position
+``NA`` is structure (``body="vehicle"``), a seat number is a dummy; a vehicle number ``0`` or one the VEHICLE
+section does not list is the barrier (its X load cells are ``part="barrier_cell"``). Rear-seat crossmember
+accelerometers carry no location code of their own in NHTSA files (``SEAT`` or ``OTHR``); they are recognised by a
+comment naming the rear seat and the side (e.g. ``LEFT REAR SEAT CROSSMEMBER``).
 """
 
 from __future__ import annotations
@@ -26,9 +36,9 @@ from crashdash.errors import CrashDataError
 from crashdash.readers._choice import location_rank
 from crashdash.readers._files import FileSet, decode_text
 from crashdash.readers._registry import register_reader
-from crashdash.readers._signal import build_signal, check_time
+from crashdash.readers._signal import build_series, build_signal, check_time, si_factor
 from crashdash.readers.delimited import parse_table
-from crashdash.record import ChannelInfo, CrashRecord, Signal, TestMetadata
+from crashdash.record import ChannelInfo, CrashRecord, Series, Signal, TestMetadata
 from crashdash.units import KMH_PER_MPS, canonical_accel_unit, parse_accel_unit
 
 FORMAT = "nhtsa-ev5"
@@ -46,6 +56,18 @@ LOCATIONS: dict[str, str] = {
 
 SEATS: dict[str, str] = {"01": "driver", "02": "front passenger", "03": "rear left", "04": "rear right",
                          "05": "rear centre", "NA": ""}
+
+PARTS: dict[str, str] = {
+    "VECG": "vehicle_cg", "DSLF": "sill_left", "DSLR": "sill_left", "LFSL": "sill_left", "LRSL": "sill_left",
+    "DSRF": "sill_right", "DSRR": "sill_right", "RFSL": "sill_right", "RRSL": "sill_right", "ENGN": "engine",
+    "HDCG": "head", "CHST": "chest", "FMRL": "femur_left", "FMRR": "femur_right", "NEKU": "neck_upper",
+    "PVCN": "pelvis", "PELV": "pelvis",
+}
+"""NHTSA location code → :data:`crashdash.record.PARTS` name (codes not listed are ``"other"``)."""
+
+_SENSOR_QUANTITY: dict[str, str] = {"AC": "acceleration", "DS": "displacement", "AV": "angular_velocity"}
+_SI_QUANTITY: dict[str, str] = {"m/s^2": "acceleration", "N": "force", "N*m": "moment", "m": "displacement",
+                                "rad/s": "angular_velocity"}
 
 
 @dataclass(frozen=True)
@@ -76,6 +98,34 @@ class _Curve:
     @property
     def is_acceleration(self) -> bool:
         return self.sensor == "AC" or canonical_accel_unit(self.unit) is not None
+
+    def info(self, key: str, vehicles: set[str]) -> ChannelInfo:
+        """The taxonomy entry of this curve (``vehicles``: the numbers the VEHICLE section lists)."""
+        by_unit = _SI_QUANTITY.get(si_factor(self.unit)[1], "")
+        quantity = "acceleration" if self.is_acceleration else (
+            by_unit if self.sensor == "LC" and by_unit in ("force", "moment")
+            else _SENSOR_QUANTITY.get(self.sensor, "") or by_unit or "other")
+        seat = self.seat.upper()
+        barrier = self.vehicle == "0" or (bool(vehicles) and self.vehicle not in vehicles)
+        body = "barrier" if barrier else ("vehicle" if seat in ("NA", "") else "dummy")
+        axis_code = self.axis.upper()
+        axis = ("resultant" if axis_code.startswith("R") else axis_code[:1].lower()
+                if axis_code[:1] in ("X", "Y", "Z") else "")
+        part = PARTS.get(self.location, "other")
+        comment = self.comment.upper()
+        if body == "vehicle" and part == "other" and "REAR SEAT" in comment:
+            part = ("rear_seat_left" if "LEFT" in comment else "rear_seat_right" if "RIGHT" in comment else "other")
+        if part == "chest" and quantity == "displacement":
+            part = "chest_deflection"
+        if body == "barrier":
+            part = "barrier_cell" if quantity == "force" else "other"
+        elif body == "dummy" and part in ("vehicle_cg", "sill_left", "sill_right", "engine"):
+            part = "other"
+        return ChannelInfo(name=key, description=self.description, unit=self.unit, status=self.status,
+                           is_acceleration=self.is_acceleration, quantity=quantity, body=body,
+                           vehicle="" if barrier else self.vehicle,
+                           position=SEATS.get(seat, seat.lower()) if body == "dummy" else "", part=part,
+                           location_code=self.location, axis=axis, primary=self.primary.upper() != "R")
 
 
 def _sections(text: str) -> dict[str, list[list[str]]]:
@@ -183,19 +233,16 @@ def read_ev5(files: FileSet, *, time_unit: str | None = None, accel_unit: str | 
         extra[f"vehicle_{key}_year_vin"] = f"{_field(v, 4)} {_field(v, 7)}".strip()
     metadata = TestMetadata(mass_kg=mass if mass and mass > 0 else None,
                             impact_speed_mps=speed_kmh / KMH_PER_MPS if speed_kmh and speed_kmh > 0 else None,
-                            title=_field(test, 2), extra={k: v for k, v in extra.items() if v})
+                            title=_field(test, 2), extra={k: v for k, v in extra.items() if v}, time_zero="contact")
 
     by_name = {f"{c.curve:03d}": c for c in available}
-    channels = tuple(ChannelInfo(name=key, description=c.description, unit=c.unit, status=c.status,
-                                 is_acceleration=c.is_acceleration) for key, c in by_name.items())
+    numbers = set(vehicles)
+    channels = tuple(c.info(key, numbers) for key, c in by_name.items())
     default = f"{min(available, key=_rank).curve:03d}"
 
-    def load(key: str) -> Signal:
+    def samples(key: str) -> tuple[str, np.ndarray, np.ndarray, list[str]]:
         c = by_name[key]
         file_label = present[c.curve]
-        if not c.is_acceleration:
-            raise CrashDataError(f"{label}: channel {key} ({c.description}) is in {c.unit}, not an acceleration; "
-                                 f"pick an accelerometer (unit G'S).")
         table = parse_table(decode_text(files.read(file_label), label=file_label), label=file_label)
         t_s, y = table.data[:, 0], table.data[:, 1]
         check_time(t_s, label=file_label)
@@ -208,8 +255,20 @@ def read_ev5(files: FileSet, *, time_unit: str | None = None, accel_unit: str | 
             if t_s.size != n_expected or abs(t_s[0] - t0) > 0.5 * c.delt_us * 1e-6:
                 notes.append(f"{key}: the file has {t_s.size} samples from t = {t_s[0]:g} s, the EV5 file says "
                              f"{n_expected} from {t0:g} s; the file's own times were used.")
+        return file_label, t_s, y, notes
+
+    def load(key: str) -> Signal:
+        c = by_name[key]
+        if not c.is_acceleration:
+            raise CrashDataError(f"{label}: channel {key} ({c.description}) is in {c.unit}, not an acceleration; "
+                                 f"pick an accelerometer (unit G'S).")
+        file_label, t_s, y, notes = samples(key)
         return build_signal(key, t_s, y, factor_to_mps2=parse_accel_unit(c.unit), unit_in_file=c.unit,
                             label=file_label, warnings=tuple(notes))
 
+    def load_series(key: str) -> Series:
+        file_label, t_s, y, notes = samples(key)
+        return build_series(key, t_s, y, unit_in_file=by_name[key].unit, label=file_label, warnings=tuple(notes))
+
     return CrashRecord(source=label, format=FORMAT, channels=channels, default_channel=default, metadata=metadata,
-                       warnings=tuple(warnings), loader=load)
+                       warnings=tuple(warnings), loader=load, series_loader=load_series)

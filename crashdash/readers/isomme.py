@@ -6,6 +6,17 @@ header lines (``Name of the channel``, ``Unit``, ``Time of first sample`` [s], `
 (position 1 test object, 2 seat position (0 = structure), 3-6 main location (``SILL``, ``VEHC``, ``HEAD`` …),
 7-12 fine locations, 13-14 physical dimension (``AC`` acceleration), 15 direction, 16 filter class).
 The ``.mme`` gives ``Mass test object 1`` [kg] and ``Velocity test object 1`` (ISO/TS 13499 units: m/s).
+
+Time zero: ISO/TS 13499 channel time bases (``Time of first sample``) are referenced to T0, first contact, so the
+record says ``time_zero = "contact"``.
+
+Channel taxonomy from the code (ISO/TS 13499 RED B): test object ``1`` … ``9`` a vehicle, ``B`` the fixed barrier
+(``D`` a dummy impactor); seat position ``0`` structure, else a dummy (``1`` driver, ``3`` front passenger unless the
+``.mme`` says ``Driver position object 1``); physical dimension ``AC`` acceleration, ``FO`` force, ``MO`` moment,
+``DS`` displacement, ``AV`` angular velocity; main locations ``SILL``/``SILB`` (and the lower ``BPIL``) with fine
+location ``LE``/``RI`` the left/right sill, ``SECM`` (seat cross member) and ``CRME`` (crossmember) with ``LE``/``RI``
+the rear-seat pair, ``VEHC`` the vehicle CG, ``ENGN`` the engine; barrier ``FBAR`` or ``LOMA`` (load-cell matrix)
+force X channels are the barrier cells, except a channel whose fine location says ``SU`` (a lab's own sum).
 """
 
 from __future__ import annotations
@@ -21,8 +32,8 @@ from crashdash.errors import CrashDataError
 from crashdash.readers._choice import location_rank
 from crashdash.readers._files import FileSet, decode_text
 from crashdash.readers._registry import register_reader
-from crashdash.readers._signal import build_signal
-from crashdash.record import ChannelInfo, CrashRecord, Signal, TestMetadata
+from crashdash.readers._signal import build_series, build_signal
+from crashdash.record import ChannelInfo, CrashRecord, Series, Signal, TestMetadata
 from crashdash.units import KMH_PER_MPS, canonical_accel_unit, parse_accel_unit
 
 FORMAT = "iso-mme"
@@ -48,6 +59,56 @@ def _float(values: dict[str, str], key: str) -> float | None:
     return float(m.group(1)) if m else None
 
 
+_DIMENSIONS: dict[str, str] = {"AC": "acceleration", "FO": "force", "MO": "moment", "DS": "displacement",
+                               "AV": "angular_velocity"}
+_DUMMY_PARTS: dict[str, str] = {"HEAD": "head", "NECK": "neck_upper", "PELV": "pelvis"}
+
+
+def _taxonomy(code: str, *, key: str, description: str, unit: str, is_accel: bool,
+              driver_position: str) -> ChannelInfo:
+    """A :class:`ChannelInfo` from a 16-character ISO/TS 13499 channel code (missing parts stay at the defaults)."""
+    code = code.upper().ljust(16, "?")
+    obj, seat, main = code[0], code[1], code[2:6]
+    fine = code[6:8] + code[8:10]
+    dim, direction = code[12:14], code[14]
+    quantity = "acceleration" if is_accel else _DIMENSIONS.get(dim, "other")
+    side = "left" if "LE" in (code[6:8], code[8:10]) else "right" if "RI" in (code[6:8], code[8:10]) else ""
+    body, vehicle, position, part = "", "", "", "other"
+    if obj == "B":
+        body = "barrier"
+        if main in ("FBAR", "LOMA") and quantity == "force" and "SU" not in (code[6:8], code[8:10]):
+            part = "barrier_cell"
+    elif obj.isdigit() and obj != "0":
+        vehicle = obj
+        if seat == "0":
+            body = "vehicle"
+            if main in ("SILL", "SILB", "BPIL") and side:
+                part = f"sill_{side}"
+            elif main in ("SECM", "CRME") and side:
+                part = f"rear_seat_{side}"
+            elif main == "VEHC":
+                part = "vehicle_cg"
+            elif main == "ENGN":
+                part = "engine"
+        else:
+            body = "dummy"
+            passenger = "3" if driver_position != "3" else "1"
+            position = {driver_position: "driver", passenger: "front passenger", "4": "rear left",
+                        "5": "rear centre", "6": "rear right"}.get(seat, f"seat {seat}")
+            if main == "CHST":
+                part = "chest_deflection" if quantity == "displacement" else "chest"
+            elif main == "FEMR" and side:
+                part = f"femur_{side}"
+            elif main == "NECK" and "UP" in fine:
+                part = "neck_upper"
+            else:
+                part = _DUMMY_PARTS.get(main, "other") if main != "NECK" else "other"
+    axis = {"X": "x", "Y": "y", "Z": "z", "R": "resultant"}.get(direction, "")
+    return ChannelInfo(name=key, description=description, unit=unit, is_acceleration=is_accel, quantity=quantity,
+                       body=body, vehicle=vehicle, position=position, part=part, location_code=main.strip("?"),
+                       axis=axis)
+
+
 def _sniff(files: FileSet) -> bool:
     return files.one_with_suffix(".mme", ".mme files") is not None
 
@@ -70,6 +131,7 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
     assert mme is not None
     label = files.label if files.primary is not None else f"{files.label}/{mme}"
     info, _ = _header(decode_text(files.read(mme), label=label))
+    driver_position = (info.get("driver position object 1", "") or "1").strip()[:1]
     warnings: list[str] = []
     if time_unit is not None:
         warnings.append(f"{label}: time_unit ignored: ISO-MME channel files give their time base in s.")
@@ -104,8 +166,8 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
         unit = head.get("unit", "")
         dim = code[12:14].upper() if len(code) >= 14 else ""
         is_accel = canonical_accel_unit(unit) is not None or (dim == "AC" and not unit)
-        channels.append(ChannelInfo(name=key, description=name or code, unit=unit,
-                                    is_acceleration=is_accel))
+        channels.append(_taxonomy(code, key=key, description=name or code, unit=unit, is_accel=is_accel,
+                                  driver_position=driver_position))
         direction = code[14:15].upper()
         location = code[2:6].upper()
         fine = code[6:8].upper()
@@ -124,15 +186,12 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
     metadata = TestMetadata(mass_kg=mass if mass and mass > 0 else None,
                             impact_speed_mps=speed if speed and speed > 0 else None,
                             title=info.get("title", "") or info.get("name of test object 1", ""),
-                            extra={k: v for k, v in info.items() if v})
+                            extra={k: v for k, v in info.items() if v}, time_zero="contact")
 
     by_key = {c.name: c for c in channels}
 
-    def load(key: str) -> Signal:
-        c = by_key[key]
+    def samples(key: str) -> tuple[str, np.ndarray, np.ndarray, list[str]]:
         file_label = present[int(key)]
-        if not c.is_acceleration:
-            raise CrashDataError(f"{label}: channel {key} ({c.description}) is in {c.unit}, not an acceleration.")
         text = decode_text(files.read(file_label), label=file_label)
         head, first = _header(text)
         dt = _float(head, "sampling interval")
@@ -150,7 +209,13 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
         n_said = _float(head, "number of samples")
         if n_said is not None and int(n_said) != y.size:
             notes.append(f"{key}: the header says {int(n_said)} samples, the file has {y.size}.")
-        t_s = t0 + dt * np.arange(y.size)
+        return file_label, t0 + dt * np.arange(y.size), y, notes
+
+    def load(key: str) -> Signal:
+        c = by_key[key]
+        if not c.is_acceleration:
+            raise CrashDataError(f"{label}: channel {key} ({c.description}) is in {c.unit}, not an acceleration.")
+        file_label, t_s, y, notes = samples(key)
         unit = c.unit or accel_unit
         if not unit:
             raise CrashDataError(f"{file_label} has no 'Unit' line; pass --accel-unit g|m/s2|ft/s2 "
@@ -158,5 +223,14 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
         return build_signal(key, t_s, y, factor_to_mps2=parse_accel_unit(unit), unit_in_file=unit,
                             label=file_label, warnings=tuple(notes))
 
+    def load_series(key: str) -> Series:
+        c = by_key[key]
+        if c.is_acceleration:
+            sig = load(key)
+            return Series(name=key, time_s=sig.time_s, values=sig.accel_mps2, si_unit="m/s^2",
+                          sample_rate_hz=sig.sample_rate_hz, unit_in_file=sig.unit_in_file, warnings=sig.warnings)
+        file_label, t_s, y, notes = samples(key)
+        return build_series(key, t_s, y, unit_in_file=c.unit, label=file_label, warnings=tuple(notes))
+
     return CrashRecord(source=label, format=FORMAT, channels=tuple(channels), default_channel=default,
-                       metadata=metadata, warnings=tuple(warnings), loader=load)
+                       metadata=metadata, warnings=tuple(warnings), loader=load, series_loader=load_series)
