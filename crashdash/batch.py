@@ -8,6 +8,11 @@ A test that fails gets a row whose ``error`` column holds the one-line reason; t
 parallel on local processes (:class:`concurrent.futures.ProcessPoolExecutor`) or, given a scheduler address, on an
 existing Dask distributed cluster (Dask is imported only then). Rows come back in input order whatever the schedule, so
 ``jobs=1`` and ``jobs=2`` give identical results.
+
+A row is :func:`crashdash.serialize.flatten` of the test's ``analyze --json`` object (plus ``diagnosis.*`` with
+``--diagnose``): every key a result's ``to_dict()`` gains becomes a column here with no edit to this module. Every
+cell of the CSV goes through :func:`crashdash.serialize.csv_cell` (a file or channel name cannot become a spreadsheet
+formula).
 """
 
 from __future__ import annotations
@@ -17,8 +22,9 @@ import dataclasses
 import hashlib
 import io
 import math
+import multiprocessing
 import os
-import re
+import pickle
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -26,7 +32,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M, analyze_record
+from crashdash.compare import signals_csv, signals_filename
 from crashdash.errors import CrashDataError, require_positive
+from crashdash.pulse import PulseSettings
+from crashdash.readers import read_crash_bytes, read_crash_file
+from crashdash.serialize import csv_table, flatten, safe_filename
 from crashdash.units import KMH_PER_MPS
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -119,13 +130,9 @@ class BatchResult:
         return len(self.rows) - self.n_failed
 
     def to_csv(self) -> str:
-        """The results as CSV text (header row, floats at full precision, missing values empty)."""
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(self.columns)
-        for row in self.rows:
-            writer.writerow([_csv_cell(row.get(c)) for c in self.columns])
-        return buf.getvalue()
+        """The results as CSV text (header row, floats at full precision, missing values empty, text that a
+        spreadsheet would run as a formula prefixed with ``'``: :func:`crashdash.serialize.csv_cell`)."""
+        return csv_table(self.columns, self.rows)
 
     def write_csv(self, path: str | os.PathLike[str]) -> None:
         """Write :meth:`to_csv` to ``path`` (UTF-8)."""
@@ -133,7 +140,7 @@ class BatchResult:
 
     def to_frame(self) -> pd.DataFrame:
         """The results as a :class:`pandas.DataFrame` with :attr:`columns` in order."""
-        import pandas as pd
+        import pandas as pd  # pandas costs ~0.4 s to import; only the app's table needs it
 
         return pd.DataFrame([[r.get(c) for c in self.columns] for r in self.rows], columns=list(self.columns))
 
@@ -148,14 +155,6 @@ class BatchResult:
             "reports": list(self.reports),
             "warnings": list(self.warnings),
         }
-
-
-def _csv_cell(value: Any) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, float):
-        return "" if not math.isfinite(value) else repr(value)
-    return str(value)
 
 
 # ----------------------------------------------------------------------------------------------------------------------
@@ -388,35 +387,6 @@ def plan_batch(inputs: Sequence[str | os.PathLike[str]], *, manifest: str | os.P
 # Running one test (this part runs in the worker processes)
 
 
-def flatten(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Flatten nested dicts into ``parent.child`` keys; lists of scalars become one ``' | '``-joined string.
-
-    Parameters
-    ----------
-    data : a JSON-able mapping such as :meth:`crashdash.analysis.Analysis.to_dict`
-    prefix : prepended to every key (used in the recursion)
-    """
-    out: dict[str, Any] = {}
-    for key, value in data.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            out.update(flatten(value, f"{name}."))
-        elif isinstance(value, (list, tuple)):
-            if all(not isinstance(v, (Mapping, list, tuple)) for v in value):
-                out[name] = " | ".join("" if v is None else str(v) for v in value)
-        else:
-            out[name] = _scalar(value)
-    return out
-
-
-def _scalar(value: Any) -> Any:
-    if hasattr(value, "item") and callable(value.item):  # numpy scalar
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def one_line(exc: BaseException) -> str:
     """An exception as the one line a results row carries."""
     if isinstance(exc, CrashDataError):
@@ -482,8 +452,6 @@ class _Outcome:
 
 
 def _load_record(job: _Job):
-    from crashdash.readers import read_crash_bytes, read_crash_file
-
     units = {"time_unit": job.time_unit, "accel_unit": job.accel_unit}
     if job.files is not None:
         return read_crash_bytes(job.files, **units), job.files
@@ -504,8 +472,6 @@ def _run_job(job: _Job) -> _Outcome:
             result = job.analyze_one(test.path, test.mass_kg, test.v0_mps, test.channel)
             row.update(flatten(dict(result)))
         else:
-            from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M, analyze_record
-
             record, files = _load_record(job)
             occ = job.occupant or {}
             analysis = analyze_record(record, channel=test.channel, mass_kg=test.mass_kg, v0_mps=test.v0_mps,
@@ -517,7 +483,7 @@ def _run_job(job: _Job) -> _Outcome:
             # The analysis stands even when an extra fails: its failure goes in its own column.
             if job.diagnose:
                 try:
-                    row.update(flatten({"diagnosis": _diagnosis_dict(analysis)}))
+                    row.update(flatten(_diagnosis_dict(analysis), prefix="diagnosis."))
                 except Exception as exc:  # noqa: BLE001
                     row["diagnosis.error"] = one_line(exc)
             if job.report:
@@ -531,8 +497,7 @@ def _run_job(job: _Job) -> _Outcome:
 
 
 def _report_and_signals(analysis, record, files: Mapping[str, bytes] | None, path: str) -> tuple[str, str]:
-    from crashdash.compare import signals_csv
-    from crashdash.report import build_report
+    from crashdash.report import build_report  # Plotly's import (~1 s) is paid only by a batch that writes reports
 
     if files is None:
         files = read_test_files(path)
@@ -540,7 +505,7 @@ def _report_and_signals(analysis, record, files: Mapping[str, bytes] | None, pat
 
 
 def _diagnosis_dict(analysis) -> dict[str, Any]:
-    from crashdash.lab import diagnose
+    from crashdash.lab import diagnose  # the model lab (SciPy's stats) is paid only by a batch with --diagnose
 
     result = diagnose(analysis.pulse).to_dict()
     best = result.get("candidates") or [{}]
@@ -566,8 +531,6 @@ def _run_local(jobs_list: list[_Job], n_jobs: int, progress: ProgressCallback | 
             if progress is not None:
                 progress(done, total, job.test.name)
         return [o for o in outcomes if o is not None]
-    import multiprocessing
-
     # spawn: safe when the caller has threads (the Streamlit app does), and the same on every platform.
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=min(n_jobs, total), mp_context=ctx) as pool:
@@ -597,7 +560,7 @@ def _error_row(job: _Job, message: str) -> dict[str, Any]:
 
 def _run_dask(jobs_list: list[_Job], scheduler: Any, progress: ProgressCallback | None, sink: _Sink
               ) -> list[_Outcome]:
-    try:
+    try:  # Dask is optional: imported only when a scheduler is given
         from distributed import Client
         from distributed import as_completed as dask_as_completed
     except ImportError:
@@ -665,14 +628,9 @@ def _dask_map(client, jobs_list: list[_Job], progress: ProgressCallback | None, 
 
 
 def report_filename(name: str) -> str:
-    """File name of a test's report in the reports folder: the test name with every unsafe character as ``_``."""
-    safe = re.sub(r"[^A-Za-z0-9._-]+", "_", name.strip("./")).strip("_") or "test"
-    return f"{safe}.html"
-
-
-def signals_filename(name: str) -> str:
-    """File name of a test's processed-signals CSV in the reports folder (next to its report)."""
-    return report_filename(name)[: -len(".html")] + ".signals.csv"
+    """File name of a test's report in the reports folder: :func:`crashdash.serialize.safe_filename` of the test name
+    plus ``.html`` (its signals go next to it, :func:`crashdash.compare.signals_filename`)."""
+    return f"{safe_filename(name)}.html"
 
 
 def run_batch(
@@ -723,27 +681,13 @@ def run_batch(
     if analyze_one is not None and (reports_dir is not None or diagnose):
         raise CrashDataError("Reports and diagnosis need the built-in analysis; drop analyze_one.")
     if analyze_one is not None and (jobs > 1 or scheduler is not None):
-        import pickle
-
         try:
             pickle.dumps(analyze_one)
         except Exception:  # noqa: BLE001 - lambdas, closures, bound methods of unpicklable objects
             raise CrashDataError("analyze_one must be a module-level function to run on several processes or a "
                                  "cluster; define it at the top of a module, or use jobs=1.") from None
-    if diagnose:
-        try:
-            import crashdash.lab as lab
-
-            has_lab = hasattr(lab, "diagnose")
-        except ImportError:
-            has_lab = False
-        if not has_lab:
-            raise CrashDataError("--diagnose needs the model lab (crashdash.lab.diagnose), which this installation "
-                                 "lacks; leave --diagnose out.")
     tests, warnings = plan_batch(inputs, manifest=manifest, exclude=exclude)
     if settings is None and analyze_one is None:
-        from crashdash.pulse import PulseSettings
-
         settings = PulseSettings()
     report = reports_dir is not None
     occupant = {k: v for k, v in (("slack_m", slack_m), ("restraint_hz", restraint_hz)) if v is not None}
@@ -780,6 +724,4 @@ def run_batch(
 
 
 __all__ = ["BatchResult", "BatchTest", "ManifestEntry", "DATA_SUFFIXES", "LEADING_COLUMNS", "discover_tests",
-           "flatten", "plan_batch", "read_manifest", "read_test_files", "report_filename", "run_batch",
-           "signals_filename",
-           "sha256_of"]
+           "plan_batch", "read_manifest", "read_test_files", "report_filename", "run_batch", "sha256_of"]

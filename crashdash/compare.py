@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -20,7 +21,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from crashdash.downsample import minmax_downsample
 from crashdash.errors import CrashDataError
+from crashdash.serialize import csv_table, flatten, read_csv_text, safe_filename
 from crashdash.units import G_MPS2
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -96,14 +99,22 @@ def from_analysis(name: str, analysis: Analysis) -> ComparedTest:
     name : label of the test
     analysis : its analysis
     """
-    from crashdash.batch import flatten
-
     p = analysis.pulse
     return ComparedTest(name=name, metrics=flatten(analysis.to_dict()),
                         time_s=np.asarray(p.time_s, dtype=np.float64),
                         accel_mps2=np.asarray(p.accel_mps2, dtype=np.float64),
                         velocity_mps=np.asarray(p.velocity_mps, dtype=np.float64),
                         crush_m=np.asarray(p.crush_m, dtype=np.float64))
+
+
+def signals_filename(name: str) -> str:
+    """File name of a test's processed-signals CSV (``crashdash batch --reports`` writes it next to the test's report).
+
+    Parameters
+    ----------
+    name : the test's name (the ``file`` column of the batch results)
+    """
+    return f"{safe_filename(name)}.signals.csv"
 
 
 def signals_csv(pulse: ProcessedPulse) -> str:
@@ -113,12 +124,8 @@ def signals_csv(pulse: ProcessedPulse) -> str:
     ----------
     pulse : a :class:`crashdash.pulse.ProcessedPulse`
     """
-    cols = [np.asarray(getattr(pulse, c), dtype=np.float64) for c in SIGNAL_COLUMNS]
-    buf = io.StringIO()
-    buf.write(",".join(SIGNAL_COLUMNS) + "\n")
-    for row in zip(*cols):
-        buf.write(",".join(repr(float(v)) for v in row) + "\n")
-    return buf.getvalue()
+    cols = [np.asarray(getattr(pulse, c), dtype=np.float64).tolist() for c in SIGNAL_COLUMNS]
+    return csv_table(SIGNAL_COLUMNS, zip(*cols))
 
 
 def signals_json(pulse: ProcessedPulse) -> str:
@@ -128,8 +135,6 @@ def signals_json(pulse: ProcessedPulse) -> str:
     ----------
     pulse : a :class:`crashdash.pulse.ProcessedPulse`
     """
-    import json
-
     return json.dumps({c: np.asarray(getattr(pulse, c), dtype=np.float64).tolist() for c in SIGNAL_COLUMNS},
                       allow_nan=False) + "\n"
 
@@ -161,6 +166,8 @@ def read_signals_csv(text: str, *, name: str) -> dict[str, NDArray[np.float64]]:
 
 
 def _cell(text: str) -> Any:
+    """A results-CSV cell read back: empty → None, ``True``/``False``, a number, else the text
+    :func:`crashdash.serialize.csv_cell` was given."""
     text = text.strip()
     if text == "":
         return None
@@ -169,7 +176,7 @@ def _cell(text: str) -> Any:
     try:
         return float(text)
     except ValueError:
-        return text
+        return read_csv_text(text)
 
 
 def read_results_csv(text: str, *, signals: Mapping[str, str] | None = None) -> list[ComparedTest]:
@@ -192,8 +199,8 @@ def read_results_csv(text: str, *, signals: Mapping[str, str] | None = None) -> 
     for row in reader:
         if (row.get("error") or "").strip():
             continue
-        metrics = {k: _cell(v or "") for k, v in row.items() if k is not None}
-        name = str(row["file"])
+        metrics = {read_csv_text(k): _cell(v or "") for k, v in row.items() if k is not None}
+        name = read_csv_text(row["file"])
         arrays: dict[str, NDArray[np.float64]] = {}
         if signals and name in signals:
             arrays = read_signals_csv(signals[name], name=name)
@@ -254,8 +261,6 @@ def load_batch_folder(folder: str | os.PathLike[str]) -> list[ComparedTest]:
     CrashDataError
         When the folder holds no results CSV, or several.
     """
-    from crashdash.batch import signals_filename
-
     root = Path(folder)
     results = sorted(p for p in root.glob("*.csv") if _is_results_csv(p))
     if not results:
@@ -379,9 +384,7 @@ def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 1200, hei
     CrashDataError
         When no test has signals, or more than 10 are given.
     """
-    import plotly.graph_objects as go
-
-    from crashdash.downsample import minmax_downsample
+    import plotly.graph_objects as go  # Plotly's import (~1 s) is paid only when a figure is drawn
 
     drawable = [t for t in tests if t.has_signals]
     if not drawable:
@@ -414,5 +417,5 @@ def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 1200, hei
 
 
 __all__ = ["COMPARED_METRICS", "ComparedTest", "DEFAULT_THRESHOLD", "MetricsComparison", "SIGNAL_COLUMNS",
-           "compare_metrics", "find_batch_folders", "from_analysis", "load_batch_folder", "overlay_figure", "read_signals_csv", "signals_csv", "signals_json",
-           "read_results_csv"]
+           "compare_metrics", "find_batch_folders", "from_analysis", "load_batch_folder", "overlay_figure", "read_signals_csv", "signals_csv", "signals_filename",
+           "signals_json", "read_results_csv"]

@@ -12,14 +12,14 @@ import pytest
 from crashdash.batch import (
     LEADING_COLUMNS,
     discover_tests,
-    flatten,
     plan_batch,
     read_manifest,
     report_filename,
     run_batch,
-    signals_filename,
 )
+from crashdash.compare import read_results_csv, signals_filename
 from crashdash.errors import CrashDataError
+from crashdash.serialize import FORMULA_PREFIXES, flatten
 
 
 # A stand-in analysis for the scheduling tests: reads "t,a" lines and reports the peak |a| and the inputs it was given.
@@ -54,12 +54,6 @@ def series(tmp_path: Path) -> Path:
     (folder / "t05.csv").write_text("CRASH\n")
     (folder / "README.md").write_text("notes\n")
     return folder
-
-
-def test_flatten_nests_with_dots_and_joins_scalar_lists():
-    assert flatten({"a": 1, "b": {"c": 2.5, "d": {"e": None}}, "w": ["x", "y"], "s": [{"no": 1}]}) == {
-        "a": 1, "b.c": 2.5, "b.d.e": None, "w": "x | y"}
-    assert flatten({"nan": float("nan")}) == {"nan": None}
 
 
 def test_discovery_folder_of_csvs_is_many_tests_ev5_folder_is_one(tmp_path: Path, series: Path):
@@ -115,6 +109,35 @@ def test_csv_output_round_trips(series: Path):
     assert float(rows[1]["peak"]) == 40.0 and rows[2]["peak"] == "" and rows[2]["error"].startswith("t03.csv")
     frame = result.to_frame()
     assert list(frame.columns) == list(result.columns) and len(frame) == 5
+
+
+INJECTION = "=cmd|' /C calc'!A0"  # the OWASP "CSV Injection" page's example payload
+
+
+def test_formula_names_never_land_verbatim_in_the_results_csv(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    from crashdash.synth import kelvin_test_file
+
+    monkeypatch.chdir(tmp_path)  # inputs named relative to here: the file column starts with the file's own name
+    text = kelvin_test_file(zeta=0.2, f_hz=5.0, seed=1).replace("accel_x_g", INJECTION)
+    Path("=2+5.csv").write_text(text)
+    Path("manifest.csv").write_text(f'file,channel\n=2+5.csv,"{INJECTION}"\n')
+    result = run_batch(["=2+5.csv"], manifest="manifest.csv", accel_unit="g")
+    (row,) = result.rows
+    assert row["error"] is None and row["channel"] == INJECTION and row["file"] == "=2+5.csv"
+    cells = [c for line in csv.reader(io.StringIO(result.to_csv())) for c in line]
+    assert INJECTION not in cells and "=2+5.csv" not in cells
+    assert not any(c.startswith(FORMULA_PREFIXES) and not _is_number(c) for c in cells)
+    assert any(c.startswith("-") and _is_number(c) for c in cells)  # negative numbers stay numbers
+    (back,) = read_results_csv(result.to_csv())  # crashdash reads its own cells back unchanged
+    assert back.name == "=2+5.csv" and back.metrics["channel"] == INJECTION and back.metrics["channel_given"] == INJECTION
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def test_jobs_1_and_2_give_identical_results(series: Path):

@@ -38,25 +38,10 @@ _COMMAND_MODULES: dict[str, tuple[str, ...]] = {
 }
 
 
-def to_jsonable(value: Any) -> Any:
-    """Convert numpy scalars/arrays, tuples and non-finite floats into JSON-able builtins (NaN/inf → null)."""
-    import numpy as np
-
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return [to_jsonable(v) for v in value.tolist()]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def print_json(obj: Any) -> None:
-    """Print exactly one JSON object on stdout."""
+    """Print exactly one JSON object on stdout (:func:`crashdash.serialize.to_jsonable`: NaN/inf → null)."""
+    from crashdash.serialize import to_jsonable  # imports NumPy: kept out of `crashdash --help` / `--version`
+
     sys.stdout.write(json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n")
 
 
