@@ -6,9 +6,11 @@ This is what the CLI's ``analyze``, the app and the batch runner share, so every
 from __future__ import annotations
 
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from crashdash.channels import ChannelSpread, channel_spread, parse_channel_list, process_record
 from crashdash.errors import CrashDataError, require_positive
 from crashdash.models.fit import ModelFit, fit_kelvin, fit_maxwell
 from crashdash.models.kelvin import KelvinMethod1, kelvin_method1
@@ -39,6 +41,7 @@ class Analysis:
     occupant : ESW-based occupant severity (None when the pulse has no t_m)
     slack_m, restraint_hz : occupant inputs used [m], [Hz]
     warnings : reader, signal, pulse and model warnings, in that order
+    channel_spread : the averaged channels one by one (peak and C spread); ``None`` for a one-channel pulse
     """
 
     source: str
@@ -53,6 +56,7 @@ class Analysis:
     slack_m: float
     restraint_hz: float
     warnings: tuple[str, ...] = field(default=())
+    channel_spread: ChannelSpread | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The ``crashdash analyze --json`` object (JSON-able builtins; missing figures are None)."""
@@ -67,6 +71,11 @@ class Analysis:
             "sign_flipped": p.sign_flipped,
             "offset_mps2": p.offset_mps2,
             "contact_time_s": p.contact_time_s,
+            "contact_source": p.contact_source,
+            "onset_time_s": p.onset_time_s,
+            "channels_used": list(p.channels_used),
+            "channel_spread": None if self.channel_spread is None else self.channel_spread.to_dict(),
+            "engine_channel": p.engine_channel,
             "mass_kg": p.mass_kg,
             "impact_speed_mps": p.v0_mps,
         }
@@ -111,8 +120,41 @@ def analyze_signal(
     """
     require_positive(mass_kg=mass_kg, v0_mps=v0_mps, slack_m=slack_m, restraint_hz=restraint_hz)
     pulse = process_pulse(signal, v0_mps=v0_mps, mass_kg=mass_kg, settings=settings)
+    return analyze_pulse(pulse, slack_m=slack_m, restraint_hz=restraint_hz, fit_models=fit_models,
+                         source=source or signal.name, format=format, channel=signal.name,
+                         extra_warnings=tuple(extra_warnings) + tuple(signal.warnings))
+
+
+def analyze_pulse(
+    pulse: ProcessedPulse,
+    *,
+    slack_m: float = DEFAULT_SLACK_M,
+    restraint_hz: float = DEFAULT_RESTRAINT_HZ,
+    fit_models: bool = True,
+    source: str = "",
+    format: str = "",
+    channel: str = "",
+    extra_warnings: tuple[str, ...] = (),
+    spread: ChannelSpread | None = None,
+) -> Analysis:
+    """Metrics, models and occupant of an already processed pulse (the second half of :func:`analyze_signal`).
+
+    Parameters
+    ----------
+    pulse : the processed pulse, with its mass [SI]
+    slack_m : occupant slack δ [m], > 0
+    restraint_hz : restraint natural frequency [Hz], > 0
+    fit_models : also fit Kelvin and Maxwell by least squares [-]
+    source, format, channel : where the pulse came from, for the report [-]
+    extra_warnings : reader and signal warnings, put first [-]
+    spread : the averaged channels one by one, when the pulse is a mean [-]
+    """
+    if pulse.mass_kg is None:
+        raise CrashDataError("The analysis needs the test mass: give it with --mass KG.")
+    require_positive(slack_m=slack_m, restraint_hz=restraint_hz)
+    v0_mps, mass_kg = pulse.v0_mps, pulse.mass_kg
     metrics = pulse_metrics(pulse)
-    warnings = list(extra_warnings) + list(signal.warnings) + list(pulse.warnings)
+    warnings = list(extra_warnings) + list(pulse.warnings) + (list(spread.warnings) if spread else [])
     tm, crush = metrics.time_of_max_crush_s, metrics.max_crush_m
     method1 = occupant = None
     if tm is not None and crush is not None and tm > 0 and crush > 0:
@@ -124,9 +166,9 @@ def analyze_signal(
         kfit = _try_fit(fit_kelvin, pulse, "Kelvin", warnings)
         mfit = _try_fit(fit_maxwell, pulse, "Maxwell", warnings)
     return Analysis(
-        source=source or signal.name,
+        source=source or channel,
         format=format,
-        channel=signal.name,
+        channel=channel or "+".join(pulse.channels_used),
         pulse=pulse,
         metrics=metrics,
         kelvin_method1=method1,
@@ -136,6 +178,7 @@ def analyze_signal(
         slack_m=slack_m,
         restraint_hz=restraint_hz,
         warnings=tuple(dict.fromkeys(warnings)),
+        channel_spread=spread,
     )
 
 
@@ -169,7 +212,7 @@ def resolve_test_inputs(record: CrashRecord, *, mass_kg: float | None, v0_mps: f
 def analyze_record(
     record: CrashRecord,
     *,
-    channel: str | None = None,
+    channel: str | Sequence[str] | None = None,
     mass_kg: float | None = None,
     v0_mps: float | None = None,
     settings: PulseSettings = PulseSettings(),
@@ -182,7 +225,9 @@ def analyze_record(
     Parameters
     ----------
     record : the file as read by :func:`crashdash.readers.read_crash_file` [SI]
-    channel : channel name [-] (default: the record's default, the longitudinal acceleration)
+    channel : channel name, or several names (or ``"093,094"``) whose mean is the pulse [-]; default:
+        :func:`crashdash.channels.choose_vehicle_channels` (the left/right rear-seat or sill mean where the test
+        has one, else the record's default channel)
     mass_kg : test mass [kg]; None takes the file's metadata
     v0_mps : impact speed [m/s]; None takes the file's metadata
     settings : processing choices [-]
@@ -190,10 +235,15 @@ def analyze_record(
     restraint_hz : restraint natural frequency [Hz]
     fit_models : also fit Kelvin and Maxwell [-]
     """
-    signal = record.signal(channel)  # problems with the file itself are reported first
+    for name in parse_channel_list(channel) or (None,):
+        record.signal(name)  # problems with the file itself are reported first
     mass, v0 = resolve_test_inputs(record, mass_kg=mass_kg, v0_mps=v0_mps)
-    return analyze_signal(signal, mass_kg=mass, v0_mps=v0, settings=settings, slack_m=slack_m,
-                          restraint_hz=restraint_hz, fit_models=fit_models, source=record.source,
-                          format=record.format, extra_warnings=record.warnings)
+    require_positive(slack_m=slack_m, restraint_hz=restraint_hz)
+    pulse, _ = process_record(record, v0_mps=v0, mass_kg=mass, settings=settings, channels=channel)
+    spread = channel_spread(record, pulse)
+    name = pulse.channels_used[0] if len(pulse.channels_used) == 1 else " + ".join(pulse.channels_used) + " mean"
+    return analyze_pulse(pulse, slack_m=slack_m, restraint_hz=restraint_hz, fit_models=fit_models,
+                         source=record.source, format=record.format, channel=name,
+                         extra_warnings=record.warnings, spread=spread)
 
 

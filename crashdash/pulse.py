@@ -4,7 +4,8 @@ The one place where acceleration is integrated (:func:`integrate`). :func:`proce
 preprocessing steps (contact instant, offset, sign, CFC filter or Gaussian approximation) and integrates from the
 contact instant; :func:`pulse_metrics` reads t_m, C, t_f, COR, ESW, … off the result.
 
-Formulas: ``/work/shared/reference/formulas.md`` section 1. Sign: SAE J211 (deceleration negative), v(0) = v0 > 0.
+Formulas: the paper of Pawlus et al. (crash-pulse quantities) and docs/theory/real-files.md (time zero, barrier
+balances). Sign: SAE J211 (deceleration negative), v(0) = v0 > 0.
 """
 
 from __future__ import annotations
@@ -157,6 +158,11 @@ class PulseMetrics:
     esw_mps2 : equivalent square wave v0² / (2C) [m/s²]
     centroid_time_s : t_c = C / v0 [s]
     tc_over_tm : relative centroid location t_c / t_m [-]
+    barrier_peak_force_n : largest total barrier force after contact [N]; ``None`` without barrier load cells
+    barrier_energy_ratio : barrier work to maximum crush ∫F dx (0 … t_m) over ½·m·v0² [-]; ``None`` without a
+        barrier, a mass or t_m
+    impulse_ratio : barrier impulse ∫F dt (to t_f, else to the end of the record) over m·ΔV [-]; ``None`` without a
+        barrier or a mass
     """
 
     peak_decel_g: float
@@ -170,6 +176,9 @@ class PulseMetrics:
     esw_mps2: float | None
     centroid_time_s: float | None
     tc_over_tm: float | None
+    barrier_peak_force_n: float | None = None
+    barrier_energy_ratio: float | None = None
+    impulse_ratio: float | None = None
 
     def to_dict(self) -> dict[str, float | None]:
         """JSON-able builtins; NaN and ``None`` become ``None``."""
@@ -460,11 +469,71 @@ def pulse_metrics(pulse: ProcessedPulse) -> PulseMetrics:
         t_c = crush / v0
         ratio = t_c / t_m
     v_end = float(np.interp(t_f, tp, vp)) if t_f is not None else float(vp[-1])
+    f_peak, energy, impulse = _barrier_balances(pulse, t_m, t_f, v0 - v_end)
     return PulseMetrics(
         peak_decel_g=peak_decel_g, peak_time_s=peak_time, max_crush_m=crush, time_of_max_crush_s=t_m,
         separation_time_s=t_f, rebound_speed_mps=v_r, restitution=cor, delta_v_mps=v0 - v_end, esw_mps2=esw,
-        centroid_time_s=t_c, tc_over_tm=ratio,
+        centroid_time_s=t_c, tc_over_tm=ratio, barrier_peak_force_n=f_peak, barrier_energy_ratio=energy,
+        impulse_ratio=impulse,
     )
+
+
+BALANCE_WARNING: float = 0.10
+"""A barrier energy or impulse balance further than this from 1 [-] is reported (formulas.md §8)."""
+
+
+def _integral_to(t: NDArray[np.float64], y: NDArray[np.float64], start: float, end: float) -> float:
+    """Trapezoid integral of y over [start, end] (end points interpolated)."""
+    inside = (t > start) & (t < end)
+    tt = np.concatenate(([start], t[inside], [end]))
+    yy = np.concatenate(([np.interp(start, t, y)], y[inside], [np.interp(end, t, y)]))
+    return float(np.trapezoid(yy, tt))
+
+
+def _barrier_balances(pulse: ProcessedPulse, t_m: float | None, t_f: float | None,
+                      delta_v: float) -> tuple[float | None, float | None, float | None]:
+    """Peak barrier force [N], ∫F dx (to t_m) / ½·m·v0² and ∫F dt (to t_f or the end) / m·ΔV, or None each.
+
+    Both integrals start where the velocity integration starts (:data:`INTEGRATION_LEAD_S` before contact on the
+    CFC route, else at contact), so that the barrier and the accelerometer are held to the same window.
+    """
+    force = pulse.barrier_force_n
+    if force is None:
+        return None, None, None
+    t = pulse.time_s
+    post = t >= 0.0
+    f_peak = float(np.max(force[post])) if post.any() else None
+    m = pulse.mass_kg
+    if m is None:
+        return f_peak, None, None
+    lead = INTEGRATION_LEAD_S if pulse.settings.route == "cfc" and pulse.settings.cfc is not None else 0.0
+    start = max(-lead, float(t[0]))
+    energy = impulse = None
+    if t_m is not None and t_m > 0:
+        work = _integral_to(t, force * pulse.velocity_mps, start, t_m)
+        energy = work / (0.5 * m * pulse.v0_mps**2)
+    end = t_f if t_f is not None else float(t[-1])
+    if delta_v > 0:
+        impulse = _integral_to(t, force, start, end) / (m * delta_v)
+    return f_peak, energy, impulse
+
+
+def balance_warnings(metrics: PulseMetrics) -> tuple[str, ...]:
+    """Warnings when the barrier's energy or impulse balance is off by more than :data:`BALANCE_WARNING`.
+
+    Parameters
+    ----------
+    metrics : pulse metrics with the barrier balances [SI]
+    """
+    out: list[str] = []
+    for value, what in ((metrics.barrier_energy_ratio, "energy balance: barrier work to maximum crush ∫F dx is"),
+                        (metrics.impulse_ratio, "impulse balance: barrier impulse ∫F dt is")):
+        if value is not None and abs(value - 1.0) > BALANCE_WARNING:
+            share = "½·m·v0²" if "energy" in what else "m·ΔV"
+            out.append(f"Barrier {what} {value:.0%} of {share}: the load cells and the accelerometer disagree by "
+                       f"more than {BALANCE_WARNING:.0%} (mass, v0, a missing or dead cell, cell calibration, or a "
+                       "pulse channel that is not the rigid-body motion).")
+    return tuple(out)
 
 
 def consistency_warnings(pulse: ProcessedPulse, metrics: PulseMetrics) -> tuple[str, ...]:
@@ -518,6 +587,7 @@ def consistency_warnings(pulse: ProcessedPulse, metrics: PulseMetrics) -> tuple[
                     f"The velocity drifts by {drift:+.2f} m/s between separation and the end of the record; check "
                     "the offset and the contact instant."
                 )
+    out.extend(balance_warnings(metrics))
     if metrics.peak_decel_g > UNIT_SANITY_MAX_G or metrics.peak_decel_g < UNIT_SANITY_MIN_G:
         out.append(
             f"The peak deceleration is {metrics.peak_decel_g:.3g} g, outside the {UNIT_SANITY_MIN_G:g}–"
