@@ -2,7 +2,10 @@
 
 Routes with ``st.navigation`` to one thin file per page in ``pages/`` and draws the shared sidebar (active test,
 test mass, impact speed, CFC class). Pages only read widgets, call ``crashdash`` and draw ``crashdash.figures``
-figures; shared UI helpers (state, parse-once caching, sidebar) are in ``pages/_ui.py``.
+figures. The shared plumbing is three modules (none a page; each imports only the ones before it):
+``pages/_state.py`` (every session-state key and its default, widget binding, the settings the widgets give),
+``pages/_cache.py`` (parse-once and analysis caches, the active test) and ``pages/_widgets.py`` (the sidebar, the one
+Plotly config, shared metric rows, number formatting).
 
 The folder is ``pages/``. Streamlit still has a legacy (v1) path for a ``pages/`` folder beside the entry script: on a
 process's first run (and on every ``AppTest`` run) it wraps this script in a navigation of every ``pages/*.py`` file,
@@ -11,7 +14,7 @@ defaults) when that URL path matches. Our URL paths therefore never equal a page
 by ``pages/kelvin_model.py``); then the legacy path falls through to this script, whose ``st.navigation`` takes
 over. ``tests/test_app.py::test_no_url_path_is_a_page_file_stem`` guards the rule.
 
-Session-state keys (defaults in ``pages/_ui.py: STATE_DEFAULTS``). Widgets bind to them with ``_ui.bind(name)``
+Session-state keys (defaults in ``pages/_state.py: STATE_DEFAULTS``). Widgets bind to them with ``_state.bind(name)``
 (widget key ``"w:" + name``), so a value survives page switches and fragment reruns:
 
 =================  ============================================================================================
@@ -37,6 +40,9 @@ Session-state keys (defaults in ``pages/_ui.py: STATE_DEFAULTS``). Widgets bind 
                    were seeded for (a new test or channel re-seeds them from method 1)
 ``maxwell_zeta``   Maxwell slider ζ [-]; ``maxwell_f_hz`` [Hz]; ``maxwell_shift_ms`` model contact shift [ms];
                    ``maxwell_for`` as above
+``lab_for``        Model lab: the analysis key its state belongs to (a new analysis clears the rest); ``lab_effects``
+                   the current model's effects, ``lab_fits`` every model fitted (name → fit), ``lab_diagnoses``
+                   (model name → diagnosis), ``lab_history`` the models in the order tried
 =================  ============================================================================================
 """
 
@@ -44,7 +50,7 @@ from __future__ import annotations
 
 import streamlit as st
 
-from pages import _ui
+from pages import _cache, _state, _widgets
 
 st.set_page_config(page_title="crashdash", page_icon=":material/car_crash:", layout="wide")
 
@@ -62,7 +68,8 @@ PAGES = [
     st.Page("pages/model_lab.py", title="Model lab", icon=":material/science:", url_path="model-lab"),
 ]
 
-_ui.init_state()
+_state.init_state()
+_cache.load_first_sample()
 page = st.navigation(PAGES)
-_ui.sidebar()
+_widgets.sidebar()
 page.run()

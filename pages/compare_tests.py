@@ -22,7 +22,7 @@ from crashdash.compare import (
 from crashdash.errors import CrashDataError
 from crashdash.pulse import PulseSettings
 from crashdash.readers import read_crash_bytes
-from pages import _ui
+from pages import _cache, _state
 
 st.title("Compare tests")
 st.caption("Pick several tests — uploaded files, the bundled samples, the active test, or a batch result folder "
@@ -41,15 +41,15 @@ def _analyse_files(digest: str, settings_key: str, mass_kg: float, v0_mps: float
         analysis = analyze_record(record, mass_kg=None if meta.mass_kg else mass_kg,
                                   v0_mps=None if meta.impact_speed_mps else v0_mps, settings=_settings)
     except CrashDataError as exc:
-        return _ui.app_message(str(exc))
+        return _cache.app_message(str(exc))
     borrowed = tuple(name for name, given in (("test mass", meta.mass_kg), ("impact speed", meta.impact_speed_mps))
                      if not given)
     return from_analysis(record.metadata.title or record.source, analysis), borrowed
 
 
 def _analyse(label: str, files: Mapping[str, bytes], settings: PulseSettings) -> ComparedTest | str:
-    result = _analyse_files(_ui.files_digest(files), repr(settings), float(st.session_state["mass_kg"]),
-                            _ui.v0_mps(), _files=files, _settings=settings)
+    result = _analyse_files(_cache.files_digest(files), repr(settings), float(st.session_state["mass_kg"]),
+                            _state.v0_mps(), _files=files, _settings=settings)
     if isinstance(result, str):
         return result
     test, borrowed = result
@@ -101,7 +101,7 @@ def _keep(key: str, default):
     return {"key": key, "on_change": lambda: st.session_state.__setitem__(store, st.session_state[key])}
 
 
-settings = _ui.pulse_settings()
+settings = _state.pulse_settings()
 tests: list[ComparedTest] = []
 problems: list[str] = []
 notes: list[str] = []  # tests that took the sidebar's mass or speed
@@ -111,7 +111,7 @@ with src_tests:
     st.file_uploader("Crash-test files (one test per file; zip an EV5 set)", accept_multiple_files=True,
                      key="compare_uploads", on_change=_on_upload_change, args=("compare_uploads",))
     _after_uploader("compare_uploads")
-    samples = _ui.list_samples()
+    samples = _cache.list_samples()
     sample_names = [p.name for p in samples]
     st.session_state.setdefault("kept:compare_samples", [])
     st.session_state["kept:compare_samples"] = [n for n in st.session_state["kept:compare_samples"]
@@ -119,7 +119,7 @@ with src_tests:
     chosen_samples = st.multiselect("Bundled samples", sample_names, **_keep("compare_samples", []))
     include_active = st.checkbox("Include the active test", **_keep("compare_active", True))
     if include_active:
-        current = _ui.current_analysis()
+        current = _cache.current_analysis()
         if current is not None:
             tests.append(from_analysis(f"active: {st.session_state['test']['label']}", current))
     for name, data in list(_kept("compare_uploads").items()):
@@ -132,7 +132,7 @@ with src_tests:
             (tests.append if isinstance(result, ComparedTest) else problems.append)(
                 result if isinstance(result, ComparedTest) else f"{path.name}: {result}")
 with src_batch:
-    server = _ui.data_dir()
+    server = _cache.data_dir()
     if server is not None:
         folders = find_batch_folders(server)
         labels = [str(f.relative_to(server)) if f != server else "(the data folder itself)" for f in folders]

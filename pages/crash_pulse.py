@@ -7,7 +7,7 @@ import pandas as pd
 import streamlit as st
 
 from crashdash import figures
-from pages import _ui
+from pages import _cache, _state, _widgets
 
 st.title("Pulse")
 st.caption("Fitting and integrating: the acceleration is filtered (SAE J211 CFC, class in the sidebar) or approximated "
@@ -15,18 +15,18 @@ st.caption("Fitting and integrating: the acceleration is filtered (SAE J211 CFC,
            "t_m is when the velocity reaches zero; C is the crush then.")
 
 c1, c2, c3 = st.columns([1, 2, 2])
-c1.checkbox("Remove offset", **_ui.bind("remove_offset"), help="Subtract the mean of the pre-contact samples.")
-c2.radio("Route", ("cfc", "gaussian"), **_ui.bind("route"), horizontal=True,
+c1.checkbox("Remove offset", **_state.bind("remove_offset"), help="Subtract the mean of the pre-contact samples.")
+c2.radio("Route", ("cfc", "gaussian"), **_state.bind("route"), horizontal=True,
          format_func={"cfc": "CFC filter (J211)", "gaussian": "Gaussian approximation (paper)"}.get)
 if st.session_state["route"] == "gaussian":
-    c3.slider("Number of Gaussians", 1, 12, **_ui.bind("n_gaussians"))
+    c3.slider("Number of Gaussians", 1, 12, **_state.bind("n_gaussians"))
 else:
     c3.caption(f"Filter: {'no filter' if st.session_state['cfc'] == 'none' else 'CFC ' + st.session_state['cfc']} "
                "(change it in the sidebar).")
 
-analysis = _ui.require_analysis()
+analysis = _cache.require_analysis()
 pulse, m = analysis.pulse, analysis.metrics
-_ui.warn_unstated_inputs(key="confirm_inputs_pulse")
+_widgets.warn_unstated_inputs(key="confirm_inputs_pulse")
 
 if pulse.settings.route == "gaussian":
     label = f"Gaussian sum ×{pulse.settings.n_gaussians}"
@@ -39,23 +39,23 @@ with left:
         figures.pulse_figure(pulse.time_s, pulse.raw_accel_mps2, pulse.accel_mps2, pulse.velocity_mps, pulse.crush_m,
                              time_of_max_crush_s=m.time_of_max_crush_s, max_crush_m=m.max_crush_m,
                              separation_time_s=m.separation_time_s, filter_label=label,
-                             time_range_s=_ui.pulse_view_range(pulse, m)),
-        width="stretch", config={"displaylogo": False})
+                             time_range_s=_widgets.pulse_view_range(pulse, m)),
+        width="stretch", config=_widgets.PLOTLY_CONFIG)
 with right:
     rows = [
-        ("time of dynamic crush", "t_m", _ui.fmt(m.time_of_max_crush_s, "ms", scale=1e3, digits=4)),
-        ("maximum dynamic crush", "C", _ui.fmt(m.max_crush_m, "m", digits=4)),
-        ("separation time", "t_f", _ui.fmt(m.separation_time_s, "ms", scale=1e3, digits=4)),
-        ("coefficient of restitution", "COR", _ui.fmt(m.restitution, digits=3)),
+        ("time of dynamic crush", "t_m", _widgets.fmt(m.time_of_max_crush_s, "ms", scale=1e3, digits=4)),
+        ("maximum dynamic crush", "C", _widgets.fmt(m.max_crush_m, "m", digits=4)),
+        ("separation time", "t_f", _widgets.fmt(m.separation_time_s, "ms", scale=1e3, digits=4)),
+        ("coefficient of restitution", "COR", _widgets.fmt(m.restitution, digits=3)),
         ("rebound speed", "v_r", "—" if m.rebound_speed_mps is None
-         else f"{m.rebound_speed_mps:.3g} m/s ({_ui.kmh(m.rebound_speed_mps)})"),
+         else f"{m.rebound_speed_mps:.3g} m/s ({_widgets.kmh(m.rebound_speed_mps)})"),
         ("equivalent square wave", "ESW", "—" if m.esw_mps2 is None
-         else f"{m.esw_mps2:.4g} m/s² ({_ui.g(m.esw_mps2)})"),
-        ("centroid time", "t_c", _ui.fmt(m.centroid_time_s, "ms", scale=1e3, digits=4)),
-        ("relative centroid location", "t_c/t_m", _ui.fmt(m.tc_over_tm, digits=3)),
+         else f"{m.esw_mps2:.4g} m/s² ({_widgets.g(m.esw_mps2)})"),
+        ("centroid time", "t_c", _widgets.fmt(m.centroid_time_s, "ms", scale=1e3, digits=4)),
+        ("relative centroid location", "t_c/t_m", _widgets.fmt(m.tc_over_tm, digits=3)),
         ("peak deceleration", "a_peak", f"{m.peak_decel_g:.4g} g at {m.peak_time_s * 1e3:.1f} ms"),
-        ("velocity change", "ΔV", f"{m.delta_v_mps:.4g} m/s ({_ui.kmh(m.delta_v_mps)})"),
-        ("impact speed", "v0", f"{pulse.v0_mps:.4g} m/s ({_ui.kmh(pulse.v0_mps)})"),
+        ("velocity change", "ΔV", f"{m.delta_v_mps:.4g} m/s ({_widgets.kmh(m.delta_v_mps)})"),
+        ("impact speed", "v0", f"{pulse.v0_mps:.4g} m/s ({_widgets.kmh(pulse.v0_mps)})"),
     ]
     st.markdown("**Pulse metrics** (times from the contact instant)")
     st.dataframe(pd.DataFrame(rows, columns=["quantity", "symbol", "value"]), hide_index=True, width="stretch",
@@ -70,8 +70,8 @@ window = (pulse.time_s >= 0.0) & (pulse.time_s <= t_end)
 if np.count_nonzero(window) >= 2 and pulse.mass_kg:
     st.plotly_chart(figures.force_deflection_figure(pulse.crush_m[window], pulse.accel_mps2[window],
                                                     mass_kg=pulse.mass_kg, max_crush_m=m.max_crush_m),
-                    width="stretch", config={"displaylogo": False})
+                    width="stretch", config=_widgets.PLOTLY_CONFIG)
 
 if analysis.warnings:
     st.subheader("Warnings")
-    _ui.show_warnings(analysis.warnings)
+    _widgets.show_warnings(analysis.warnings)

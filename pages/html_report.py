@@ -9,15 +9,15 @@ from crashdash.compare import signals_csv, signals_json
 from crashdash.errors import CrashDataError
 from crashdash.lab.effects import model_name
 from crashdash.report import analysis_csv, analysis_json, build_report, model_lab_result
-from pages import _ui
+from pages import _cache, _state, _widgets
 
 st.title("Report")
 st.caption("One self-contained HTML file per test: every setting, figure, metric, model and warning, the input files' "
            "SHA-256 and the crashdash version. It opens offline (Plotly is embedded) and prints to A4 PDF from the "
            "browser (File → Print). The same file and settings give the same report apart from its time stamp.")
 
-analysis = _ui.require_analysis()
-active = _ui.active_record()
+analysis = _cache.require_analysis()
+active = _cache.active_record()
 if active is None:
     st.stop()
 record, test = active.record, active.test
@@ -32,7 +32,7 @@ stem = "".join(ch if ch.isalnum() or ch in "._-" else "_" for ch in label).strip
 
 # The model lab's current model for this test and these settings (Model lab page state), when there is one.
 lab_model = None
-if st.session_state.get("lab_for") == _ui.analysis_key() and st.session_state.get("lab_effects"):
+if st.session_state.get("lab_for") == _state.analysis_key() and st.session_state.get("lab_effects"):
     lab_model = model_name(st.session_state["lab_effects"])
 if lab_model is not None:
     st.checkbox(f"Include the model lab's current model, `{lab_model}` (final model, parameters, error history)",
@@ -69,7 +69,7 @@ c4.download_button("Processed signals (JSON)", data=lambda: signals_json(analysi
                    on_click="ignore")
 
 st.subheader("Preview")
-key = _ui.analysis_key() + f"|{analysis.slack_m}|{analysis.restraint_hz}|{lab_model if include_lab else ''}"
+key = _state.analysis_key() + f"|{analysis.slack_m}|{analysis.restraint_hz}|{lab_model if include_lab else ''}"
 if st.button("Show the report here", icon=":material/visibility:", key="report_preview_button"):
     try:
         st.session_state["report_preview"] = (key, make_report())
@@ -80,4 +80,4 @@ if preview is not None and preview[0] == key:
     st.iframe(preview[1], height=900)  # the report escapes every file-supplied text
 elif preview is not None:
     st.info("The settings changed since the preview was built: show it again.")
-_ui.show_warnings(analysis.warnings)
+_widgets.show_warnings(analysis.warnings)

@@ -8,7 +8,7 @@ import streamlit as st
 from crashdash import figures, live
 from crashdash.errors import CrashDataError
 from crashdash.models.kelvin import kelvin_design_chart, kelvin_timing_chart
-from pages import _ui
+from pages import _cache, _state, _widgets
 
 ZETA_RANGE = (0.0, 1.5)
 F_RANGE_HZ = (0.2, 30.0)
@@ -18,21 +18,17 @@ st.caption("A mass on a spring k parallel to a damper c (Pawlus et al., section 
            "v0, t_m, C and m; method 2 fits the model to the whole pulse by least squares. Move the sliders to see how "
            "ζ and f shape the response against the measurement.")
 
-analysis = _ui.require_analysis()
+analysis = _cache.require_analysis()
 pulse, metrics = analysis.pulse, analysis.metrics
 m1, fit = analysis.kelvin_method1, analysis.kelvin_fit
 
 
-def _clip(value: float, bounds: tuple[float, float]) -> float:
-    return float(min(max(value, bounds[0]), bounds[1]))
-
-
 def _snap(zeta: float, f_hz: float) -> None:
-    st.session_state["kelvin_zeta"] = _clip(zeta, ZETA_RANGE)
-    st.session_state["kelvin_f_hz"] = _clip(f_hz, F_RANGE_HZ)
+    st.session_state["kelvin_zeta"] = _widgets.clip(zeta, ZETA_RANGE)
+    st.session_state["kelvin_f_hz"] = _widgets.clip(f_hz, F_RANGE_HZ)
 
 
-key = _ui.test_key()
+key = _state.test_key()
 if st.session_state["kelvin_for"] != key:  # a new test: start from method 1 (or the fit)
     if m1 is not None:
         _snap(m1.zeta, m1.f_hz)
@@ -75,8 +71,8 @@ with right:
 def live_model() -> None:
     st.subheader("Live model")
     s1, s2 = st.columns(2)
-    s1.slider("Damping ratio ζ [-]", *ZETA_RANGE, step=0.005, format="%.3f", **_ui.bind("kelvin_zeta"))
-    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", **_ui.bind("kelvin_f_hz"))
+    s1.slider("Damping ratio ζ [-]", *ZETA_RANGE, step=0.005, format="%.3f", **_state.bind("kelvin_zeta"))
+    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", **_state.bind("kelvin_f_hz"))
     b1, b2, _ = st.columns([1, 1, 3])
     b1.button("Snap to method 1", disabled=m1 is None, on_click=_snap,
               args=(m1.zeta, m1.f_hz) if m1 is not None else (0.0, 1.0), width="stretch")
@@ -88,22 +84,22 @@ def live_model() -> None:
     except CrashDataError as exc:  # impossible slider settings
         st.error(str(exc))
         return
-    _ui.trial_metrics(trial)
+    _widgets.trial_metrics(trial)
     sel = live.contact_window(pulse, metrics)
     st.plotly_chart(figures.model_comparison_figure(
         pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel], pulse.crush_m[sel],
         models={f"Kelvin ζ={zeta:.3f}, f={f_hz:.2f} Hz": trial.response},
-        time_of_max_crush_s=metrics.time_of_max_crush_s, webgl=False), width="stretch", config={"displaylogo": False},
+        time_of_max_crush_s=metrics.time_of_max_crush_s, webgl=False), width="stretch", config=_widgets.PLOTLY_CONFIG,
         key="kelvin_live_figure")
     c1, c2 = st.columns(2)
     timing = kelvin_timing_chart(zeta)
     c1.plotly_chart(figures.kelvin_principle_figure(timing.tau, timing.accel, timing.velocity, timing.crush,
                                                     tau_m=timing.tau_m, tau_f=timing.tau_f, zeta=zeta),
-                    width="stretch", config={"displaylogo": False})
+                    width="stretch", config=_widgets.PLOTLY_CONFIG)
     chart = kelvin_design_chart()
     c2.plotly_chart(figures.restitution_chart_figure(chart.zeta, chart.cor, zeta_marked=min(zeta, 1.0),
                                                      measured_restitution=metrics.restitution),
-                    width="stretch", config={"displaylogo": False})
+                    width="stretch", config=_widgets.PLOTLY_CONFIG)
 
 
 live_model()
@@ -114,12 +110,12 @@ c1, c2 = st.columns(2)
 c1.plotly_chart(figures.centroid_chart_figure(chart.zeta, chart.tc_over_tm, measured_tc_over_tm=metrics.tc_over_tm,
                                               zeta_marked=None if m1 is None else min(m1.zeta, 1.0),
                                               marked_label="method 1 ζ"),
-                width="stretch", config={"displaylogo": False})
+                width="stretch", config=_widgets.PLOTLY_CONFIG)
 if m1 is not None and metrics.time_of_max_crush_s is not None:
     fig11 = figures.frequency_chart_figure(chart.zeta, chart.f_tm, zeta_marked=m1.zeta,
                                            f_tm_marked=m1.f_hz * metrics.time_of_max_crush_s)
 else:
     fig11 = figures.frequency_chart_figure(chart.zeta, chart.f_tm)
-c2.plotly_chart(fig11, width="stretch", config={"displaylogo": False})
+c2.plotly_chart(fig11, width="stretch", config=_widgets.PLOTLY_CONFIG)
 st.caption("Fig. 10: the vertical line is this test's t_c/t_m; a line outside the curve's range (above 2/π ≈ 0.637) "
            "means no Kelvin model reproduces both t_m and C. Fig. 11: this test's point is method 1's ζ and f·t_m.")

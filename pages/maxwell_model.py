@@ -11,7 +11,7 @@ from crashdash import figures, live
 from crashdash.errors import CrashDataError
 from crashdash.models.fit import SHIFT_BOUND_S, compare_fits
 from crashdash.models.maxwell import maxwell_method1
-from pages import _ui
+from pages import _cache, _state, _widgets
 
 ZETA_RANGE = (0.01, 3.0)
 F_RANGE_HZ = (0.2, 30.0)
@@ -23,7 +23,7 @@ st.caption("A mass hitting a spring k in series with a damper c (Pawlus et al., 
            "to infinity; beyond it the crush creeps towards m·v0/c and never peaks. Suited to soft, localised impacts "
            "(poles, offsets) with a long t_m.")
 
-analysis = _ui.require_analysis()
+analysis = _cache.require_analysis()
 pulse, metrics = analysis.pulse, analysis.metrics
 kfit, mfit = analysis.kelvin_fit, analysis.maxwell_fit
 mm1 = None
@@ -32,17 +32,13 @@ if metrics.time_of_max_crush_s and metrics.max_crush_m and pulse.mass_kg:
                           mass_kg=pulse.mass_kg)
 
 
-def _clip(value: float, bounds: tuple[float, float]) -> float:
-    return float(min(max(value, bounds[0]), bounds[1]))
-
-
 def _snap(zeta: float, f_hz: float, shift_s: float = 0.0) -> None:
-    st.session_state["maxwell_zeta"] = _clip(zeta, ZETA_RANGE)
-    st.session_state["maxwell_f_hz"] = _clip(f_hz, F_RANGE_HZ)
-    st.session_state["maxwell_shift_ms"] = _clip(shift_s * 1000.0, SHIFT_RANGE_MS)
+    st.session_state["maxwell_zeta"] = _widgets.clip(zeta, ZETA_RANGE)
+    st.session_state["maxwell_f_hz"] = _widgets.clip(f_hz, F_RANGE_HZ)
+    st.session_state["maxwell_shift_ms"] = _widgets.clip(shift_s * 1000.0, SHIFT_RANGE_MS)
 
 
-key = _ui.test_key()
+key = _state.test_key()
 if st.session_state["maxwell_for"] != key:
     if mfit is not None:
         _snap(mfit.zeta, mfit.f_hz, mfit.contact_shift_s)
@@ -91,9 +87,9 @@ def live_model() -> None:
     st.subheader("Live model")
     s1, s2, s3 = st.columns([2, 2, 1])
     s1.slider("Maxwell damping ratio ζ = k/(2cω) [-]", *ZETA_RANGE, step=0.005, format="%.3f",
-              **_ui.bind("maxwell_zeta"))
-    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", **_ui.bind("maxwell_f_hz"))
-    s3.slider("Contact shift [ms]", *SHIFT_RANGE_MS, step=0.05, format="%.2f", **_ui.bind("maxwell_shift_ms"),
+              **_state.bind("maxwell_zeta"))
+    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", **_state.bind("maxwell_f_hz"))
+    s3.slider("Contact shift [ms]", *SHIFT_RANGE_MS, step=0.05, format="%.2f", **_state.bind("maxwell_shift_ms"),
               help="Moves the model's contact instant: a Maxwell pulse ramps up from zero, so its onset is detected "
                    "late and the fit shifts the model back.")
     b1, b2, _ = st.columns([1, 1, 3])
@@ -111,7 +107,7 @@ def live_model() -> None:
         st.error(str(exc))
         return
     e = trial.errors
-    _ui.trial_metrics(trial, c_help=f"transition damping √(km)/2 = {curve.transition_c_ns_per_m / 1000:.4g} kN·s/m")
+    _widgets.trial_metrics(trial, c_help=f"transition damping √(km)/2 = {curve.transition_c_ns_per_m / 1000:.4g} kN·s/m")
     if zeta >= 1.0:
         st.warning("ζ ≥ 1: the damping is at or below the transition damping, so the crush never reaches a maximum "
                    "and the vehicle never separates from the barrier.")
@@ -120,19 +116,19 @@ def live_model() -> None:
         verdict = "Maxwell" if e.nrmse_accel < ke.nrmse_accel else "Kelvin"
         st.markdown(f"**This Maxwell setting vs {kelvin_label}:** acceleration NRMSE {e.nrmse_accel * 100:.1f} % vs "
                     f"{ke.nrmse_accel * 100:.1f} % → **{verdict}** is closer; C error "
-                    f"{_ui.pct(e.crush_error)} vs {_ui.pct(ke.crush_error)}.")
+                    f"{_widgets.pct(e.crush_error)} vs {_widgets.pct(ke.crush_error)}.")
     sel = live.contact_window(pulse, metrics)
     models = {f"Maxwell ζ={zeta:.3f}, f={f_hz:.2f} Hz": trial.response}
     if kelvin_ref is not None:
         models[kelvin_label] = kelvin_ref.response
     st.plotly_chart(figures.model_comparison_figure(
         pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel], pulse.crush_m[sel], models=models,
-        time_of_max_crush_s=metrics.time_of_max_crush_s, webgl=False), width="stretch", config={"displaylogo": False},
+        time_of_max_crush_s=metrics.time_of_max_crush_s, webgl=False), width="stretch", config=_widgets.PLOTLY_CONFIG,
         key="maxwell_live_figure")
     st.plotly_chart(figures.transition_damping_figure(
         curve.c_ns_per_m, curve.time_of_max_crush_s, transition_c_ns_per_m=curve.transition_c_ns_per_m,
         current_c_ns_per_m=trial.c_ns_per_m if math.isfinite(trial.c_ns_per_m) else None,
-        measured_time_of_max_crush_s=metrics.time_of_max_crush_s), width="stretch", config={"displaylogo": False})
+        measured_time_of_max_crush_s=metrics.time_of_max_crush_s), width="stretch", config=_widgets.PLOTLY_CONFIG)
 
 
 live_model()

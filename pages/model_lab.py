@@ -11,9 +11,7 @@ from crashdash.lab.composite import extend_fit, fit_stepwise, predict, prepare
 from crashdash.lab.diagnose import diagnose_data
 from crashdash.lab.effects import EFFECTS, model_name
 from crashdash.units import G_MPS2, KMH_PER_MPS
-from pages import _ui
-
-CONFIG = {"displaylogo": False}
+from pages import _cache, _state, _widgets
 
 st.title("Model lab")
 st.caption("Start from the Kelvin model, see where it leaves the noise band, and let the lab fit every physical "
@@ -21,14 +19,14 @@ st.caption("Start from the Kelvin model, see where it leaves the noise band, and
            "parameters (BIC with the effective sample count of the filtered residual). Add an effect to refit; the "
            "error history shows every model tried.")
 
-analysis = _ui.require_analysis()
+analysis = _cache.require_analysis()
 pulse = analysis.pulse
 if pulse.settings.route != "cfc":
     st.warning("The model lab compares with the CFC-filtered pulse; switch the Pulse page back to the CFC route.")
     st.stop()
 
 # Page state (own keys): the current model's effects, the fits of every model tried and the diagnoses, per test.
-key = _ui.analysis_key()
+key = _state.analysis_key()
 if st.session_state.get("lab_for") != key:
     st.session_state["lab_for"] = key
     st.session_state["lab_effects"] = []
@@ -109,19 +107,19 @@ if diagnosis.suggested_effect:
 
 st.subheader("Evidence")
 ev = diagnosis.evidence
-st.plotly_chart(lab_figures.lab_fit_figure(data, {current: diagnosis.baseline}), width="stretch", config=CONFIG)
-st.plotly_chart(lab_figures.residual_figure(ev), width="stretch", config=CONFIG)
+st.plotly_chart(lab_figures.lab_fit_figure(data, {current: diagnosis.baseline}), width="stretch", config=_widgets.PLOTLY_CONFIG)
+st.plotly_chart(lab_figures.residual_figure(ev), width="stretch", config=_widgets.PLOTLY_CONFIG)
 c1, c2 = st.columns(2)
 c1.plotly_chart(lab_figures.residual_against_figure(ev.measured_crush_m, ev.residual_mps2, x_title="measured crush [m]",
-                                                    title="Residual against crush"), width="stretch", config=CONFIG)
+                                                    title="Residual against crush"), width="stretch", config=_widgets.PLOTLY_CONFIG)
 c2.plotly_chart(lab_figures.residual_against_figure(ev.measured_velocity_mps, ev.residual_mps2,
                                                     x_title="measured velocity [m/s]",
-                                                    title="Residual against velocity"), width="stretch", config=CONFIG)
-st.plotly_chart(lab_figures.force_deflection_lab_figure(ev, model_label=current), width="stretch", config=CONFIG)
+                                                    title="Residual against velocity"), width="stretch", config=_widgets.PLOTLY_CONFIG)
+st.plotly_chart(lab_figures.force_deflection_lab_figure(ev, model_label=current), width="stretch", config=_widgets.PLOTLY_CONFIG)
 
 st.subheader("Candidate effects")
 if diagnosis.candidates:
-    st.plotly_chart(lab_figures.candidates_figure(diagnosis.candidates), width="stretch", config=CONFIG)
+    st.plotly_chart(lab_figures.candidates_figure(diagnosis.candidates), width="stretch", config=_widgets.PLOTLY_CONFIG)
     for cand in diagnosis.candidates:
         row = st.columns([3, 1, 1, 1, 1])
         row[0].markdown(f"**{EFFECTS[cand.effect].title}** (`{cand.effect}`) — {cand.explanation}")
@@ -143,7 +141,7 @@ if effects:
 st.subheader("Error history")
 errors = [fits[m].nrmse for m in history if m in fits]
 st.plotly_chart(lab_figures.error_history_figure([m for m in history if m in fits], errors,
-                                                 floor=diagnosis.noise_floor_nrmse), width="stretch", config=CONFIG)
+                                                 floor=diagnosis.noise_floor_nrmse), width="stretch", config=_widgets.PLOTLY_CONFIG)
 rows = []
 for step, name in enumerate(history, start=1):
     fit = fits.get(name)
@@ -160,11 +158,11 @@ def what_if() -> None:
     st.caption("Run the current model at another impact speed or test mass: the pulse the test would have given.")
     w1, w2 = st.columns(2)
     # the same limits as the sidebar, so the test's own speed and mass are always a valid start
-    v_kmh = w1.number_input("Impact speed [km/h]", min_value=_ui.V0_RANGE_KMH[0], max_value=_ui.V0_RANGE_KMH[1],
-                            value=_ui.clip(round(data.v0_mps * KMH_PER_MPS, 1), _ui.V0_RANGE_KMH), step=1.0,
+    v_kmh = w1.number_input("Impact speed [km/h]", min_value=_state.V0_RANGE_KMH[0], max_value=_state.V0_RANGE_KMH[1],
+                            value=_widgets.clip(round(data.v0_mps * KMH_PER_MPS, 1), _state.V0_RANGE_KMH), step=1.0,
                             key="lab_whatif_kmh")
-    mass = w2.number_input("Test mass [kg]", min_value=_ui.MASS_RANGE_KG[0], max_value=_ui.MASS_RANGE_KG[1],
-                           value=_ui.clip(data.mass_kg, _ui.MASS_RANGE_KG), step=10.0, key="lab_whatif_mass")
+    mass = w2.number_input("Test mass [kg]", min_value=_state.MASS_RANGE_KG[0], max_value=_state.MASS_RANGE_KG[1],
+                           value=_widgets.clip(data.mass_kg, _state.MASS_RANGE_KG), step=10.0, key="lab_whatif_mass")
     try:
         pred = predict(diagnosis.baseline.effects, diagnosis.baseline.parameters, v0_mps=v_kmh / KMH_PER_MPS,
                        mass_kg=mass, slack_m=float(st.session_state.get("slack_m", 0.3)),
@@ -173,13 +171,13 @@ def what_if() -> None:
         st.error(str(exc))
         return
     m = st.columns(6)
-    m[0].metric("C", _ui.fmt(pred.max_crush_m, "m"))
-    m[1].metric("t_m", _ui.fmt(None if pred.time_of_max_crush_s is None else pred.time_of_max_crush_s * 1e3, "ms"))
-    m[2].metric("COR", _ui.fmt(pred.restitution))
-    m[3].metric("ESW", _ui.fmt(None if pred.esw_mps2 is None else pred.esw_mps2 / G_MPS2, "g"))
-    m[4].metric("occupant a0", _ui.fmt(None if pred.occupant is None else pred.occupant.a0_g, "g"))
-    m[5].metric("measured C", _ui.fmt(data.max_crush_m, "m"))
-    st.plotly_chart(lab_figures.what_if_figure(data, pred), width="stretch", config=CONFIG)
+    m[0].metric("C", _widgets.fmt(pred.max_crush_m, "m"))
+    m[1].metric("t_m", _widgets.fmt(None if pred.time_of_max_crush_s is None else pred.time_of_max_crush_s * 1e3, "ms"))
+    m[2].metric("COR", _widgets.fmt(pred.restitution))
+    m[3].metric("ESW", _widgets.fmt(None if pred.esw_mps2 is None else pred.esw_mps2 / G_MPS2, "g"))
+    m[4].metric("occupant a0", _widgets.fmt(None if pred.occupant is None else pred.occupant.a0_g, "g"))
+    m[5].metric("measured C", _widgets.fmt(data.max_crush_m, "m"))
+    st.plotly_chart(lab_figures.what_if_figure(data, pred), width="stretch", config=_widgets.PLOTLY_CONFIG)
 
 
 what_if()

@@ -10,7 +10,7 @@ from crashdash import figures
 from crashdash.errors import CrashDataError
 from crashdash.models.occupant import a0_surface, occupant_severity
 from crashdash.units import G_MPS2, KMH_PER_MPS
-from pages import _ui
+from pages import _cache, _state, _widgets
 
 st.title("Occupant")
 st.caption("The occupant moves on freely over the restraint slack δ while the vehicle decelerates, then a "
@@ -19,7 +19,7 @@ st.caption("The occupant moves on freely over the restraint slack δ while the v
            "relative speed then, DAF = 1 + √(1 + (2πf t*)²) and the occupant's peak deceleration a0 = DAF·ESW. "
            "Below, the same occupant is also simulated in the time domain on the measured pulse.")
 
-analysis = _ui.require_analysis()
+analysis = _cache.require_analysis()
 pulse, metrics = analysis.pulse, analysis.metrics
 if metrics.time_of_max_crush_s is None or metrics.max_crush_m is None:
     st.warning("This pulse has no time of maximum crush (the velocity never reaches zero in the record), so the ESW "
@@ -30,13 +30,13 @@ if metrics.time_of_max_crush_s is None or metrics.max_crush_m is None:
 @st.fragment
 def occupant_view() -> None:
     c1, c2, c3, c4 = st.columns(4)
-    c1.slider("Restraint slack δ [m]", 0.02, 1.0, step=0.01, **_ui.bind("slack_m"),
+    c1.slider("Restraint slack δ [m]", 0.02, 1.0, step=0.01, **_state.bind("slack_m"),
               help="Free travel of the occupant before the restraint engages.")
-    c2.slider("Restraint frequency f [Hz]", 1.0, 20.0, step=0.1, **_ui.bind("restraint_hz"),
+    c2.slider("Restraint frequency f [Hz]", 1.0, 20.0, step=0.1, **_state.bind("restraint_hz"),
               help="Natural frequency of the restraint (belt, airbag) on the occupant; the paper's Fig. 8 uses 7 Hz.")
-    c3.slider("Allowable a0 [g]", 5.0, 120.0, step=1.0, **_ui.bind("allowable_a0_g"),
+    c3.slider("Allowable a0 [g]", 5.0, 120.0, step=1.0, **_state.bind("allowable_a0_g"),
               help="Drawn as a contour on the a0 surface: below it the occupant deceleration stays within the limit.")
-    c4.radio("t* from", ("ridedown", "square_wave"), **_ui.bind("t_star_method"),
+    c4.radio("t* from", ("ridedown", "square_wave"), **_state.bind("t_star_method"),
              format_func={"ridedown": "ridedown √(δ/C)·t_m", "square_wave": "square wave √(2δ/ESW)"}.get)
     slack, f_r = float(st.session_state["slack_m"]), float(st.session_state["restraint_hz"])
     allowable = float(st.session_state["allowable_a0_g"]) * G_MPS2
@@ -65,29 +65,29 @@ def occupant_view() -> None:
                          allowable_a0_mps2=allowable)
     left, right = st.columns([3, 2])
     with left:
-        kind = st.radio("Fig. 8 as", ("contour", "surface"), **_ui.bind("surface_kind"), horizontal=True,
+        kind = st.radio("Fig. 8 as", ("contour", "surface"), **_state.bind("surface_kind"), horizontal=True,
                         format_func={"contour": "contour map", "surface": "3-D surface"}.get)
         st.plotly_chart(figures.a0_surface_figure(
             surface.esw_mps2, surface.v_star_mps, surface.a0_mps2, restraint_hz=f_r, test_esw_mps2=occ.esw_mps2,
             test_v_star_mps=occ.v_star_mps, test_a0_mps2=occ.a0_mps2, allowable_a0_mps2=allowable,
             allowable_v_star_mps=surface.contour_v_star_mps, kind=kind), width="stretch",
-            config={"displaylogo": False})
+            config=_widgets.PLOTLY_CONFIG)
     with right:
         st.markdown("**Time domain on the measured pulse**")
         try:
-            resp = _ui.occupant_response(pulse, slack_m=slack, restraint_hz=f_r)
+            resp = _cache.occupant_response(pulse, slack_m=slack, restraint_hz=f_r)
         except CrashDataError as exc:  # impossible inputs
             st.error(str(exc))
             return
         st.plotly_chart(figures.occupant_response_figure(
             resp.t_s, np.interp(resp.t_s, pulse.time_s, pulse.accel_mps2), resp.accel_mps2, esw_mps2=occ.esw_mps2,
             a0_mps2=occ.a0_mps2, occupant_contact_time_s=resp.engagement_time_s), width="stretch",
-            config={"displaylogo": False})
+            config=_widgets.PLOTLY_CONFIG)
         rows = [("peak occupant deceleration", f"{resp.a0_g:.1f} g", f"{occ.a0_g:.1f} g"),
                 ("time of the peak", f"{resp.peak_time_s * 1000:.1f} ms", "—"),
-                ("t* (restraint engages)", _ui.fmt(resp.engagement_time_s, "ms", scale=1e3, digits=4),
+                ("t* (restraint engages)", _widgets.fmt(resp.engagement_time_s, "ms", scale=1e3, digits=4),
                  f"{occ.t_star_s * 1000:.1f} ms"),
-                ("v* (relative speed then)", _ui.kmh(resp.contact_velocity_mps), _ui.kmh(occ.v_star_mps))]
+                ("v* (relative speed then)", _widgets.kmh(resp.contact_velocity_mps), _widgets.kmh(occ.v_star_mps))]
         st.dataframe(pd.DataFrame(rows, columns=["", "time domain", "ESW estimate"]), hide_index=True,
                      width="stretch")
 

@@ -7,13 +7,13 @@ import streamlit as st
 
 from crashdash import figures
 from crashdash.readers import describe_formats
-from pages import _ui
+from pages import _cache, _state, _widgets
 
 st.title("Test data")
 st.caption("Upload a crash-test file, or pick a bundled sample. Then check what crashdash detected and correct it "
            "where needed; the test mass and impact speed are in the sidebar (prefilled from the file when it says).")
 
-tabs = ["Upload", "Bundled sample"] + (["Server folder"] if _ui.data_dir() is not None else [])
+tabs = ["Upload", "Bundled sample"] + (["Server folder"] if _cache.data_dir() is not None else [])
 tab_widgets = st.tabs(tabs)
 
 with tab_widgets[0]:
@@ -21,7 +21,7 @@ with tab_widgets[0]:
         "Crash-test file(s)",
         accept_multiple_files=True,
         key="uploader",
-        on_change=_ui.on_upload,
+        on_change=_cache.on_upload,
         help="One delimited text file (CSV, TSV, whitespace, semicolon), the files of an NHTSA EV5 export (the .EV5 "
              "file and its channel files, selected together) or a zip of either.",
     )
@@ -29,23 +29,23 @@ with tab_widgets[0]:
         st.markdown("\n".join(f"- {line}" for line in describe_formats()))
 
 with tab_widgets[1]:
-    samples = _ui.list_samples()
+    samples = _cache.list_samples()
     if samples:
         choice = st.selectbox("Sample", samples, format_func=lambda p: p.name, key="sample_choice")
-        st.button("Load sample", on_click=_ui.activate_path, args=(choice,), kwargs={"kind": "sample"})
+        st.button("Load sample", on_click=_cache.activate_path, args=(choice,), kwargs={"kind": "sample"})
     else:
         st.caption("No bundled samples found in samples/.")
 
 if len(tab_widgets) > 2:
     with tab_widgets[2]:
-        folder = _ui.data_dir()
-        entries = _ui.list_data_dir()
-        st.caption(f"Files in {folder} (set by {_ui.DATA_DIR_ENV}).")
+        folder = _cache.data_dir()
+        entries = _cache.list_data_dir()
+        st.caption(f"Files in {folder} (set by {_cache.DATA_DIR_ENV}).")
         if entries:
             pick = st.selectbox("File or test folder", entries, format_func=lambda p: p.name + ("/" if p.is_dir()
                                                                                                else ""),
                                 key="folder_choice")
-            st.button("Load", on_click=_ui.activate_path, args=(pick,), kwargs={"kind": "folder"})
+            st.button("Load", on_click=_cache.activate_path, args=(pick,), kwargs={"kind": "folder"})
         else:
             st.caption("The folder is empty.")
 
@@ -54,11 +54,11 @@ if st.session_state.get("load_error"):
     if st.session_state.get("test") is not None:
         st.caption(f"The previous test stays active: **{st.session_state['test']['label']}**.")
 
-active = _ui.active_record()
+active = _cache.active_record()
 if active is None:
     st.stop()
 record = active.record
-_ui.warn_unstated_inputs(key="confirm_inputs_test_data")
+_widgets.warn_unstated_inputs(key="confirm_inputs_test_data")
 
 st.subheader(f"Detected: {record.format}")
 left, right = st.columns([3, 2])
@@ -66,12 +66,12 @@ with right:
     meta = record.metadata
     st.markdown("**Metadata**")
     rows = [("title", meta.title or "—"),
-            ("test mass", _ui.fmt(meta.mass_kg, "kg", digits=5)),
+            ("test mass", _widgets.fmt(meta.mass_kg, "kg", digits=5)),
             ("impact speed", "—" if meta.impact_speed_mps is None
-             else f"{_ui.kmh(meta.impact_speed_mps)} ({meta.impact_speed_mps:.3f} m/s)")]
+             else f"{_widgets.kmh(meta.impact_speed_mps)} ({meta.impact_speed_mps:.3f} m/s)")]
     rows += [(k, v) for k, v in list(meta.extra.items())[:40]]
     st.dataframe(pd.DataFrame(rows, columns=["field", "value"]), hide_index=True, width="stretch")
-    _ui.show_warnings(record.warnings)
+    _widgets.show_warnings(record.warnings)
 with left:
     st.markdown(f"**Channels** in {record.source}")
     channels = pd.DataFrame([{"name": c.name, "description": c.description, "unit": c.unit, "status": c.status,
@@ -81,14 +81,14 @@ with left:
     if st.session_state["channel"] not in names:
         st.session_state["channel"] = record.default_channel if record.default_channel in names else names[0]
     described = {c.name: c.description for c in record.channels}
-    st.selectbox("Channel to analyse", names, **_ui.bind("channel"),
+    st.selectbox("Channel to analyse", names, **_state.bind("channel"),
                  format_func=lambda n: f"{n} — {described[n]}" if described.get(n) and described[n] != n else n,
                  help="Default: the longitudinal vehicle acceleration the reader picked.")
     u1, u2 = st.columns(2)
-    u1.selectbox("Time unit if the file does not say", _ui.TIME_UNITS, **_ui.bind("time_unit"))
-    u2.selectbox("Acceleration unit if the file does not say", _ui.ACCEL_UNITS, **_ui.bind("accel_unit"))
+    u1.selectbox("Time unit if the file does not say", _state.TIME_UNITS, **_state.bind("time_unit"))
+    u2.selectbox("Acceleration unit if the file does not say", _state.ACCEL_UNITS, **_state.bind("accel_unit"))
 
-signal = _ui.active_signal(active)
+signal = _cache.active_signal(active)
 if signal is None:
     st.stop()
 
@@ -103,19 +103,19 @@ c4.metric("Unit in file", stated_unit or (f"not stated: {chosen_unit} chosen" if
                                           else "not stated"),
           help="The acceleration unit the file states for this channel; when it states none, the unit chosen above "
                "is used.")
-_ui.show_warnings(signal.warnings)
+_widgets.show_warnings(signal.warnings)
 
 s1, s2 = st.columns(2)
 with s1:
-    st.radio("Sign", _ui.SIGN_OPTIONS, **_ui.bind("sign"), format_func=_ui.SIGN_LABELS.get, horizontal=True,
+    st.radio("Sign", _state.SIGN_OPTIONS, **_state.bind("sign"), format_func=_state.SIGN_LABELS.get, horizontal=True,
              help="SAE J211: a frontal impact reads negative. Some labs export deceleration positive.")
 with s2:
-    st.checkbox("Detect the contact instant", **_ui.bind("detect_contact"))
-    st.checkbox("Set the contact instant by hand", **_ui.bind("manual_contact"))
+    st.checkbox("Detect the contact instant", **_state.bind("detect_contact"))
+    st.checkbox("Set the contact instant by hand", **_state.bind("manual_contact"))
     if st.session_state["manual_contact"]:
-        st.number_input("Contact instant [ms, file time]", step=0.1, format="%.2f", **_ui.bind("contact_time_ms"))
+        st.number_input("Contact instant [ms, file time]", step=0.1, format="%.2f", **_state.bind("contact_time_ms"))
 
-analysis = _ui.current_analysis()
+analysis = _cache.current_analysis()
 contact = None
 if analysis is not None:
     pulse = analysis.pulse
@@ -123,10 +123,10 @@ if analysis is not None:
     d1, d2, d3 = st.columns(3)
     d1.metric("Contact instant", f"{pulse.contact_time_s * 1000:.2f} ms")
     d2.metric("Sign", "flipped (deceleration was positive)" if pulse.sign_flipped else "as in file")
-    d3.metric("Offset removed", _ui.g(pulse.offset_mps2) if pulse.settings.remove_offset else "off")
+    d3.metric("Offset removed", _widgets.g(pulse.offset_mps2) if pulse.settings.remove_offset else "off")
     if pulse.steps:
         with st.expander("What the processing did"):
             st.markdown("\n".join(f"1. {step}" for step in pulse.steps))
 
 st.plotly_chart(figures.channel_figure(signal.time_s, signal.accel_mps2, name=signal.name, contact_time_s=contact),
-                width="stretch", config={"displaylogo": False})
+                width="stretch", config=_widgets.PLOTLY_CONFIG)

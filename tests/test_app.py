@@ -109,9 +109,10 @@ def test_handle_upload_directly_one_file_zip_and_nothing(app):
     uploads = [SimpleNamespace(name="pack.zip", getvalue=lambda: buf.getvalue())]
     at = AppTest.from_string(
         "import streamlit as st\n"
-        "from pages import _ui\n"
-        "_ui.init_state()\n"
-        "st.session_state['result'] = _ui.handle_upload(st.session_state.get('uploads'))\n",
+        "from pages import _cache, _state\n"
+        "_state.init_state()\n"
+        "_cache.load_first_sample()\n"
+        "st.session_state['result'] = _cache.handle_upload(st.session_state.get('uploads'))\n",
         default_timeout=60,
     )
     at.session_state["uploads"] = uploads

@@ -1,0 +1,132 @@
+"""Shared widgets and formatting of the crashdash app: the sidebar, the one Plotly config, metric rows, number text.
+
+Not a page. Reads and writes state only through ``_state`` and gets every number from ``_cache`` / ``crashdash``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from typing import Any
+
+import streamlit as st
+
+from crashdash.errors import CrashDataError
+from crashdash.pulse import ProcessedPulse
+from crashdash.units import G_MPS2, KMH_PER_MPS
+from pages import _cache, _state
+
+PLOTLY_CONFIG: dict[str, Any] = {"displaylogo": False}
+"""The one Plotly config of every figure in the app."""
+
+
+def chart(figure: Any, *, key: str | None = None) -> None:
+    """Draw a Plotly figure full width with the app's Plotly config."""
+    st.plotly_chart(figure, width="stretch", config=PLOTLY_CONFIG, key=key)
+
+
+def clip(value: float, bounds: tuple[float, float]) -> float:
+    """``value`` limited to ``bounds`` (a widget's default must lie within its own limits)."""
+    return float(min(max(value, bounds[0]), bounds[1]))
+
+
+def fmt(value: float | None, unit: str = "", *, digits: int = 3, scale: float = 1.0) -> str:
+    """A number with its unit for tables; an em dash for a missing figure."""
+    if value is None:
+        return "—"
+    return f"{value * scale:.{digits}g} {unit}".strip()
+
+
+def pct(fraction: float | None, *, signed: bool = True) -> str:
+    """A fraction as a percentage with one decimal (``+3.5 %``); an em dash when missing."""
+    if fraction is None:
+        return "—"
+    return f"{fraction * 100:+.1f} %" if signed else f"{fraction * 100:.1f} %"
+
+
+def g(value_mps2: float | None) -> str:
+    """An acceleration in g for display."""
+    return fmt(None if value_mps2 is None else value_mps2 / G_MPS2, "g", digits=3)
+
+
+def kmh(value_mps: float | None) -> str:
+    """A speed in km/h for display."""
+    return fmt(None if value_mps is None else value_mps * KMH_PER_MPS, "km/h", digits=4)
+
+
+def pulse_view_range(pulse: ProcessedPulse, metrics: Any) -> tuple[float, float]:
+    """Time span worth showing [s]: a little before contact to 1.5 × t_f (the whole record without a separation)."""
+    start = max(float(pulse.time_s[0]), -0.02)
+    if metrics.separation_time_s is None:
+        return start, float(pulse.time_s[-1])
+    return start, min(float(pulse.time_s[-1]), 1.5 * metrics.separation_time_s)
+
+
+def show_warnings(warnings: Iterable[str]) -> None:
+    """Each warning in its own ``st.warning`` box (command-line fixes replaced by the app's widgets)."""
+    for line in warnings:
+        st.warning(_cache.app_message(line))
+
+
+def trial_metrics(trial: Any, *, c_help: str | None = None) -> None:
+    """The live-slider metric row of a model trial (Kelvin or Maxwell page): k, c and the error figures."""
+    e = trial.errors
+    cols = st.columns(6)
+    cols[0].metric("k [kN/m]", f"{trial.k_n_per_m / 1000:.4g}")
+    cols[1].metric("c [kN·s/m]", f"{trial.c_ns_per_m / 1000:.4g}", help=c_help)
+    cols[2].metric("NRMSE acceleration", f"{e.nrmse_accel * 100:.2f} %")
+    cols[3].metric("NRMSE crush", f"{e.nrmse_crush * 100:.2f} %")
+    cols[4].metric("C error", pct(e.crush_error), help=f"model C = {e.model_crush_m:.3f} m")
+    cols[5].metric("t_m error", pct(e.tm_error),
+                   help="infinite at or beyond the transition damping" if not math.isfinite(e.model_tm_s)
+                   else f"model t_m = {e.model_tm_s * 1000:.1f} ms")
+
+
+def warn_unstated_inputs(*, key: str) -> None:
+    """An ``st.warning`` (and a confirm button, widget key ``key``) when the file does not give the mass or speed."""
+    missing = _state.unstated_inputs()
+    if missing and st.session_state.get("test") is not None:
+        label = st.session_state["test"]["label"]
+        rejected = st.session_state.get("rejected_inputs") or ()
+        mass_range, v0_range = _state.MASS_RANGE_KG, _state.V0_RANGE_KMH
+        if rejected:
+            head = (f"{label} states {' and '.join(rejected)}, outside {mass_range[0]:g}–{mass_range[1]:g} kg / "
+                    f"{v0_range[0]:g}–{v0_range[1]:g} km/h (check the file's units), so for its "
+                    f"{' and '.join(missing)}")
+        else:
+            head = f"{label} does not state its {' or '.join(missing)}"
+        st.warning(f"{head}: the sidebar still holds that value, from the previous test or the default. Enter this "
+                   "test's value in the sidebar; every figure depends on it.", icon=":material/edit_note:")
+        st.button("The sidebar values are right for this test", key=key, on_click=_state.confirm_inputs)
+
+
+def sidebar() -> None:
+    """The shared sidebar: active test summary, test mass and impact speed, CFC class."""
+    with st.sidebar:
+        st.markdown("#### Active test")
+        test = st.session_state.get("test")
+        if test is None:
+            st.caption("none — load one on **Test data**")
+        else:
+            st.markdown(f"**{test['label']}**  \n<small>{test['kind']}</small>", unsafe_allow_html=True)
+            try:
+                record = _cache.read_active(test)
+                signal = _cache.signal_of(test, record, st.session_state["channel"] or record.default_channel)
+                duration_ms = (signal.time_s[-1] - signal.time_s[0]) * 1000.0
+                st.caption(f"{record.format} · channel {signal.name} · {signal.sample_rate_hz / 1000:.3g} kHz · "
+                           f"{duration_ms:.0f} ms")
+            except CrashDataError as exc:
+                st.caption(f"cannot read: {_cache.app_message(str(exc))}")
+        mass_range, v0_range = _state.MASS_RANGE_KG, _state.V0_RANGE_KMH
+        st.number_input("Test mass [kg]", min_value=mass_range[0], max_value=mass_range[1], step=10.0,
+                        **_state.bind("mass_kg"),
+                        help="Vehicle test mass (with dummies and instrumentation); prefilled from the file.")
+        st.number_input("Impact speed v0 [km/h]", min_value=v0_range[0], max_value=v0_range[1], step=1.0,
+                        **_state.bind("v0_kmh"),
+                        help="Prefilled from the file. Used as the initial velocity of the integration.")
+        st.caption(f"v0 = {_state.v0_mps():.3f} m/s")
+        if test is not None and _state.unstated_inputs():
+            st.caption(":orange[Not in the file: " + ", ".join(_state.unstated_inputs()) + " — check it.]")
+        st.selectbox("Filter (SAE J211 CFC)", _state.CFC_OPTIONS, **_state.bind("cfc"),
+                     format_func=lambda v: "no filter" if v == "none" else f"CFC {v}",
+                     help="CFC 60 for whole-vehicle comparison and model fitting, CFC 180 for integration (J211).")
