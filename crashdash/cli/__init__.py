@@ -35,6 +35,7 @@ _COMMAND_MODULES: dict[str, tuple[str, ...]] = {
     "crashdash.cli.models": ("kelvin", "occupant"),
     "crashdash.cli.lab": ("diagnose", "fit"),
     "crashdash.cli.lab_reports": ("report", "batch"),
+    "crashdash.cli.severity": ("severity",),
 }
 
 
@@ -124,7 +125,10 @@ def add_input_arguments(parser: argparse.ArgumentParser, *, file_nargs: str | No
     """
     parser.add_argument("file", metavar="FILE", nargs=file_nargs,
                         help="crash-test file: delimited text (CSV/TSV/…), an NHTSA EV5 file or folder")
-    parser.add_argument("--channel", metavar="NAME", help="acceleration channel to use (default: the longitudinal one)")
+    parser.add_argument("--channel", metavar="NAME[,NAME…]",
+                        help="acceleration channel to use; several separated by commas are averaged (e.g. 093,094); "
+                        "default: the left/right rear-seat (or sill) X mean where the test has one, else the "
+                        "longitudinal channel")
     parser.add_argument("--mass", type=_positive_float, metavar="KG", help="test mass [kg] (default: file metadata)")
     speed = parser.add_mutually_exclusive_group()
     speed.add_argument("--v0", type=_positive_float, metavar="M_S", help="impact speed [m/s] (default: file metadata)")
@@ -138,7 +142,11 @@ def add_input_arguments(parser: argparse.ArgumentParser, *, file_nargs: str | No
                         help="sign convention of the file: SAE (deceleration negative), deceleration positive, or auto")
     parser.add_argument("--no-offset", action="store_true", help="keep the pre-trigger offset (no offset removal)")
     parser.add_argument("--contact-time", type=_finite_float, metavar="S",
-                        help="contact instant in the file's time base [s] (default: detected)")
+                        help="contact instant in the file's time base [s] (default: see --time-zero)")
+    parser.add_argument("--time-zero", choices=("auto", "file", "detect"), default="auto",
+                        help="where contact (t = 0) comes from: the file's t = 0 ('file'), detected from the pulse "
+                        "('detect'), or 'auto' (default): the file's t = 0 where the format or the file defines it "
+                        "as first contact (NHTSA EV5, ISO-MME, '# time_zero: contact'), else detected")
     parser.add_argument("--gaussian", type=int, metavar="N", default=None,
                         help="integrate a sum of N Gaussians fitted to the pulse (the paper's route) instead of CFC")
     parser.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
@@ -153,7 +161,7 @@ def settings_from_args(args: argparse.Namespace) -> PulseSettings:
     return PulseSettings(
         cfc=None if args.no_filter else args.cfc,
         remove_offset=not args.no_offset,
-        detect_contact=args.contact_time is None,
+        detect_contact={"auto": None, "file": False, "detect": True}[getattr(args, "time_zero", "auto")],
         contact_time_s=args.contact_time,
         sign=args.sign,
         route="gaussian" if args.gaussian is not None else "cfc",

@@ -46,6 +46,21 @@ def _fmt(value, spec: str = ".4g", scale: float = 1.0, unit: str = "") -> str:
     return str(value)
 
 
+_CONTACT_SOURCES = {"file": "t = 0 of the file", "metadata": "t = 0 of the file, as its metadata say",
+                    "detected": "detected from the pulse", "manual": "set by hand"}
+
+
+def _onset_text(d: dict) -> str:
+    onset, contact = d.get("onset_time_s"), d.get("contact_time_s")
+    if onset is None:
+        return "—"
+    text = _fmt(onset, ".4f", unit="s")
+    if contact is not None and d.get("contact_source") != "detected" and d.get("impact_speed_mps"):
+        lag = onset - contact
+        text += f" ({lag * 1e3:+.2f} ms after contact ≈ {d['impact_speed_mps'] * lag * 1e3:+.0f} mm of crush)"
+    return text
+
+
 def format_analysis(d: dict) -> str:
     """The human-readable ``analyze`` table from its JSON object."""
     rows: list[tuple[str, str]] = [
@@ -56,7 +71,9 @@ def format_analysis(d: dict) -> str:
         ("route", d["route"]),
         ("sign", "flipped (file is deceleration-positive)" if d["sign_flipped"] else "SAE (as in file)"),
         ("offset removed", _fmt(d["offset_mps2"], ".3g", 1 / G_MPS2, "g")),
-        ("contact instant", _fmt(d["contact_time_s"], ".4f", unit="s")),
+        ("contact instant", f"{_fmt(d['contact_time_s'], '.4f', unit='s')} ({_CONTACT_SOURCES.get(d.get('contact_source'), '?')})"),
+        ("onset of deceleration", _onset_text(d)),
+        ("channels averaged", ", ".join(d.get("channels_used") or []) or "—"),
         ("test mass", _fmt(d["mass_kg"], ".5g", unit="kg")),
         ("impact speed v0", f"{_fmt(d['impact_speed_mps'], '.4g', unit='m/s')} "
                             f"({_fmt(d['impact_speed_mps'], '.4g', KMH_PER_MPS, 'km/h')})"),
@@ -71,6 +88,16 @@ def format_analysis(d: dict) -> str:
         ("centroid time t_c", _fmt(d["centroid_time_s"], ".4f", unit="s")),
         ("t_c / t_m", _fmt(d["tc_over_tm"], ".3f")),
     ]
+    spread = d.get("channel_spread")
+    if spread:
+        rows.append(("channel spread", f"peak {_fmt(spread['peak_decel_g'], '.3g', unit='g')}, "
+                                       f"C {_fmt(spread['max_crush_m'], '.3g', 1e3, 'mm')}"))
+    if d.get("barrier_peak_force_n") is not None:
+        rows.append(("barrier peak force", _fmt(d["barrier_peak_force_n"], ".4g", 1e-3, "kN")))
+        rows.append(("energy balance", f"∫F dx to C / ½·m·v0² = {_fmt(d['barrier_energy_ratio'], '.3f')}"))
+        rows.append(("impulse balance", f"∫F dt / m·ΔV = {_fmt(d['impulse_ratio'], '.3f')}"))
+    if d.get("engine_channel"):
+        rows.append(("engine channel", d["engine_channel"]))
     m1 = d.get("kelvin_method1")
     if m1:
         rows.append(("Kelvin method 1", ("feasible" if m1["feasible"] else "INFEASIBLE") +
@@ -99,7 +126,14 @@ def format_analysis(d: dict) -> str:
 
 
 def _channels(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
+
+    from crashdash.channels import barrier_cells, choose_vehicle_channels, engine_channel
+
     record = record_from_args(args)
+    choice = choose_vehicle_channels(record)
+    engine = engine_channel(record, record.info(choice.channels[0]).vehicle or "1")
+    cells = barrier_cells(record)
     if args.json:
         print_json({
             "source": record.source,
@@ -108,9 +142,13 @@ def _channels(args: argparse.Namespace) -> int:
             "mass_kg": record.metadata.mass_kg,
             "impact_speed_mps": record.metadata.impact_speed_mps,
             "title": record.metadata.title,
-            "channels": [{"name": c.name, "description": c.description, "unit": c.unit, "status": c.status,
-                          "is_acceleration": c.is_acceleration} for c in record.channels],
-            "warnings": list(record.warnings),
+            "time_zero": record.metadata.time_zero,
+            "pulse_channels": list(choice.channels),
+            "pulse_reason": choice.reason,
+            "barrier_cells": [c.name for c in cells],
+            "engine_channel": None if engine is None else engine.name,
+            "channels": [asdict(c) for c in record.channels],
+            "warnings": list(record.warnings) + list(choice.warnings),
         })
         return 0
     sys.stdout.write(f"{record.source} ({record.format})"
@@ -120,11 +158,21 @@ def _channels(args: argparse.Namespace) -> int:
     if record.metadata.impact_speed_mps is not None:
         v = record.metadata.impact_speed_mps
         sys.stdout.write(f"impact speed {v:.4g} m/s ({v * KMH_PER_MPS:.4g} km/h)\n")
+    sys.stdout.write("time zero: " + ("first contact, as the file defines it" if record.metadata.time_zero ==
+                                      "contact" else "not defined by the file (contact is detected)") + "\n")
+    sys.stdout.write(choice.reason + "\n")
+    if cells:
+        sys.stdout.write(f"barrier: {len(cells)} X load cells ({cells[0].name} …)\n")
+    if engine is not None:
+        sys.stdout.write(f"engine: channel {engine.name}\n")
     names = [c.name for c in record.channels]
     w = max(len(n) for n in names) if names else 4
     for c in record.channels:
-        mark = "*" if c.name == record.default_channel else " "
-        sys.stdout.write(f"{mark} {c.name:<{w}}  {c.unit or '?':<6}  {c.status or '':<3}  {c.description}\n")
-    for warning in record.warnings:
+        mark = "*" if c.name in choice.channels else " "
+        where = " ".join(x for x in (c.body, c.vehicle and f"veh {c.vehicle}", c.position,
+                                     c.part if c.part != "other" else "", c.axis) if x)
+        sys.stdout.write(f"{mark} {c.name:<{w}}  {c.unit or '?':<6}  {c.status or '':<3}  {c.description}"
+                         + (f"  [{where}]" if where else "") + "\n")
+    for warning in list(record.warnings) + list(choice.warnings):
         sys.stdout.write(f"warning: {warning}\n")
     return 0
