@@ -1,0 +1,165 @@
+"""Acceleration Severity Index (EN 1317-1), both editions.
+
+ASI(t) = √((ā_x/â_x)² + (ā_y/â_y)² + (ā_z/â_z)²) with the limit accelerations â = 12 g, 9 g, 10 g (x, y, z);
+ASI = max ASI(t).
+
+* **EN 1317-1:1998**: ā is the 50 ms moving average of each axis, ā(t) = (1/δ)∫_t^{t+δ} a dt, δ = 0.05 s; ASI(t) is
+  given at the window start t.
+* **EN 1317-1:2010**: ā is each axis filtered with a four-pole phaseless Butterworth low-pass at 13 Hz (a two-pole
+  Butterworth run forward and then backward). A step through this filter overshoots by e^(−3π/4)/(2√2) ≈ 3.35 %
+  (docs/theory/severity.md), so a long 12 g plateau reads ASI ≈ 1.034 with the 2010 edition and exactly 1.0 with the
+  1998 average.
+
+Impact severity classes (EN 1317-2): A for ASI ≤ 1.0, B for ≤ 1.4, C for ≤ 1.9.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from crashdash.errors import CrashDataError
+from crashdash.filters import CFC_DESIGN_FACTOR, cfc_filter
+from crashdash.severity._common import CriterionValue, Limit, as_series, missing, on_grid, window_average
+from crashdash.severity._inputs import VehicleInputs
+from crashdash.units import G_MPS2
+
+Edition = Literal["1998", "2010"]
+
+LIMIT_ACCEL_G: tuple[float, float, float] = (12.0, 9.0, 10.0)
+"""EN 1317-1 limit accelerations â_x, â_y, â_z [g]."""
+AVERAGE_WINDOW_S: float = 0.050
+"""EN 1317-1:1998 moving-average window δ [s]."""
+BUTTERWORTH_HZ: float = 13.0
+"""EN 1317-1:2010 low-pass cut-off [Hz] (four-pole phaseless Butterworth)."""
+CLASSES: tuple[tuple[str, float], ...] = (("A", 1.0), ("B", 1.4), ("C", 1.9))
+"""EN 1317-2 impact severity classes: (class, largest ASI of the class)."""
+STEP_OVERSHOOT: float = float(np.exp(-3.0 * np.pi / 4.0) / (2.0 * np.sqrt(2.0)))
+"""Overshoot of a step through the four-pole phaseless Butterworth: 1 − S(t) = ½·e^(−s)·cos s with s = ω_c t/√2 is
+most negative at s = 3π/4 (derivation in docs/theory/severity.md) [-]."""
+
+
+@dataclass(frozen=True)
+class AsiResult:
+    """ASI of one record.
+
+    Attributes
+    ----------
+    edition : ``"1998"`` (50 ms average) or ``"2010"`` (13 Hz Butterworth)
+    t_s : times of the ASI(t) curve [s] (1998: window starts)
+    asi_curve : ASI(t) [-]
+    value : max ASI(t) [-]
+    time_s : where the maximum is [s] (1998: start of its 50 ms window)
+    axes : the axes used (``"x"``, ``"xy"``, ``"xyz"``)
+    """
+
+    edition: str
+    t_s: NDArray[np.float64] = field(repr=False)
+    asi_curve: NDArray[np.float64] = field(repr=False)
+    value: float
+    time_s: float
+    axes: str
+
+
+def butterworth_13hz(a: NDArray[np.float64], *, fs_hz: float) -> NDArray[np.float64]:
+    """EN 1317-1:2010's four-pole phaseless 13 Hz Butterworth low-pass.
+
+    SAE J211-1's CFC filter is exactly a two-pole Butterworth (bilinear transform, pre-warped at its design frequency
+    2.0775·CFC) run forward and backward with mirrored ends, so the class CFC = 13/2.0775 is this filter; the ends are
+    extended by 0.2 s (the 13 Hz response has decayed below 10⁻³ after 0.12 s).
+
+    Parameters
+    ----------
+    a : samples [any unit], uniformly spaced
+    fs_hz : sample rate [Hz], > 0
+    """
+    return cfc_filter(a, fs_hz=fs_hz, cfc=BUTTERWORTH_HZ / CFC_DESIGN_FACTOR, extend_s=0.2)
+
+
+def asi_class(value: float) -> str:
+    """EN 1317-2 impact severity class of an ASI value: ``"A"``, ``"B"``, ``"C"`` or ``"above C"``."""
+    for name, top in CLASSES:
+        if value <= top:
+            return name
+    return "above C"
+
+
+def asi(t_s: ArrayLike, ax_mps2: ArrayLike, ay_mps2: ArrayLike | None = None, az_mps2: ArrayLike | None = None, *,
+        edition: Edition = "1998") -> AsiResult:
+    """Acceleration Severity Index of vehicle accelerations (EN 1317-1).
+
+    Parameters
+    ----------
+    t_s : sample times [s], strictly increasing (uniform for the 2010 filter)
+    ax_mps2 : longitudinal vehicle acceleration [m/s²] (CFC 180 data; the sign does not matter)
+    ay_mps2 : lateral acceleration [m/s²], or None (x-only, the frontal case)
+    az_mps2 : vertical acceleration [m/s²], or None
+    edition : [-] ``"1998"`` (50 ms moving average) or ``"2010"`` (13 Hz four-pole phaseless Butterworth)
+    """
+    if edition not in ("1998", "2010"):
+        raise CrashDataError(f"edition must be '1998' or '2010', got {edition!r}.")
+    t, ax, ay, az = as_series(t_s, ax_mps2, ay_mps2, az_mps2, names=("ax_mps2", "ay_mps2", "az_mps2"))
+    total: NDArray[np.float64] | None = None
+    ts = t
+    axes = ""
+    for name, a, limit in zip("xyz", (ax, ay, az), LIMIT_ACCEL_G):
+        if a is None:
+            continue
+        if edition == "1998":
+            ts, mean = window_average(t, a, AVERAGE_WINDOW_S)
+        else:
+            mean = butterworth_13hz(a, fs_hz=(t.size - 1) / (t[-1] - t[0]))
+        term = (mean / (limit * G_MPS2)) ** 2
+        total = term if total is None else total + term
+        axes += name
+    assert total is not None
+    curve = np.sqrt(total)
+    i = int(np.argmax(curve))
+    return AsiResult(edition=edition, t_s=ts, asi_curve=curve, value=float(curve[i]), time_s=float(ts[i]), axes=axes)
+
+
+def _axes(inp: VehicleInputs) -> tuple[NDArray[np.float64], list[NDArray[np.float64] | None], tuple[str, ...]]:
+    """Time from the start instant on and the x, y, z accelerations on the x channel's grid."""
+    assert inp.x is not None
+    t_all = inp.x.t_s
+    keep = t_all >= inp.start_s
+    t = t_all[keep]
+    out: list[NDArray[np.float64] | None] = []
+    names: list[str] = []
+    for ch in (inp.x, inp.y, inp.z):
+        if ch is None:
+            out.append(None)
+            continue
+        out.append(on_grid(t, ch.t_s, ch.values))
+        names.append(ch.name)
+    return t, out, tuple(names)
+
+
+def compute(inp: VehicleInputs) -> tuple[CriterionValue, ...]:
+    """ASI (both editions) and the impact severity class from the vehicle accelerometers."""
+    limits = tuple(Limit(f"class {name} (EN 1317-2)", top) for name, top in CLASSES)
+    labels = {"1998": "ASI (EN 1317-1:1998, 50 ms average)", "2010": "ASI (EN 1317-1:2010, 13 Hz Butterworth)"}
+    if inp.x is None:
+        reason = "ASI needs a vehicle X acceleration channel; the file has none."
+        return (missing("asi_1998", labels["1998"], "-", reason, limits),
+                missing("asi_2010", labels["2010"], "-", reason, limits))
+    t, (ax, ay, az), names = _axes(inp)
+    out = []
+    for edition in ("1998", "2010"):
+        key = f"asi_{edition}"
+        try:
+            r = asi(t, ax, ay, az, edition=edition)  # type: ignore[arg-type]
+        except CrashDataError as exc:
+            out.append(missing(key, labels[edition], "-", f"ASI {edition} not computed: {exc}", limits))
+            continue
+        window = (r.time_s, r.time_s + AVERAGE_WINDOW_S) if edition == "1998" else None
+        out.append(CriterionValue(
+            key=key, label=labels[edition], value=r.value, unit="-", channels=names, cfc=inp.x.cfc,
+            window_s=window, time_s=r.time_s, limits=limits, classification=asi_class(r.value),
+            details={"axes": r.axes, "limit_accel_g": list(LIMIT_ACCEL_G),
+                     "averaging": "50 ms moving average" if edition == "1998"
+                     else "4-pole phaseless Butterworth, 13 Hz"}))
+    return tuple(out)
