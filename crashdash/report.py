@@ -1,9 +1,15 @@
 """One self-contained HTML report per test: opens offline, prints cleanly to PDF (A4), reproducible.
 
-The report holds the test's identity and metadata, the input files with their SHA-256, the crashdash and library
-versions, every processing setting, the pulse / velocity / crush and force–deflection figures, the metrics, Kelvin
-method 1 with its feasibility verdict, the Kelvin and Maxwell fits, the occupant figures, the model-lab result when
-one is given, and every warning. Plotly's JavaScript is embedded once; there are no external scripts, styles, fonts or
+The report reads as a lab files it. Page 1 is the **Summary** a test engineer signs: the test, vehicle, mass, speed,
+where t = 0 came from, the key pulse metrics, every identified model with its errors, the model lab's verdict, the
+severity criteria, the number of warnings, and a signature block; a block whose data this analysis does not hold says
+"not computed". The results follow: the pulse / velocity / crush and force–deflection figures with the metrics, Kelvin
+method 1 with its feasibility verdict and the paper's Fig. 10, the Kelvin and Maxwell fits, the occupant, severity,
+the model-lab result and diagnosis when given, and every warning. The appendix holds the provenance: the test's
+identity and metadata, every processing setting, the crashdash and library versions, the processing steps and the
+input files, folded to one line per folder with each folder's and the whole set's SHA-256 (every file's own SHA-256
+is in the embedded data and in a screen-only list). Printed (A4, from a browser or :func:`write_pdf`), every page
+carries the test title and "page n of N", and no figure or table is split across pages. Plotly's JavaScript is embedded once; there are no external scripts, styles, fonts or
 links. The same file and settings give byte-identical reports apart from the time stamp (fixed figure ids, sorted
 keys, no random identifiers). A machine-readable copy of the numbers (``analyze --json``) is embedded as
 ``<script type="application/json" id="crashdash-analysis">``.
@@ -29,6 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 from crashdash import __version__
 from crashdash.errors import CrashDataError
+from crashdash.serialize import csv_table, flatten, to_jsonable
 from crashdash.units import G_MPS2, KMH_PER_MPS
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -58,7 +65,7 @@ header p { margin: 0; color: var(--muted); }
 h2 { font-size: 13pt; color: var(--accent); border-bottom: 1px solid var(--rule); padding-bottom: 1mm;
      margin: 6mm 0 2mm; break-after: avoid; page-break-after: avoid; }
 h3 { font-size: 11pt; margin: 4mm 0 1.5mm; break-after: avoid; page-break-after: avoid; }
-table { border-collapse: collapse; width: 100%; margin: 1mm 0 3mm; break-inside: auto; }
+table { border-collapse: collapse; width: 100%; margin: 1mm 0 3mm; break-inside: avoid; page-break-inside: avoid; }
 tr { break-inside: avoid; page-break-inside: avoid; }
 th, td { text-align: left; vertical-align: top; padding: 1mm 2mm; border-bottom: 1px solid var(--rule); }
 th { width: 38%; font-weight: 600; color: #333; }
@@ -72,7 +79,18 @@ code, .mono { font-family: Consolas, "DejaVu Sans Mono", monospace; font-size: 9
 ul.warnings li { margin-bottom: 1mm; }
 .muted { color: var(--muted); }
 section.page { break-before: page; page-break-before: always; }
-@page { size: A4 portrait; margin: 14mm 15mm; }
+.cols { display: grid; grid-template-columns: 1fr 1fr; gap: 0 5mm; }
+table.compact th, table.compact td { padding: 0.6mm 1.5mm; }
+table.compact th { width: 32%; }
+table.grid td, table.grid th { padding: 0.7mm 1.5mm; }
+section.summary h3 { margin: 2.5mm 0 1mm; color: var(--accent); }
+section.summary p { margin: 1mm 0; }
+.small { font-size: 8.5pt; }
+strong.bad { color: var(--bad); }
+table.signatures { margin-top: 5mm; }
+table.signatures th { width: 16%; background: none; }
+table.signatures td { height: 9mm; width: 28%; border-bottom: 1px solid var(--ink); }
+details > summary { cursor: pointer; color: var(--accent); }
 @media print {
   body { max-width: none; padding: 0; font-size: 9.5pt; }
   .modebar-container, .no-print { display: none !important; }
@@ -88,6 +106,7 @@ _PAGE = Template("""<!DOCTYPE html>
 <meta name="generator" content="crashdash $version">
 <title>$title</title>
 <style>$css</style>
+<style>$page_css</style>
 <script>$plotlyjs</script>
 </head>
 <body>
@@ -168,7 +187,7 @@ def _identity(analysis, record, title: str) -> str:
     rows.append(("impact speed v0", f"{_num(pulse.v0_mps, '.4g', unit='m/s')} "
                                     f"({_num(pulse.v0_mps, '.4g', KMH_PER_MPS, 'km/h')})"
                  + _given(meta.impact_speed_mps if meta is not None else None, pulse.v0_mps, "m/s")))
-    out = "<h2>Test</h2>" + _table(rows)
+    out = "<h3>Test identity</h3>" + _table(rows)
     if meta is not None and meta.extra:
         out += "<h3>Metadata in the file</h3>" + _table([(k, _e(meta.extra[k])) for k in sorted(meta.extra)])
     return out
@@ -180,14 +199,6 @@ def _given(in_file: float | None, used: float, unit: str) -> str:
     if math.isclose(in_file, used, rel_tol=1e-12):
         return ' <span class="muted">(from the file)</span>'
     return f' <span class="muted">(given by the user; the file states {_num(in_file, ".6g", unit=unit)})</span>'
-
-
-def _inputs(files: Mapping[str, bytes] | None) -> str:
-    if not files:
-        return ""
-    rows = [(f"<code>{_e(name)}</code>", _num(len(files[name]), "d", unit="bytes"),
-             f"<code>{hashlib.sha256(files[name]).hexdigest()}</code>") for name in sorted(files)]
-    return "<h2>Input files</h2>" + _grid(["file", "size", "SHA-256"], rows)
 
 
 def _software() -> str:
@@ -213,8 +224,10 @@ def _settings(analysis) -> str:
         ("offset removal", (f"on: pre-trigger offset {_num(p.offset_mps2 / G_MPS2, '.4g', unit='g')} "
                             f"({_num(p.offset_mps2, '.4g', unit='m/s²')}) removed") if s.remove_offset else "off"),
         ("contact instant", f"{_num(p.contact_time_s, '.5f', unit='s')} in the file's time base "
-                            + ("(set by the user)" if s.contact_time_s is not None
-                               else "(detected)" if s.detect_contact else "(detection off: the file's t = 0)")),
+                            + {"manual": "(set by the user)", "detected": "(detected)",
+                               "metadata": "(stated in the file's metadata)",
+                               "file": "(the file's t = 0)"}.get(_contact_source(analysis, analysis.to_dict()),
+                                                                  "")),
         ("filter", "none (unfiltered)" if s.cfc is None else f"SAE J211-1 CFC {s.cfc}"),
         ("integration route", "CFC-filtered samples" if s.route == "cfc"
          else f"sum of {s.n_gaussians} Gaussians fitted to the pulse (the paper's route)"),
@@ -222,7 +235,7 @@ def _settings(analysis) -> str:
     if analysis.occupant is not None:
         rows.append(("occupant slack δ / restraint f", f"{_num(analysis.slack_m, '.3g', unit='m')} / "
                                                       f"{_num(analysis.restraint_hz, '.3g', unit='Hz')}"))
-    return "<h2>Processing settings</h2>" + _table(rows) + _software()
+    return "<h3>Processing settings</h3>" + _table(rows) + _software()
 
 
 _METRIC_ROWS: tuple[tuple[str, str, str, float, str], ...] = (
@@ -335,8 +348,8 @@ def _occupant_table(occ: Mapping[str, Any] | None) -> str:
 
 def _warnings(warnings: Sequence[str]) -> str:
     if not warnings:
-        return "<h2>Warnings</h2><p>None.</p>"
-    return "<h2>Warnings</h2><ul class=\"warnings\">" + "".join(f"<li>{_e(w)}</li>" for w in warnings) + "</ul>"
+        return '<h2 id="warnings">Warnings</h2><p>None.</p>'
+    return "<h2 id=\"warnings\">Warnings</h2><ul class=\"warnings\">" + "".join(f"<li>{_e(w)}</li>" for w in warnings) + "</ul>"
 
 
 def _model_responses(analysis, data: Mapping[str, Any]) -> dict[str, Any]:
@@ -479,7 +492,7 @@ def model_lab_result(pulse: ProcessedPulse, model: str, *, mass_kg: float | None
     """Fit a model-lab model (``"kelvin+EFFECT+…"``) to a processed pulse, keeping the error after each step.
 
     The steps are the model lab's own: Kelvin first, then each effect added and refitted from the previous fit
-    (:func:`crashdash.lab.composite.fit_composite`, :func:`~crashdash.lab.composite.extend_fit`).
+    (:meth:`crashdash.lab.session.LabSession.steps`).
 
     Parameters
     ----------
@@ -494,17 +507,11 @@ def model_lab_result(pulse: ProcessedPulse, model: str, *, mass_kg: float | None
     """
     import math as _math
 
-    from crashdash.lab.composite import extend_fit, fit_composite, prepare
-    from crashdash.lab.effects import parse_model
+    from crashdash.lab.session import LabSession
     from crashdash.models.response import Response
 
-    effects = parse_model(model)
-    data = prepare(pulse, mass_kg=mass_kg)
-    fit = fit_composite(data, ())
-    steps = [fit]
-    for effect in effects:
-        fit = extend_fit(data, fit, effect)
-        steps.append(fit)
+    steps = LabSession(pulse, mass_kg=mass_kg).steps(model)
+    fit = steps[-1]
     history = tuple({"model": f.model, "nrmse": f.nrmse, "window_nrmse": f.window_nrmse,
                      "n_parameters": f.n_parameters} for f in steps)
     h = fit.history
@@ -550,10 +557,474 @@ def _lab_section(lab_result: Any, analysis) -> str:
     return out
 
 
+# ----------------------------------------------------------------------------------------------------------------------
+# Page 1: the summary a test engineer signs
+
+
+_CONTACT_SOURCES: dict[str, str] = {
+    "file": "the file's t = 0 (the format defines it as first contact)",
+    "metadata": "stated in the file's metadata",
+    "detected": "detected from the pulse",
+    "manual": "set by the user",
+}
+"""How the report words each ``contact_source`` of the analysis."""
+
+NOT_COMPUTED = "not computed"
+"""What a summary block says when its data do not exist for this test (or this crashdash)."""
+
+
+def _nc(why: str = "") -> str:
+    return f'<span class="muted">{NOT_COMPUTED}{f" ({_e(why)})" if why else ""}</span>'
+
+
+def _contact_source(analysis, data: Mapping[str, Any]) -> str:
+    """``"file" | "metadata" | "detected" | "manual"``: where the analysis took t = 0 from."""
+    source = data.get("contact_source") or getattr(analysis.pulse, "contact_source", None)
+    if source:
+        return str(source)
+    p, s = analysis.pulse, analysis.pulse.settings  # an analysis without the field: the settings and result say
+    if s.contact_time_s is not None:
+        return "manual"
+    if s.detect_contact is False or (s.detect_contact is None and p.contact_time_s == 0.0):
+        return "file"
+    return "detected"
+
+
+def _t0_text(analysis, data: Mapping[str, Any]) -> str:
+    """Where t = 0 came from, and when the deceleration set in (the file's time base)."""
+    p = analysis.pulse
+    source = _contact_source(analysis, data)
+    label = _CONTACT_SOURCES.get(source, source)
+    text = f"{_e(label)}: {_num(p.contact_time_s, '.4f', unit='s')} in the file's time base"
+    onset = data.get("onset_time_s", getattr(p, "onset_time_s", None))
+    if onset is not None:
+        text += f"; deceleration onset {_num(onset, '.4f', unit='s')}"
+    return text
+
+
+_VEHICLE_KEYS: tuple[str, ...] = ("make", "model", "year", "year_vin", "vin", "body_type")
+"""Metadata keys (after ``vehicle_1_`` or ``vehicle_``) that name the tested vehicle, in the order printed."""
+
+
+def _vehicle_text(meta) -> str:
+    extra = dict(getattr(meta, "extra", None) or {})
+    for prefix in ("vehicle_1_", "vehicle_"):
+        parts = [str(extra[prefix + k]) for k in _VEHICLE_KEYS if str(extra.get(prefix + k) or "").strip()]
+        if parts:
+            return _e(" ".join(parts))
+    if str(extra.get("vehicle") or "").strip():
+        return _e(extra["vehicle"])
+    return '<span class="muted">not stated in the file</span>'
+
+
+def _test_line(meta) -> str:
+    extra = dict(getattr(meta, "extra", None) or {})
+    parts = [str(extra[k]) for k in ("lab", "test_date", "configuration") if str(extra.get(k) or "").strip()]
+    return _e(", ".join(parts))
+
+
+def _sig(value: Any, digits: int = 4) -> str:
+    """A parameter to ``digits`` significant figures, in plain digits with thin-space thousands (``862 600``)."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        return _num(value)
+    if value == 0 or abs(value) < 1e3 or abs(value) >= 1e12:
+        return _num(value, f".{digits}g")
+    rounded = round(value, digits - 1 - int(math.floor(math.log10(abs(value)))))
+    return f"{rounded:,.0f}".replace(",", "\u202f")
+
+
+def _error(model: float | None, measured: float | None) -> float | None:
+    if model is None or measured is None or measured == 0 or not math.isfinite(model):
+        return None
+    return (model - measured) / measured
+
+
+def _models_summary(data: Mapping[str, Any], lab: Mapping[str, Any] | None) -> str:
+    """One row per identified model: its parameters and its errors against the measurement."""
+    header = ["model", "k [N/m]", "c [N·s/m]", "ζ", "NRMSE", "C error", "t_m error", "note"]
+    rows: list[list[str]] = []
+    m1 = data.get("kelvin_method1")
+    if m1 is None:
+        rows.append(["Kelvin, method 1", *["—"] * 6, "no t_m in the pulse"])
+    else:
+        rows.append(["Kelvin, method 1", _sig(m1["k_n_per_m"]), _sig(m1["c_ns_per_m"]),
+                     _num(m1["zeta"], ".3g"), "—", _num(m1["crush_error"], "+.1%"),
+                     _num(_error(m1.get("model_tm_s"), data.get("time_of_max_crush_s")), "+.1%"),
+                     "feasible" if m1["feasible"] else '<strong class="bad">INFEASIBLE</strong>'])
+    for key, name in (("kelvin_fit", "Kelvin, least squares"), ("maxwell_fit", "Maxwell, least squares")):
+        fit = data.get(key)
+        if fit is None:
+            rows.append([name, *["—"] * 6, "not fitted: " + ("no t_m in the pulse" if data.get("time_of_max_crush_s")
+                                                            is None else "fits switched off or not possible")])
+            continue
+        rows.append([name, _sig(fit.get("k_n_per_m")), _sig(fit.get("c_ns_per_m")),
+                     _num(fit.get("zeta"), ".3g"), _num(fit.get("nrmse"), ".1%"), _num(fit.get("crush_error"), "+.1%"),
+                     _num(fit.get("tm_error"), "+.1%"), "converged" if fit.get("success", True) else "not converged"])
+    if lab is not None:
+        params = lab.get("parameters") or {}
+        rows.append([f"<code>{_e(lab.get('model', 'model lab'))}</code>", _sig(params.get("k_n_per_m")),
+                     _sig(params.get("c_ns_per_m")), _num(params.get("zeta"), ".3g"),
+                     _num(lab.get("nrmse"), ".1%"),
+                     _num(_error(lab.get("max_crush_m"), data.get("max_crush_m")), "+.1%"),
+                     _num(_error(lab.get("time_of_max_crush_s"), data.get("time_of_max_crush_s")), "+.1%"),
+                     "model lab"])
+    return _grid(header, rows)
+
+
+def _verdict_summary(diagnosis: Mapping[str, Any] | None, lab: Mapping[str, Any] | None) -> str:
+    """The model lab's verdict on the Kelvin model (``crashdash diagnose``), or 'not computed'."""
+    verdict = (diagnosis or {}).get("verdict") or (lab or {}).get("verdict")
+    if verdict is None:
+        return _nc("run crashdash report --diagnose, or diagnose on the Model lab page")
+    src = diagnosis if diagnosis is not None and diagnosis.get("verdict") else lab or {}
+    base = src.get("baseline") or {}
+    model = base.get("model", "kelvin")
+    window = base.get("window_nrmse", base.get("nrmse"))
+    floor = src.get("noise_floor_nrmse")
+    numbers = (f"window NRMSE {_num(window, '.1%')}, noise floor {_num(floor, '.2%')}"
+               if window is not None and floor is not None else "")
+    grade = (base.get("iso18571") or {}).get("grade")
+    if grade:
+        numbers += f"{'; ' if numbers else ''}ISO/TS 18571 rating {_e(grade)}"
+    if verdict == "adequate":
+        head = f"<strong>{_e(model)} is adequate</strong>: its misfit is within the measurement's noise"
+        cls = ""
+    else:
+        effect = src.get("suggested_effect")
+        head = (f"<strong>{_e(model)} misses an effect</strong>"
+                + (f": add <code>{_e(effect)}</code>" if effect else ": no candidate effect pays for its parameter"))
+        cand = next((c for c in src.get("candidates") or () if c.get("effect") == effect), None)
+        if cand is not None and cand.get("nrmse") is not None:
+            head += f" (NRMSE {_num(base.get('nrmse'), '.1%')} → {_num(cand['nrmse'], '.1%')})"
+        cls = " bad"
+    return f'<div class="verdict{cls}">{head}{f". {numbers}." if numbers else "."}</div>'
+
+
+_SEVERITY_VEHICLE: tuple[tuple[str, str, str, str], ...] = (
+    # (key, label, format, unit)
+    ("asi_2010", "ASI (EN 1317-1:2010)", ".3g", ""),
+    ("asi_1998", "ASI (EN 1317-1:1998)", ".3g", ""),
+    ("asi_class", "impact severity class", "", ""),
+    ("thiv_kmh", "THIV", ".3g", "km/h"),
+    ("phd_g", "PHD", ".3g", "g"),
+    ("oiv_mps", "OIV", ".3g", "m/s"),
+    ("ora_g", "ORA", ".3g", "g"),
+    ("olc_g", "OLC", ".3g", "g"),
+    ("clip3ms_g", "3 ms clip", ".3g", "g"),
+)
+
+_SEVERITY_DUMMY: tuple[tuple[str, str, str, str], ...] = (
+    ("hic15", "HIC15", ".4g", ""),
+    ("hic36", "HIC36", ".4g", ""),
+    ("chest_3ms_g", "chest 3 ms", ".3g", "g"),
+    ("femur_left_n", "femur L", ".4g", "N"),
+    ("femur_right_n", "femur R", ".4g", "N"),
+    ("nij", "Nij", ".3g", ""),
+)
+
+
+def _severity_summary(sev: Mapping[str, Any] | None) -> str:
+    if not sev:
+        return _nc("no severity criteria in this analysis")
+    vehicle = sev.get("vehicle") or {}
+    cells = [f"{_e(label)} {_num(vehicle.get(key), spec or '.4g', unit=unit) if spec else _num(vehicle.get(key))}"
+             for key, label, spec, unit in _SEVERITY_VEHICLE if vehicle.get(key) is not None]
+    out = (f"<p><strong>vehicle:</strong> {'; '.join(cells)}</p>" if cells
+           else "<p><strong>vehicle:</strong> no criterion computable from this file's channels</p>")
+    dummies = [d for d in sev.get("dummies") or () if isinstance(d, Mapping)]
+    if dummies:
+        out += _grid(["dummy", *[f"{label}{f' [{unit}]' if unit else ''}" for _, label, _, unit in _SEVERITY_DUMMY]],
+                     [[_e(d.get("position") or "dummy"), *[_num(d.get(k), spec) for k, _, spec, _ in _SEVERITY_DUMMY]]
+                      for d in dummies])
+    return out
+
+
+def _summary_metrics(data: Mapping[str, Any]) -> str:
+    rows = [("peak deceleration", f"{_num(data.get('peak_decel_g'), '.4g', unit='g')} at "
+                                  f"{_num(data.get('peak_time_s'), '.4f', unit='s')}"),
+            ("delta-V", f"{_num(data.get('delta_v_mps'), '.4g', unit='m/s')} "
+                        f"({_num(data.get('delta_v_mps'), '.4g', KMH_PER_MPS, 'km/h')})"),
+            ("max dynamic crush C", f"{_num(data.get('max_crush_m'), '.4g', unit='m')} at t_m "
+                                    f"{_num(data.get('time_of_max_crush_s'), '.4f', unit='s')}"),
+            ("separation t_f / COR", f"{_num(data.get('separation_time_s'), '.4f', unit='s')} / "
+                                     f"{_num(data.get('restitution'), '.3f')}"),
+            ("ESW", f"{_num(data.get('esw_mps2'), '.4g', 1.0 / G_MPS2, 'g')}"),
+            ("t_c/t_m", _num(data.get("tc_over_tm"), ".4f"))]
+    if "channel_spread" in data:
+        spread = data.get("channel_spread")
+        rows.append(("spread between sensors", "— (one channel)" if not spread else
+                     f"peak {_num(spread.get('peak_decel_g'), '.3g', unit='g')}, "
+                     f"C {_num(spread.get('max_crush_m'), '.3g', unit='m')}"))
+    if "barrier_energy_ratio" in data or "impulse_ratio" in data:
+        rows.append(("barrier energy / impulse balance",
+                     f"{_num(data.get('barrier_energy_ratio'), '.3f')} / {_num(data.get('impulse_ratio'), '.3f')}"
+                     + ("" if data.get("barrier_energy_ratio") is not None or data.get("impulse_ratio") is not None
+                        else ' <span class="muted">(no barrier force in the file)</span>')))
+    else:
+        rows.append(("barrier energy / impulse balance", _nc()))
+    return _table(rows, css="compact")
+
+
+def _channel_text(analysis, data: Mapping[str, Any]) -> str:
+    used = [str(c) for c in data.get("channels_used") or ()]
+    if len(used) > 1:
+        return f"mean of {len(used)}: " + ", ".join(f"<code>{_e(c)}</code>" for c in used)
+    return f"<code>{_e(used[0] if used else analysis.channel)}</code>"
+
+
+def _summary(analysis, record, data: Mapping[str, Any], heading: str, *, lab: Mapping[str, Any] | None,
+             diagnosis: Mapping[str, Any] | None, file_set: str | None) -> str:
+    """Page 1: what was tested, what was measured, what the models say, the verdict, severity, warnings, signatures."""
+    p = analysis.pulse
+    s = p.settings
+    meta = getattr(record, "metadata", None)
+    test = ", ".join(t for t in (_e(analysis.format), _test_line(meta)) if t)
+    mass = _num(p.mass_kg, ".6g", unit="kg") if p.mass_kg is not None else _nc("no mass given")
+    speed = (f"{_num(p.v0_mps, '.4g', unit='m/s')} ({_num(p.v0_mps, '.4g', KMH_PER_MPS, 'km/h')})"
+             if p.v0_mps is not None else _nc("no speed given"))
+    if meta is not None:
+        mass += _given(meta.mass_kg, p.mass_kg, "kg") if p.mass_kg is not None else ""
+        speed += _given(meta.impact_speed_mps, p.v0_mps, "m/s") if p.v0_mps is not None else ""
+    processing = "unfiltered" if s.cfc is None else f"CFC {s.cfc}"
+    if s.route == "gaussian":
+        processing += f", {s.n_gaussians}-Gaussian integration"
+    rows = [("test", test), ("vehicle", _vehicle_text(meta)), ("test mass", mass), ("impact speed v0", speed),
+            ("t = 0 (contact)", _t0_text(analysis, data)),
+            ("channel", f"{_channel_text(analysis, data)} ({_e(processing)})"),
+            ("input", f"<code>{_e(analysis.source)}</code>" + (f'<br><span class="mono muted">{_e(file_set)}'
+                                                                  "</span>" if file_set else ""))]
+    warnings = list(data.get("warnings") or ())
+    n = len(warnings)
+    warn = ("none" if n == 0 else f'<strong class="bad">{n}</strong> — listed under '
+                                  '<a href="#warnings">Warnings</a>')
+    out = ['<section id="summary" class="summary">', "<h2>Summary</h2>",
+           '<div class="cols"><div>', "<h3>Test</h3>", _table(rows, css="compact"), "</div><div>",
+           "<h3>Pulse</h3>", _summary_metrics(data), "</div></div>",
+           "<h3>Models and their errors</h3>", _models_summary(data, lab),
+           '<p class="muted small">Errors are (model − measured)/measured; NRMSE = RMS(model − measured)/max|measured| '
+           "of the acceleration over contact to separation.</p>",
+           "<h3>Model lab verdict</h3>", _verdict_summary(diagnosis, lab),
+           "<h3>Severity</h3>", _severity_summary(data.get("severity")),
+           f"<h3>Warnings</h3><p>{warn}</p>",
+           '<table class="signatures"><thead><tr><th></th><th>name</th><th>signature</th><th>date</th></tr></thead>'
+           "<tbody>" + "".join(f"<tr><th>{role}</th><td></td><td></td><td></td></tr>"
+                               for role in ("tested by", "checked by", "approved by")) + "</tbody></table>",
+           "</section>"]
+    return "".join(out)
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Results sections that draw data other modules add (each shown when its data exist)
+
+
+def _severity_section(analysis, data: Mapping[str, Any]) -> str:
+    sev = data.get("severity")
+    out = "<h2>Severity</h2>"
+    if not sev:
+        return out + f"<p>{NOT_COMPUTED}: this analysis holds no severity criteria.</p>"
+    vehicle = sev.get("vehicle") or {}
+    rows = [(f"{label}", _num(vehicle.get(key), spec or ".4g", unit=unit) if spec else _num(vehicle.get(key)))
+            for key, label, spec, unit in _SEVERITY_VEHICLE]
+    out += "<h3>Vehicle</h3>" + _table(rows)
+    dummies = [d for d in sev.get("dummies") or () if isinstance(d, Mapping)]
+    if dummies:
+        cols = [("position", "dummy", "", ""), *_SEVERITY_DUMMY,
+                ("hic15_t1_s", "HIC15 t1 [s]", ".4f", ""), ("hic15_t2_s", "HIC15 t2 [s]", ".4f", ""),
+                ("hic36_t1_s", "HIC36 t1 [s]", ".4f", ""), ("hic36_t2_s", "HIC36 t2 [s]", ".4f", "")]
+        out += "<h3>Dummies</h3>" + _grid(
+            [f"{label}{f' [{unit}]' if unit else ''}" for _, label, _, unit in cols],
+            [[_num(d.get(k), spec) if spec else _e(d.get(k) or "") for k, _, spec, _ in cols] for d in dummies])
+    ovd = [d for d in sev.get("occupant_vs_dummy") or () if isinstance(d, Mapping)]
+    if ovd:
+        out += "<h3>The paper's occupant model against the dummy</h3>" + _grid(
+            ["dummy", "paper model NRMSE", "fitted δ [m]", "fitted f [Hz]", "fitted NRMSE", "a0 paper [g]",
+             "a0 fitted [g]", "chest 3 ms [g]"],
+            [[_e(d.get("position") or ""), _num(d.get("paper_model_nrmse"), ".1%"),
+              _num((d.get("fitted") or {}).get("slack_m"), ".3g"), _num((d.get("fitted") or {}).get("restraint_hz"), ".3g"),
+              _num((d.get("fitted") or {}).get("nrmse"), ".1%"), _num(d.get("a0_paper_g"), ".3g"),
+              _num(d.get("a0_fitted_g"), ".3g"), _num(d.get("chest_3ms_g"), ".3g")] for d in ovd])
+    notes = [str(n) for n in sev.get("notes") or ()]
+    if notes:
+        out += "<h3>Not computed</h3><ul>" + "".join(f"<li>{_e(n)}</li>" for n in notes) + "</ul>"
+    return out + _severity_figures(analysis)
+
+
+def _severity_figures(analysis) -> str:
+    """The severity module's figures for this test, when it offers them (``crashdash.severity.figures``)."""
+    return ""
+
+
+def _diagnosis_section(diagnosis: Mapping[str, Any] | None) -> str:
+    if not diagnosis:
+        return ""
+    out = "<h2>Model lab diagnosis</h2>" + _verdict_summary(diagnosis, None)
+    cands = [c for c in diagnosis.get("candidates") or () if isinstance(c, Mapping)]
+    if cands:
+        out += _grid(["effect", "NRMSE", "explains of the misfit", "what the measurement shows"],
+                     [[f"<code>{_e(c.get('effect'))}</code>", _num(c.get("nrmse"), ".1%"),
+                       _num(c.get("improvement"), ".0%"), _e(c.get("explanation") or "")] for c in cands])
+    return out
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Provenance: the input files, folded one line per folder
+
+
+def file_set_sha256(files: Mapping[str, bytes]) -> str:
+    """SHA-256 of a set of files: of the ``sha256sum`` lines ``<hex>  <name>\\n``, one per file, sorted by name.
+
+    The names are relative to the test folder with ``/`` (as :func:`crashdash.batch.read_test_files` gives them), so
+    ``find . -type f ! -path '*/.*' | sed 's|^\\./||' | LC_ALL=C sort | xargs sha256sum | sha256sum`` in the folder
+    prints the same digest.
+
+    Parameters
+    ----------
+    files : ``{name: bytes}``
+    """
+    lines = "".join(f"{hashlib.sha256(files[name]).hexdigest()}  {name}\n" for name in sorted(files))
+    return hashlib.sha256(lines.encode("utf-8")).hexdigest()
+
+
+FOLD_FILES: int = 4
+"""A folder with at least this many input files is one line of the report's file table (its set's SHA-256)."""
+
+
+def _folder_of(name: str) -> str:
+    return name.rsplit("/", 1)[0] + "/" if "/" in name else ""
+
+
+def _inputs(files: Mapping[str, bytes] | None) -> str:
+    if not files:
+        return "<h3>Input files</h3><p>Not given to the report (no hashes).</p>"
+    folders: dict[str, list[str]] = {}
+    for name in sorted(files):
+        folders.setdefault(_folder_of(name), []).append(name)
+    rows = []
+    for folder, names in sorted(folders.items()):
+        if len(names) < FOLD_FILES:
+            rows += [[f"<code>{_e(n)}</code>", _num(len(files[n]), "d", unit="bytes"),
+                      f"<code>{hashlib.sha256(files[n]).hexdigest()}</code>"] for n in names]
+            continue
+        leaves = [n[len(folder):] for n in names]
+        label = (f"<code>{_e(folder or './')}</code> {len(names)} files "
+                 f"(<code>{_e(leaves[0])}</code> … <code>{_e(leaves[-1])}</code>)")
+        rows.append([label, _num(sum(len(files[n]) for n in names), "d", unit="bytes"),
+                     f"<code>{file_set_sha256({n: files[n] for n in names})}</code>"])
+    out = "<h3>Input files</h3>" + _grid(["files", "size", "SHA-256 (of the file, or of the folder's set)"], rows)
+    if len(files) > 1:
+        out += (f'<p>The whole set, {len(files)} files, {_num(sum(len(b) for b in files.values()), "d", unit="bytes")}:'
+                f' SHA-256 <code>{file_set_sha256(files)}</code>.</p>'
+                '<p class="muted small">A set\'s SHA-256 is that of its <code>sha256sum</code> lines (file SHA-256, two '
+                "spaces, name relative to the test folder), sorted by name. In the test folder, <code>find . -type f "
+                "! -path '*/.*' | sed 's|^\\./||' | LC_ALL=C sort | xargs sha256sum | sha256sum</code> prints the whole "
+                "set's, and <code>find FOLDER -type f | LC_ALL=C sort | xargs sha256sum | sha256sum</code> a folder's. "
+                "Every file's own SHA-256 is in the data embedded in this report and listed below on screen.</p>")
+        listing = _grid(["file", "size", "SHA-256"],
+                        [[f"<code>{_e(n)}</code>", _num(len(files[n]), "d", unit="bytes"),
+                          f"<code>{hashlib.sha256(files[n]).hexdigest()}</code>"] for n in sorted(files)])
+        out += (f'<details class="no-print"><summary>Every input file with its SHA-256 ({len(files)})</summary>'
+                f"{listing}</details>")
+    return out
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Print header and footer (CSS margin boxes; Chromium ≥ 131 prints them)
+
+
+def _css_string(text: str) -> str:
+    """``text`` as a double-quoted CSS string: anything but letters, digits and a few marks as a CSS hex escape."""
+    safe = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789 .,:;_()[]#·–—")
+    return '"' + "".join(c if c in safe else f"\\{ord(c):x} " for c in text) + '"'
+
+
+def _page_css(heading: str, source: str) -> str:
+    """``@page`` rules: A4, the test title in the header, the source and 'page n of N' in the footer."""
+    title = heading if len(heading) <= 90 else heading[:89] + "…"
+    box = 'font-family: "Segoe UI", Helvetica, Arial, sans-serif; font-size: 8pt; color: #5f6b76;'
+    return (f"@page {{ size: A4 portrait; margin: 14mm 15mm;"
+            f" @top-left {{ content: {_css_string(title)}; {box} }}"
+            f" @top-right {{ content: \"crashdash report\"; {box} }}"
+            f" @bottom-left {{ content: {_css_string(Path(source).name or source)}; {box} }}"
+            f" @bottom-right {{ content: \"page \" counter(page) \" of \" counter(pages); {box} }} }}")
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# PDF through Chromium (optional: Playwright and a Chromium binary)
+
+
+CHROMIUM_CANDIDATES: tuple[str, ...] = ("/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome")
+"""Where :func:`find_chromium` looks when ``CRASHDASH_CHROMIUM`` is not set (Debian's package first)."""
+
+
+def find_chromium() -> str | None:
+    """The Chromium to print with: ``CRASHDASH_CHROMIUM`` when set, else the first of :data:`CHROMIUM_CANDIDATES`."""
+    given = os.environ.get("CRASHDASH_CHROMIUM")
+    if given:
+        return given if Path(given).is_file() else None
+    return next((c for c in CHROMIUM_CANDIDATES if Path(c).is_file()), None)
+
+
+def pdf_unavailable_reason() -> str | None:
+    """Why :func:`write_pdf` cannot run here (one line), or None when it can."""
+    import importlib.util
+
+    if importlib.util.find_spec("playwright") is None:
+        return ("--pdf needs the Python package playwright (pip install playwright; no browser download needed) and "
+                "Chromium; or open the HTML report in a browser and print it to PDF.")
+    if find_chromium() is None:
+        where = os.environ.get("CRASHDASH_CHROMIUM") or " or ".join(CHROMIUM_CANDIDATES[:1])
+        return (f"--pdf needs Chromium at {where} (Debian: apt-get install chromium; or set CRASHDASH_CHROMIUM); or "
+                "open the HTML report in a browser and print it to PDF.")
+    return None
+
+
+def write_pdf(html_path: str | os.PathLike[str], pdf_path: str | os.PathLike[str], *, timeout_s: float = 120.0) -> Path:
+    """Print a report HTML file to an A4 PDF with headless Chromium (offline, figures drawn first); returns the path.
+
+    Parameters
+    ----------
+    html_path : the report written by :func:`write_report`
+    pdf_path : PDF to write
+    timeout_s : longest wait for the page and its figures [s]
+
+    Raises
+    ------
+    CrashDataError
+        When Playwright or Chromium is missing (:func:`pdf_unavailable_reason`), or Chromium fails to print.
+    """
+    reason = pdf_unavailable_reason()
+    if reason is not None:
+        raise CrashDataError(reason)
+    if not timeout_s > 0:
+        raise CrashDataError(f"timeout_s must be > 0 s, got {timeout_s}.")
+    from playwright.sync_api import Error as PlaywrightError
+    from playwright.sync_api import sync_playwright
+
+    source, target = Path(html_path).resolve(), Path(pdf_path)
+    args = ["--no-sandbox"] if hasattr(os, "geteuid") and os.geteuid() == 0 else []  # Chromium refuses root otherwise
+    try:
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=find_chromium(), headless=True, args=args,
+                                         timeout=timeout_s * 1000)
+            try:
+                context = browser.new_context(offline=True)  # the report carries everything it draws
+                page = context.new_page()
+                page.goto(source.as_uri(), timeout=timeout_s * 1000)
+                page.wait_for_function(
+                    "() => [...document.querySelectorAll('.figure > div[id]')].every("
+                    "d => d.querySelector('.main-svg'))", timeout=timeout_s * 1000)
+                pdf = page.pdf(prefer_css_page_size=True, print_background=True)
+            finally:
+                browser.close()
+    except PlaywrightError as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise CrashDataError(f"Chromium could not print {source.name} to PDF: {first}") from None
+    target.write_bytes(pdf)
+    return target
+
+
 def _json_for_script(data: Any) -> str:
     """JSON safe inside a ``<script>`` element (no ``</``, no ``<!--``)."""
-    from crashdash.cli import to_jsonable
-
     text = json.dumps(to_jsonable(data), sort_keys=True, indent=1, allow_nan=False, ensure_ascii=False)
     return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
@@ -565,6 +1036,7 @@ def build_report(
     files: Mapping[str, bytes] | None = None,
     title: str | None = None,
     lab_result: Any = None,
+    diagnosis: Any = None,
     generated_at: _dt.datetime | str | None = None,
 ) -> str:
     """The HTML report of one analysed test, as one self-contained string.
@@ -577,6 +1049,8 @@ def build_report(
     title : report heading (default: the metadata title, else the source name)
     lab_result : the model lab's result (:func:`model_lab_result`, or any ``to_dict()`` object or dict), shown when
         given
+    diagnosis : the model lab's diagnosis of the Kelvin model (:func:`crashdash.lab.diagnose.diagnose`, or its
+        ``to_dict()``): its verdict on page 1 and its ranked candidates in the results; "not computed" when None
     generated_at : time stamp to print (default: now, UTC, to the second)
 
     Raises
@@ -594,15 +1068,20 @@ def build_report(
     if generated_at is None:
         generated_at = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0)
     stamp = generated_at.isoformat() if isinstance(generated_at, _dt.datetime) else str(generated_at)
+    lab = None if lab_result is None else (lab_result.to_dict() if hasattr(lab_result, "to_dict")
+                                           else dict(lab_result))
+    diag = None if diagnosis is None else (diagnosis.to_dict() if hasattr(diagnosis, "to_dict") else dict(diagnosis))
+    digest = None
+    if files:
+        digest = (f"set SHA-256 {file_set_sha256(files)}" if len(files) > 1
+                  else f"SHA-256 {hashlib.sha256(next(iter(files.values()))).hexdigest()}")
     body = "".join([
-        _identity(analysis, record, heading),
-        _inputs(files),
-        _settings(analysis),
-        '<section class="page">',
+        _summary(analysis, record, data, heading, lab=lab, diagnosis=diag, file_set=digest),
+        '<section class="page results">',
         _figures_pulse(analysis, data),
+        _metrics(data),
         "</section>",
         "<section>",
-        _metrics(data),
         _method1(data.get("kelvin_method1")),
         _figure_centroid(data),
         "</section>",
@@ -615,19 +1094,33 @@ def build_report(
         _occupant_table(data.get("occupant")),
         _figures_occupant(analysis, data),
         "</section>",
+        "<section>",
+        _severity_section(analysis, data),
+        "</section>",
         _lab_section(lab_result, analysis),
+        _diagnosis_section(diag),
         _warnings(data.get("warnings") or ()),
+        '<section class="page appendix">',
+        "<h2>Appendix: provenance</h2>",
+        _identity(analysis, record, heading),
+        _settings(analysis),
         _steps(analysis.pulse),
+        _inputs(files),
+        "</section>",
     ])
     embedded = {"analysis": data,
                 "files": {name: hashlib.sha256(b).hexdigest() for name, b in sorted((files or {}).items())},
+                "file_set_sha256": file_set_sha256(files) if files else None,
                 "crashdash_version": __version__}
-    if lab_result is not None:
-        embedded["model_lab"] = lab_result.to_dict() if hasattr(lab_result, "to_dict") else dict(lab_result)
+    if lab is not None:
+        embedded["model_lab"] = lab
+    if diag is not None:
+        embedded["diagnosis"] = diag
     return _PAGE.substitute(
         version=_e(__version__),
         title=_e(heading),
         css=_CSS,
+        page_css=_page_css(heading, analysis.source),
         plotlyjs=plotly.offline.get_plotlyjs().replace("</script", "<\\/script"),
         timestamp_id=TIMESTAMP_ID,
         stamp=_e(stamp),
@@ -651,17 +1144,13 @@ def analysis_csv(analysis: Analysis, *, name: str | None = None) -> str:
     analysis : :class:`crashdash.analysis.Analysis`
     name : the ``file`` cell (default: the analysis source)
     """
-    from crashdash.batch import BatchResult, flatten
-
     row = {"file": name or analysis.source, "error": None}
     row.update(flatten(analysis.to_dict()))
-    return BatchResult(columns=tuple(row), rows=(row,)).to_csv()
+    return csv_table(tuple(row), (row,))
 
 
 def analysis_json(analysis: Analysis) -> str:
     """The ``crashdash analyze --json`` object of one test as JSON text (sorted keys)."""
-    from crashdash.cli import to_jsonable
-
     return json.dumps(to_jsonable(analysis.to_dict()), indent=2, sort_keys=True, allow_nan=False) + "\n"
 
 
@@ -672,5 +1161,6 @@ def write_report(path: str | os.PathLike[str], analysis: Analysis, **kwargs: Any
     return target
 
 
-__all__ = ["FIGURE_WIDTH_PX", "PLOTLY_CONFIG", "TIMESTAMP_ID", "ModelLabResult", "analysis_csv", "analysis_json",
-           "build_report", "model_lab_result", "write_report"]
+__all__ = ["CHROMIUM_CANDIDATES", "FIGURE_WIDTH_PX", "NOT_COMPUTED", "PLOTLY_CONFIG", "TIMESTAMP_ID", "ModelLabResult",
+           "analysis_csv", "analysis_json", "build_report", "file_set_sha256", "find_chromium", "model_lab_result",
+           "pdf_unavailable_reason", "write_pdf", "write_report"]

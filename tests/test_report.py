@@ -257,7 +257,7 @@ def test_model_lab_result_is_shown_when_given(sample: Path):
     assert "Model lab" in text and "kelvin+plastic_unloading" in text
     assert "812345" in text and "0.42" in text and "0.05" in text
     assert _embedded(_check(html))["model_lab"] == lab
-    assert "Model lab" not in build_report(analysis, generated_at="t")
+    assert "<h2>Model lab</h2>" in html and "<h2>Model lab</h2>" not in build_report(analysis, generated_at="t")
 
 
 def test_report_cli_errors_are_one_line(tmp_path: Path, capsys):
@@ -340,3 +340,240 @@ def test_contact_instant_source_is_stated(sample: Path, tmp_path: Path, flags, s
     assert main(["report", str(sample), "--no-fit", "-o", str(out), *flags]) == 0
     text = " ".join(" ".join(_check(out.read_text()).text).split())
     assert f"in the file's time base {shown}" in text
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# The report a lab files: page 1 is the summary, the provenance is an appendix, file lists are folded
+
+NHTSA = Path(__file__).resolve().parents[1] / "samples" / "nhtsa-7292-taurus"
+HEX64 = re.compile(r"\b[0-9a-f]{64}\b")
+
+
+def _section(html: str, start: str) -> str:
+    """The HTML from ``start`` to the end of the ``<section>`` it opens (sections do not nest in the report)."""
+    i = html.index(start)
+    return html[i:html.index("</section>", i)]
+
+
+def _words(html_part: str) -> str:
+    return " ".join(" ".join(_check(html_part).text).split())
+
+
+def test_page_one_is_the_summary_then_figures_then_the_provenance_appendix(cli_runs):
+    html, analyze = cli_runs["html1"], cli_runs["analyze"]
+    body = html[html.index("</header>"):]
+    assert re.search(r"<h2[^>]*>([^<]*)</h2>", body).group(1) == "Summary"  # the report's first section
+    order = [body.index(s) for s in ('<section id="summary"', 'class="figure"', "Appendix: provenance",
+                                     "<h3>Processing settings</h3>", "<h3>Input files</h3>")]
+    assert order == sorted(order)
+    summary = _words(_section(html, '<section id="summary"'))
+    for expected in ("test delimited", "test mass 873 kg (from the file)", "impact speed v0 9.722 m/s (35 km/h)",
+                     "t = 0 (contact) detected from the pulse", f"{analyze['peak_decel_g']:.4g} g at",
+                     f"delta-V {analyze['delta_v_mps']:.4g} m/s", f"max dynamic crush C {analyze['max_crush_m']:.4g} m",
+                     "Kelvin, method 1", "Kelvin, least squares", "Maxwell, least squares", "feasible",
+                     f"{analyze['maxwell_fit']['nrmse']:.1%}", f"{analyze['maxwell_fit']['crush_error']:+.1%}",
+                     "Model lab verdict not computed", "Warnings none", "tested by", "checked by", "approved by"):
+        assert expected in summary, expected
+    if analyze.get("severity") is None:
+        assert "Severity not computed" in summary
+    # the one hash on page 1 is the input's own; the settings, versions and file table are in the appendix
+    assert HEX64.findall(summary) == [hashlib.sha256(Path(analyze["source"]).read_bytes()).hexdigest()]
+    assert "Processing settings" not in summary and "NumPy" not in summary
+
+
+@pytest.fixture(scope="module")
+def nhtsa_report() -> tuple[dict, str, dict]:
+    from crashdash.analysis import analyze_record
+    from crashdash.batch import read_test_files
+    from crashdash.readers import read_crash_file
+
+    record = read_crash_file(NHTSA)
+    analysis = analyze_record(record)
+    files = read_test_files(NHTSA)
+    return analysis.to_dict(), build_report(analysis, record=record, files=files, generated_at="t"), files
+
+
+def test_real_nhtsa_report_opens_with_its_summary_and_folds_its_files(nhtsa_report):
+    data, html, files = nhtsa_report
+    summary = _words(_section(html, '<section id="summary"'))
+    # Vehicle, lab, date, configuration, mass and speed as the EV5 file states them (samples/nhtsa-7292-taurus/
+    # SOURCE.md: a 2007 Taurus of 1735 kg at 113.4 km/h, TRC, 17 Nov 2010, vehicle-to-vehicle).
+    for expected in ("vehicle 2007 1FAFP53U47A104468", "TRC, 17/NOV/2010, VTV", "test mass 1735 kg (from the file)",
+                     "(113.4 km/h) (from the file)", f"{len(data['warnings'])} — listed under Warnings"):
+        assert expected in summary, expected
+    assert data["warnings"]
+    # A car-to-car test: the bullet car never stops, so there is no t_m and no fixed-barrier model (SOURCE.md).
+    assert data["time_of_max_crush_s"] is None and "not fitted: no t_m in the pulse" in summary
+    assert len(HEX64.findall(summary)) == 1  # the set's SHA-256, nothing else
+    appendix = _section(html, '<section class="page appendix"')
+    table = appendix[appendix.index("<h3>Input files</h3>"):appendix.index("</table>",
+                                                                           appendix.index("<h3>Input files</h3>"))]
+    rows = re.findall(r"<tr>(.*?)</tr>", table)[1:]
+    assert len(rows) == 3 and len(files) == 30  # SOURCE.md, v07292.EV5, and one line for the 28 curves
+    ev5 = next(r for r in rows if "v07292.EV5" in r)
+    assert "a5102dfc08e0651afcfd565103aa381138a6f235d9191cf9ea0a54127b4ae587" in ev5  # SOURCE.md, "Integrity"
+    assert "channels/</code> 28 files" in next(r for r in rows if "channels/" in r)
+    embedded = _embedded(_check(html))
+    assert len(embedded["files"]) == 30 and embedded["file_set_sha256"] in summary
+
+
+def test_file_set_digest_is_what_sha256sum_prints(tmp_path: Path):
+    """The set digest a lab can reproduce with coreutils, in the test folder (the appendix prints the commands)."""
+    import shutil
+    import subprocess
+
+    from crashdash.batch import read_test_files
+    from crashdash.report import file_set_sha256
+
+    if shutil.which("sha256sum") is None or shutil.which("find") is None:
+        pytest.skip("needs coreutils sha256sum and find")
+    (tmp_path / "channels").mkdir()
+    (tmp_path / "test.EV5").write_bytes(b"header\n")
+    (tmp_path / "Zeta.txt").write_bytes(b"upper case sorts first\n")
+    (tmp_path / ".hidden").write_bytes(b"not part of the test\n")
+    for i in range(5):
+        (tmp_path / "channels" / f"t.{i:03d}").write_bytes(bytes(range(i + 1)) * 100)
+    files = read_test_files(tmp_path)
+    assert len(files) == 7 and ".hidden" not in files
+
+    def shell(cmd: str) -> str:
+        return subprocess.run(["sh", "-c", cmd], cwd=tmp_path, capture_output=True, text=True,
+                              check=True).stdout.split()[0]
+
+    whole = shell("find . -type f ! -path '*/.*' | sed 's|^\\./||' | LC_ALL=C sort | xargs sha256sum | sha256sum")
+    folder = shell("find channels -type f | LC_ALL=C sort | xargs sha256sum | sha256sum")
+    assert file_set_sha256(files) == whole
+    assert file_set_sha256({k: v for k, v in files.items() if k.startswith("channels/")}) == folder
+
+
+NASTY_FILE = "<img src=x onerror=alert(3)>.csv"
+NASTY_TITLE = "<iframe src=javascript:alert(2)></iframe> \"quoted\" \\ back </style>"
+NASTY_LAB = "<script>alert(1)</script>"
+NASTY_CHANNEL = "=cmd|' /C calc'!A0"
+NAMES = {"html", "head", "meta", "title", "style", "script", "body", "header", "h1", "h2", "h3", "p", "time", "section",
+         "div", "span", "table", "thead", "tbody", "tr", "th", "td", "code", "strong", "ul", "ol", "li", "br", "a",
+         "details", "summary"}
+
+
+class _Tags(HTMLParser):
+    def __init__(self) -> None:
+        super().__init__(convert_charrefs=True)
+        self.tags: set[str] = set()
+        self.attrs: set[str] = set()
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.add(tag)
+        self.attrs |= {k for k, _ in attrs}
+
+
+@pytest.fixture(scope="module")
+def nasty(tmp_path_factory) -> dict:
+    """A test whose file name, title, metadata and channel name are HTML / spreadsheet payloads, reported by the CLI."""
+    import contextlib
+    import io
+
+    from crashdash.synth import kelvin_test_file
+
+    folder = tmp_path_factory.mktemp("nasty")
+    text = kelvin_test_file(mass_kg=873.0, impact_speed_kmh=35.0, zeta=0.2, f_hz=5.0, seed=7)
+    lines = text.splitlines()
+    head = next(i for i, line in enumerate(lines) if line.startswith("time_s,"))
+    meta = [line for line in lines[:head] if not line.startswith("# title:")]
+    cols = lines[head].split(",")
+    lines = [f"# title: {NASTY_TITLE}", f"# lab: {NASTY_LAB}", *meta,
+             ",".join([cols[0], NASTY_CHANNEL, *cols[2:]]), *lines[head + 1:]]
+    path = folder / NASTY_FILE
+    path.write_text("\n".join(lines) + "\n")
+    out = folder / "nasty.report.html"
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["report", str(path), "--channel", NASTY_CHANNEL, "--accel-unit", "g", "-o", str(out),
+                     "--json"]) == 0
+    return {"path": path, "html": out.read_text(encoding="utf-8"), "json": json.loads(buf.getvalue())}
+
+
+def test_file_and_user_supplied_text_is_inert_in_the_html_report(nasty):
+    html = nasty["html"]
+    assert nasty["json"]["analysis"]["channel"] == NASTY_CHANNEL  # the payloads did reach the analysis
+    checker = _check(html)
+    assert checker.problems == [] and checker.stack == []
+    tags = _Tags()
+    tags.feed(html)
+    assert tags.tags <= NAMES and not {"iframe", "img"} & tags.tags  # no element the payloads name
+    assert not [a for a in tags.attrs if a.startswith("on")]  # no event-handler attribute anywhere
+    executable = [t for a, t in checker.scripts if a.get("type") != "application/json"]
+    assert not any("alert(" in t for t in executable)
+    styles = "".join(checker.styles)
+    assert "<" not in styles  # the title and file name reach the @page header and footer only CSS-escaped
+    assert len(checker.styles) == 2  # the "</style>" in the title did not end the header's style element
+    text = " ".join(checker.text)
+    for payload in (NASTY_FILE, NASTY_TITLE.split(" ")[0], NASTY_LAB, NASTY_CHANNEL):
+        assert payload in text, payload  # shown as text, escaped in the markup
+    assert html.count("&lt;img src=x onerror=alert(3)&gt;") >= 2  # summary input line and appendix file table
+    assert _embedded(checker)["analysis"]["channel"] == NASTY_CHANNEL
+
+
+def test_file_supplied_text_is_neutralised_in_the_report_csv(nasty):
+    import csv
+    import io
+
+    from crashdash.analysis import analyze_record
+    from crashdash.readers import read_crash_file
+    from crashdash.report import analysis_csv
+
+    analysis = analyze_record(read_crash_file(nasty["path"], accel_unit="g"), channel=NASTY_CHANNEL)
+    text = analysis_csv(analysis, name=NASTY_CHANNEL)
+    [row] = list(csv.DictReader(io.StringIO(text)))
+    # OWASP CSV injection: a text cell starting with = + - @ is prefixed with ' so a spreadsheet shows it as text
+    assert row["channel"] == "'" + NASTY_CHANNEL and row["file"] == "'" + NASTY_CHANNEL
+    assert float(row["max_crush_m"]) == analysis.metrics.max_crush_m  # numbers stay numbers
+    assert not [c for c in row.values() if c[:1] in ("=", "+", "@")]
+    assert all(c[:1] != "-" or re.fullmatch(r"-[\d.eE+-]+", c) for c in row.values())  # only negative numbers
+
+
+def test_page_header_title_is_a_css_escaped_string():
+    from crashdash.report import _css_string
+
+    quoted = _css_string(NASTY_TITLE)
+    assert quoted[0] == quoted[-1] == '"' and '"' not in quoted[1:-1] and "<" not in quoted
+    # CSS hex escapes decode back to the title (CSS Syntax 3, 4.3.7: "\" hex digits, one optional space)
+    decoded = re.sub(r"\\([0-9a-f]{1,6}) ", lambda m: chr(int(m.group(1), 16)), quoted[1:-1])
+    assert decoded == NASTY_TITLE
+
+
+def test_summary_shows_the_lab_verdict_when_diagnosed(tmp_path: Path, capsys):
+    from crashdash.lab.hidden import case_file_text, standard_cases
+
+    # A synthetic test hiding elasto-plastic unloading (crashdash.lab.hidden): the diagnosis must find Kelvin
+    # missing it, and page 1 must say so with the effect to add.
+    [case] = [c for c in standard_cases() if c.name == "plastic_unloading"]
+    path = tmp_path / "hidden_plastic.csv"
+    path.write_text(case_file_text(case))
+    out = tmp_path / "diag.html"
+    assert main(["report", str(path), "--no-fit", "--diagnose", "-o", str(out), "--json"]) == 0
+    diagnosis = json.loads(capsys.readouterr().out)["diagnosis"]
+    assert diagnosis["verdict"] == "missing_effect" and diagnosis["suggested_effect"] == "plastic_unloading"
+    html = out.read_text(encoding="utf-8")
+    summary = _words(_section(html, '<section id="summary"'))
+    assert "kelvin misses an effect" in summary and "add plastic_unloading (NRMSE" in summary
+    best = diagnosis["candidates"][0]
+    assert f"{diagnosis['baseline']['nrmse']:.1%} → {best['nrmse']:.1%}" in summary
+    assert "Model lab diagnosis" in _words(html) and _embedded(_check(html))["diagnosis"] == diagnosis
+
+
+def test_pdf_is_refused_in_one_line_without_chromium(sample: Path, tmp_path: Path, monkeypatch, capsys):
+    out = tmp_path / "r.html"
+    monkeypatch.setenv("CRASHDASH_CHROMIUM", str(tmp_path / "no-such-chromium"))
+    assert main(["report", str(sample), "--pdf", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "needs Chromium" in err and "no-such-chromium" in err
+    assert not out.exists()  # refused before any work
+
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "playwright" else real(name, *a))
+    monkeypatch.delenv("CRASHDASH_CHROMIUM")
+    assert main(["report", str(sample), "--pdf", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "playwright" in err and not out.exists()

@@ -24,6 +24,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                         f"kelvin+plastic_unloading (effects: {', '.join(EFFECTS)})")
     r.add_argument("-o", "--output", metavar="HTML", default=None,
                    help="report file to write (default: FILE's name with .report.html, in the current folder)")
+    r.add_argument("--diagnose", action="store_true",
+                   help="also run the model lab's diagnosis (of --model, else of Kelvin) for the verdict on page 1 "
+                        "(about 10 s on a real test)")
+    r.add_argument("--pdf", action="store_true",
+                   help="also print the report to an A4 PDF beside the HTML (same name, .pdf) with headless Chromium; "
+                        "needs the playwright package and Chromium (/usr/bin/chromium, or CRASHDASH_CHROMIUM)")
     r.set_defaults(handler=_report)
 
     b = sub.add_parser("batch", help="analyse many tests into one results CSV (parallel; optional Dask cluster)",
@@ -64,11 +70,13 @@ def _default_output(file: str) -> Path:
 
 def _report(args: argparse.Namespace) -> int:
     from crashdash.batch import read_test_files, sha256_of
-    from crashdash.report import write_report
+    from crashdash.report import pdf_unavailable_reason, write_pdf, write_report
 
     target = Path(args.output) if args.output else _default_output(args.file)
     if not target.parent.exists():
         raise CrashDataError(f"Folder {target.parent} does not exist; create it or choose another -o path.")
+    if args.pdf and (reason := pdf_unavailable_reason()) is not None:
+        raise CrashDataError(reason)  # refused before any work
     record, analysis = analysis_from_args(args)
     files = read_test_files(args.file)
     lab_result = None
@@ -76,14 +84,24 @@ def _report(args: argparse.Namespace) -> int:
         from crashdash.report import model_lab_result
 
         lab_result = model_lab_result(analysis.pulse, args.model)
-    write_report(target, analysis, record=record, files=files, lab_result=lab_result)
+    diagnosis = None
+    if args.diagnose:
+        from crashdash.lab.diagnose import diagnose
+        from crashdash.lab.effects import parse_model
+
+        diagnosis = diagnose(analysis.pulse, parse_model(args.model) if args.model else ())
+    write_report(target, analysis, record=record, files=files, lab_result=lab_result, diagnosis=diagnosis)
+    pdf = write_pdf(target, target.with_suffix(".pdf")) if args.pdf else None
     data = analysis.to_dict()
     if args.json:
         print_json({"report": os.fspath(target), "bytes": target.stat().st_size, "files": sha256_of(files),
-                    "analysis": data, "model_lab": None if lab_result is None else lab_result.to_dict()})
+                    "pdf": None if pdf is None else os.fspath(pdf), "analysis": data,
+                    "model_lab": None if lab_result is None else lab_result.to_dict(),
+                    "diagnosis": None if diagnosis is None else diagnosis.to_dict()})
     else:
-        sys.stdout.write(f"wrote {target} ({target.stat().st_size / 1e6:.1f} MB): {data['source']}, "
-                         f"{len(data['warnings'])} warning(s)\n")
+        sys.stdout.write(f"wrote {target} ({target.stat().st_size / 1e6:.1f} MB)"
+                         + (f" and {pdf} ({pdf.stat().st_size / 1e6:.1f} MB)" if pdf is not None else "")
+                         + f": {data['source']}, {len(data['warnings'])} warning(s)\n")
     return 0
 
 
