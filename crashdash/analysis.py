@@ -7,8 +7,8 @@ from __future__ import annotations
 
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
 
 from crashdash.channels import ChannelSpread, channel_spread, parse_channel_list, process_record
 from crashdash.errors import CrashDataError, require_positive
@@ -17,6 +17,9 @@ from crashdash.models.kelvin import KelvinMethod1, kelvin_method1
 from crashdash.models.occupant import OccupantSeverity, occupant_severity
 from crashdash.pulse import ProcessedPulse, PulseMetrics, PulseSettings, process_pulse, pulse_metrics
 from crashdash.record import CrashRecord, Signal
+
+if TYPE_CHECKING:  # pragma: no cover
+    from crashdash.severity import SeverityReport
 
 
 DEFAULT_SLACK_M: float = 0.3
@@ -42,6 +45,8 @@ class Analysis:
     slack_m, restraint_hz : occupant inputs used [m], [Hz]
     warnings : reader, signal, pulse and model warnings, in that order
     channel_spread : the averaged channels one by one (peak and C spread); ``None`` for a one-channel pulse
+    severity : severity and injury criteria of the record (:func:`crashdash.severity.severity_for_record`);
+        ``None`` when not computed
     """
 
     source: str
@@ -57,6 +62,7 @@ class Analysis:
     restraint_hz: float
     warnings: tuple[str, ...] = field(default=())
     channel_spread: ChannelSpread | None = None
+    severity: SeverityReport | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The ``crashdash analyze --json`` object (JSON-able builtins; missing figures are None)."""
@@ -87,6 +93,7 @@ class Analysis:
         if occ is not None:
             occ = {"slack_m": self.slack_m, "restraint_hz": self.restraint_hz, **occ}
         out["occupant"] = occ
+        out["severity"] = None if self.severity is None else self.severity.to_dict()
         out["warnings"] = list(self.warnings)
         return out
 
@@ -219,6 +226,7 @@ def analyze_record(
     slack_m: float = DEFAULT_SLACK_M,
     restraint_hz: float = DEFAULT_RESTRAINT_HZ,
     fit_models: bool = True,
+    severity: bool = True,
 ) -> Analysis:
     """Run the full pipeline on one channel of a record; mass and v0 default to the file's metadata.
 
@@ -234,6 +242,7 @@ def analyze_record(
     slack_m : occupant slack δ [m]
     restraint_hz : restraint natural frequency [Hz]
     fit_models : also fit Kelvin and Maxwell [-]
+    severity : also compute the severity and injury criteria of the record [-]
     """
     for name in parse_channel_list(channel) or (None,):
         record.signal(name)  # problems with the file itself are reported first
@@ -242,8 +251,14 @@ def analyze_record(
     pulse, _ = process_record(record, v0_mps=v0, mass_kg=mass, settings=settings, channels=channel)
     spread = channel_spread(record, pulse)
     name = pulse.channels_used[0] if len(pulse.channels_used) == 1 else " + ".join(pulse.channels_used) + " mean"
-    return analyze_pulse(pulse, slack_m=slack_m, restraint_hz=restraint_hz, fit_models=fit_models,
-                         source=record.source, format=record.format, channel=name,
-                         extra_warnings=record.warnings, spread=spread)
+    result = analyze_pulse(pulse, slack_m=slack_m, restraint_hz=restraint_hz, fit_models=fit_models,
+                           source=record.source, format=record.format, channel=name,
+                           extra_warnings=record.warnings, spread=spread)
+    if not severity:
+        return result
+    from crashdash.severity import severity_for_record
+
+    return replace(result, severity=severity_for_record(record, pulse=pulse, slack_m=slack_m,
+                                                        restraint_hz=restraint_hz))
 
 

@@ -30,7 +30,8 @@ def olc(t_s: ArrayLike, ax_mps2: ArrayLike) -> tuple[float, float, float] | None
     Parameters
     ----------
     t_s : sample times [s], strictly increasing, starting at contact
-    ax_mps2 : vehicle X acceleration [m/s²], SAE sign (negative while decelerating), CFC 180
+    ax_mps2 : vehicle X acceleration [m/s²], CFC 180; SAE sign (negative while decelerating), or
+        deceleration-positive (recognised by the speed lost over the record being negative)
 
     Returns
     -------
@@ -38,6 +39,8 @@ def olc(t_s: ArrayLike, ax_mps2: ArrayLike) -> tuple[float, float, float] | None
     """
     t, ax = as_series(t_s, ax_mps2, names=("ax_mps2",))
     w = -cumulative_trapezoid(t, ax)
+    if w[-1] < 0:  # a deceleration-positive file: the vehicle's speed lost is then +∫a
+        w = -w
     d = cumulative_trapezoid(t, w)
     i1 = int(np.searchsorted(d, FREE_FLIGHT_M)) if np.all(np.diff(d) >= 0) else int(np.argmax(d >= FREE_FLIGHT_M))
     if i1 >= d.size or d[i1] < FREE_FLIGHT_M or i1 == 0:

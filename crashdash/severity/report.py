@@ -162,13 +162,48 @@ class SeverityReport:
 
 
 def _time_zero(record: CrashRecord, pulse: ProcessedPulse | None, notes: list[str]) -> float:
+    """Contact instant, file time base: the pulse's, else the file's t = 0 when it defines it, else detected."""
+    from crashdash.preprocess import detect_contact
+
     if pulse is not None:
         return float(pulse.contact_time_s)
     if record.metadata.time_zero == "contact":
         return 0.0
-    notes.append("The file does not define time zero as contact: the indices start at t = 0 s of the file (give "
-                 "the analysed pulse to start at its contact instant).")
-    return 0.0
+    try:
+        signal = record.signal()
+        found = detect_contact(signal.time_s, signal.accel_mps2)
+    except CrashDataError as exc:
+        notes.append(f"Contact not detected ({exc}); the indices start at t = 0 s of the file.")
+        return 0.0
+    notes.append(f"The file does not define time zero: contact detected at {found.contact_time_s:.4f} s on channel "
+                 f"{signal.name}; the indices start there.")
+    return float(found.contact_time_s)
+
+
+def _fallback_vehicle(loader: ChannelLoader, record: CrashRecord, pulse: ProcessedPulse | None,
+                      notes: list[str]) -> VehicleInputs:
+    """No vehicle accelerometer in the taxonomy: the analysed pulse, else the record's default channel, as the
+    vehicle X acceleration (x only)."""
+    from crashdash.filters import cfc_filter
+    from crashdash.severity._inputs import Channel
+    from crashdash.severity.record import VEHICLE_CFC
+
+    if pulse is not None:
+        t = pulse.time_s + pulse.contact_time_s
+        values = cfc_filter(pulse.raw_accel_mps2, fs_hz=pulse.sample_rate_hz, cfc=VEHICLE_CFC) \
+            if pulse.sample_rate_hz >= 9.9 * VEHICLE_CFC else pulse.raw_accel_mps2
+        name = "+".join(getattr(pulse, "channels_used", ()) or ()) or "analysed pulse"
+        notes.append(f"No vehicle accelerometer is labelled in the file: the analysed pulse ({name}) is taken as the "
+                     "vehicle X acceleration (x only).")
+        return VehicleInputs(vehicle="", where="analysed pulse", x=Channel(name=name, t_s=t, values=values,
+                             cfc=VEHICLE_CFC, si_unit="m/s^2"), start_s=loader.time_zero_s)
+    info = next((c for c in record.channels if c.name == record.default_channel), None)
+    if info is None or info.quantity != "acceleration" or info.body not in ("", "vehicle"):
+        return VehicleInputs(vehicle="", where="", x=None, start_s=loader.time_zero_s)
+    notes.append(f"No vehicle accelerometer is labelled in the file: the default channel {info.name} is taken as "
+                 "the vehicle X acceleration (x only).")
+    return VehicleInputs(vehicle="", where="default channel", x=loader.load(info, VEHICLE_CFC),
+                         start_s=loader.time_zero_s)
 
 
 def _pulse_vehicle(record: CrashRecord, pulse: ProcessedPulse | None) -> str | None:
@@ -233,6 +268,8 @@ def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = N
     known = vehicles(record)
     vehicle = pulse_vehicle if pulse_vehicle is not None else ("1" if "1" in known else (known[0] if known else ""))
     vin = vehicle_inputs(loader, vehicle)
+    if vin.x is None:
+        vin = _fallback_vehicle(loader, record, pulse, notes)
     vehicle_values: list[CriterionValue] = []
     for crit in CRITERIA:
         if crit.family == "vehicle":

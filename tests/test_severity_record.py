@@ -1,0 +1,171 @@
+"""Severity of real and synthetic records: NHTSA test 7292's published driver values, the CLI's JSON keys, and
+criteria whose channels are missing (null with a one-line reason, no traceback)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from crashdash.cli import main
+from crashdash.readers import read_crash_file
+from crashdash.record import ChannelInfo, CrashRecord, Series, Signal
+from crashdash.record import TestMetadata as Metadata
+from crashdash.severity import severity_for_record
+from crashdash.severity.published import parse_ev5_occupants
+from crashdash.units import G_MPS2
+
+ROOT = Path(__file__).resolve().parents[1]
+EV5 = ROOT / "samples" / "nhtsa-7292-taurus"
+SAMPLE = ROOT / "samples" / "synthetic_kelvin_pole_35kmh.csv"
+
+# Published by NHTSA for test 7292, vehicle 1 driver (EV5 OCCUPANT line; samples/nhtsa-7292-taurus/SOURCE.md):
+PUBLISHED_HIC = 1114.0
+PUBLISHED_T1_S, PUBLISHED_T2_S = 0.08472, 0.10672
+PUBLISHED_CHEST_G = 59.3
+
+
+@pytest.fixture(scope="module")
+def report_7292():
+    return severity_for_record(read_crash_file(EV5), occupant=False)
+
+
+def test_7292_driver_hic_and_chest_reproduce_the_published_values(report_7292):
+    driver = next(d for d in report_7292.dummies if d.position == "driver")
+    hic36 = driver.get("hic36")
+    assert hic36 is not None and hic36.value is not None
+    assert hic36.value == pytest.approx(PUBLISHED_HIC, rel=0.02)
+    assert hic36.window_s is not None
+    assert abs(hic36.window_s[0] - PUBLISHED_T1_S) <= 0.001
+    assert abs(hic36.window_s[1] - PUBLISHED_T2_S) <= 0.001
+    assert hic36.cfc == 1000 and hic36.channels == ("001", "002", "003")
+    chest = driver.get("chest_3ms_g")
+    assert chest is not None and chest.value == pytest.approx(PUBLISHED_CHEST_G, rel=0.02)
+    assert chest.cfc == 180 and chest.channels == ("013", "014", "015")
+    hic15 = driver.get("hic15")
+    assert hic15 is not None and hic15.value is not None and hic15.value <= hic36.value
+    assert hic15.window_s[1] - hic15.window_s[0] <= 0.015 + 1e-9
+
+
+def test_7292_published_values_are_read_beside_ours(report_7292):
+    driver = next(d for d in report_7292.dummies if d.position == "driver")
+    assert driver.published is not None
+    assert driver.published.hic == PUBLISHED_HIC
+    assert driver.published.hic_t1_s == pytest.approx(PUBLISHED_T1_S)
+    assert driver.published.chest_3ms_g == PUBLISHED_CHEST_G
+    assert driver.published.femur_left_n == -1789.0 and driver.published.femur_right_n == -5790.0
+    assert driver.size == "50M"
+
+
+def test_parse_ev5_occupants_all_lines():
+    occupants = parse_ev5_occupants((EV5 / "v07292.EV5").read_text(encoding="latin-1"))
+    assert occupants[("1", "front passenger")].hic == 504.0  # the second OCCUPANT line of the file
+    assert occupants[("1", "front passenger")].size == "5F"
+    assert occupants[("2", "driver")].chest_3ms_g is None  # NHTSA's 0.0: not given
+
+
+def test_7292_vehicle_indices_use_the_cg_accelerometer(report_7292):
+    v = report_7292.vehicle_dict()
+    assert report_7292.vehicle == "1" and v["accelerometer"] == "vehicle_cg"
+    for key in ("asi_1998", "asi_2010", "thiv_kmh", "phd_g", "oiv_mps", "ora_g", "olc_g", "clip3ms_g"):
+        assert v[key] is not None and math.isfinite(v[key]) and v[key] > 0, key
+    assert v["asi_class"] in ("A", "B", "C", "above C")
+    asi = report_7292.get("asi_1998")
+    assert asi is not None and asi.channels == ("149", "150", "151") and asi.cfc == 180
+    assert any("zero yaw" in n for n in report_7292.notes)
+
+
+def test_7292_missing_dummy_channels_are_null_with_one_line_reasons(report_7292):
+    d = report_7292.to_dict()["dummies"][0]
+    for key in ("femur_left_n", "femur_right_n", "nij", "chest_deflection_mm"):
+        assert d[key] is None
+    reasons = [c["reason"] for c in d["criteria"] if c["value"] is None]
+    assert len(reasons) == 4
+    assert all(r and "\n" not in r for r in reasons)
+    assert any("FX, FZ, MY" in r for r in reasons)
+    assert all(r in report_7292.notes for r in reasons)
+
+
+def test_cli_severity_json_has_exactly_the_issue_keys(capsys):
+    assert main(["severity", str(EV5), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {"vehicle", "dummies", "occupant_vs_dummy", "notes"} <= set(data)
+    assert {"asi_1998", "asi_2010", "asi_class", "thiv_kmh", "phd_g", "oiv_mps", "ora_g", "olc_g",
+            "clip3ms_g"} <= set(data["vehicle"])
+    dummy = data["dummies"][0]
+    assert {"position", "hic15", "hic15_t1_s", "hic15_t2_s", "hic36", "hic36_t1_s", "hic36_t2_s", "chest_3ms_g",
+            "femur_left_n", "femur_right_n", "nij"} <= set(dummy)
+    assert dummy["position"] == "driver"
+    occ = data["occupant_vs_dummy"][0]
+    assert {"position", "paper_model_nrmse", "fitted", "candidates", "a0_paper_g", "a0_fitted_g",
+            "chest_3ms_g"} <= set(occ)
+    assert {"slack_m", "restraint_hz", "nrmse"} <= set(occ["fitted"])
+    assert {c["effect"] for c in occ["candidates"]} >= {"force_limiter", "restraint_damping"}
+    assert all({"effect", "nrmse"} <= set(c) for c in occ["candidates"])
+    assert occ["fitted"]["nrmse"] <= occ["paper_model_nrmse"]
+    assert min(c["nrmse"] for c in occ["candidates"]) <= occ["fitted"]["nrmse"] + 1e-12
+    bics = [c["delta_bic"] for c in occ["candidates"]]
+    assert bics == sorted(bics)  # best first
+    assert all(isinstance(n, str) and "\n" not in n for n in data["notes"])
+
+
+def test_cli_severity_table_and_delimited_file(capsys):
+    assert main(["severity", str(SAMPLE)]) == 0
+    out = capsys.readouterr().out
+    assert "ASI (EN 1317-1:1998" in out and "no dummy channels" in out
+
+
+def test_cli_severity_bad_file_is_one_line(tmp_path, capsys):
+    bad = tmp_path / "x.csv"
+    bad.write_text("time,accel\n", encoding="utf-8")
+    assert main(["severity", str(bad), "--json"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("crashdash: error:") and err.count("\n") == 1
+
+
+def _record(channels: dict[str, tuple[ChannelInfo, np.ndarray]], t: np.ndarray) -> CrashRecord:
+    def series(name: str) -> Series:
+        info, values = channels[name]
+        return Series(name=name, time_s=t, values=values, si_unit=info.si_unit, sample_rate_hz=1 / (t[1] - t[0]),
+                      unit_in_file=info.unit)
+
+    def signal(name: str) -> Signal:
+        s = series(name)
+        return Signal(name=name, time_s=t, accel_mps2=s.values, sample_rate_hz=s.sample_rate_hz, unit_in_file="")
+
+    infos = tuple(info for info, _ in channels.values())
+    return CrashRecord(source="synthetic", format="test", channels=infos, default_channel=infos[0].name,
+                       metadata=Metadata(time_zero="contact"), warnings=(), loader=signal,
+                       series_loader=series)
+
+
+def test_neck_femur_deflection_channels_feed_their_criteria():
+    t = np.arange(-0.01, 0.2, 1e-4)
+    bump = np.where((t > 0.05) & (t < 0.07), np.sin(np.pi * (t - 0.05) / 0.02), 0.0)
+
+    def dummy(name, part, quantity, axis, unit):
+        return ChannelInfo(name=name, description=name, unit=unit, is_acceleration=quantity == "acceleration",
+                           quantity=quantity, body="dummy", vehicle="1", position="driver", part=part, axis=axis)
+
+    chans = {
+        "vx": (ChannelInfo(name="vx", description="vx", unit="g", quantity="acceleration", body="vehicle",
+                           vehicle="1", part="vehicle_cg", axis="x"), -20 * G_MPS2 * bump),
+        "fx": (dummy("fx", "neck_upper", "force", "x", "N"), 0 * bump),
+        "fz": (dummy("fz", "neck_upper", "force", "z", "N"), 3403.0 * bump),
+        "my": (dummy("my", "neck_upper", "moment", "y", "N*m"), 155.0 * bump),
+        "fl": (dummy("fl", "femur_left", "force", "z", "N"), -4000.0 * bump),
+        "cd": (dummy("cd", "chest_deflection", "displacement", "x", "m"), -0.03 * bump),
+    }
+    rep = severity_for_record(_record(chans, t), occupant=False)
+    d = rep.dummies[0]
+    assert d.get("nij").value == pytest.approx(1.0, rel=1e-3)  # half of each 50th-male intercept
+    assert d.get("nij").cfc == 600
+    assert d.get("femur_left_n").value == pytest.approx(-4000.0, rel=2e-3)
+    assert d.get("femur_right_n").value is None and "right femur" in d.get("femur_right_n").reason
+    assert d.get("chest_deflection_mm").value == pytest.approx(30.0, rel=2e-3)
+    assert d.get("hic15").value is None and "head X, Y and Z" in d.get("hic15").reason
+    assert rep.to_dict()["occupant_vs_dummy"] == []
+    assert any("dummy size is not given" in n for n in rep.notes)
