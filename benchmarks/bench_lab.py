@@ -23,10 +23,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run from a source checkout without installing
 
-from crashdash.lab.composite import fit_stepwise, prepare  # noqa: E402
+from crashdash.lab.fitting import fit_stepwise  # noqa: E402
 from crashdash.lab.diagnose import diagnose  # noqa: E402
 from crashdash.lab.effects import EFFECTS  # noqa: E402
 from crashdash.lab.hidden import case_file_text, standard_cases  # noqa: E402
+from crashdash.lab.measured import prepare  # noqa: E402
 from crashdash.pulse import process_pulse  # noqa: E402
 from crashdash.readers import read_crash_bytes  # noqa: E402
 

@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crashdash.lab.composite import effective_bandwidth_hz, fit_composite, prepare, pretrigger_noise
+from crashdash.lab.fitting import fit_composite
+from crashdash.lab.measured import effective_bandwidth_hz, prepare, pretrigger_noise
 from crashdash.lab.diagnose import RESOLUTION_NRMSE, _runs, delta_bic, evidence, noise_floor
 from crashdash.lab.effects import EFFECTS, model_name, parse_model
 from crashdash.pulse import PulseSettings, process_pulse
@@ -75,20 +76,20 @@ def test_model_strings_round_trip(effects):
 def test_residual_and_its_batched_jacobian_match_separate_forward_differences():
     # the fit computes a residual together with its Jacobian rows in one simulation: the Jacobian must be the forward
     # difference of separate residual evaluations, with the step turned backwards at an upper bound
-    from crashdash.lab.composite import _Evaluator, _Problem
+    from crashdash.lab.fitting import BatchedJacobian, FitProblem
 
     data = prepare(_pulse(noise_g=0.3, ringing_g=2.0, seed=1))
-    problem = _Problem(data, ("plastic_unloading",))
+    problem = FitProblem(data, ("plastic_unloading",))
     upper = np.array([math.log(1e9), 1e7, 0.005, math.log(100.0)])
     steps = np.array([1e-3, 30.0, 5e-7, 3e-4])
     u = np.array([math.log(4.0e5), 8.0e3, 0.005 - 1e-7, math.log(3.0)])  # the shift sits at its upper bound
-    single = _Problem(data, ("plastic_unloading",))
+    single = FitProblem(data, ("plastic_unloading",))
 
     def alone(x):
         return single.residual_batch(x[None, :])[0]
 
     r0 = alone(u)
-    ev = _Evaluator(problem.residual_batch, upper, steps)
+    ev = BatchedJacobian(problem.residual_batch, upper, steps)
     assert np.allclose(ev.fun(u), r0, rtol=0.0, atol=1e-12)
     jac = ev.jac(u)
     for i in range(u.size):
@@ -117,7 +118,7 @@ def test_starts_fitted_side_by_side_give_the_fits_of_each_start_alone():
 
 def test_a_failing_model_run_in_lockstep_raises_instead_of_hanging():
     from crashdash.errors import CrashDataError
-    from crashdash.lab.composite import _Lockstep
+    from crashdash.lab.lockstep import Lockstep
 
     calls = []
 
@@ -131,7 +132,7 @@ def test_a_failing_model_run_in_lockstep_raises_instead_of_hanging():
         return [runner(np.ones((2, 4))) for _ in range(3)]
 
     with pytest.raises(CrashDataError, match="model run failed"):
-        _Lockstep(run).run([task, task])
+        Lockstep(run).run([task, task])
     assert calls == [4, 4]  # one batch per round for both tasks, stopped at the failing round
 
 
@@ -139,7 +140,7 @@ def test_an_interrupted_lockstep_releases_its_solves():
     import threading
     import time
 
-    from crashdash.lab.composite import _Lockstep
+    from crashdash.lab.lockstep import Lockstep
 
     before = threading.active_count()
 
@@ -150,7 +151,7 @@ def test_an_interrupted_lockstep_releases_its_solves():
         return runner(np.ones((1, 2)))
 
     with pytest.raises(KeyboardInterrupt):
-        _Lockstep(run).run([task, task, task])
+        Lockstep(run).run([task, task, task])
     deadline = time.monotonic() + 5.0
     while threading.active_count() > before and time.monotonic() < deadline:
         time.sleep(0.01)

@@ -12,14 +12,11 @@ from scipy.integrate import solve_ivp
 
 from crashdash.errors import CrashDataError
 from crashdash.filters import cfc_filter
-from crashdash.lab.composite import (
-    effective_bandwidth_hz,
-    filter_matrix,
-    kinematics,
-    model_measurement,
-    predict,
-    simulate_batch,
-)
+from crashdash.lab import simulate
+from crashdash.lab.history import kinematics
+from crashdash.lab.measured import effective_bandwidth_hz
+from crashdash.lab.simulate import filter_matrix, model_measurement, simulate_batch
+from crashdash.lab.whatif import predict
 from crashdash.lab.effects import EFFECTS, KELVIN_PARAMETERS, model_name, model_parameters, parse_model
 from crashdash.models.kelvin import kelvin_parameters, kelvin_response
 from crashdash.models.maxwell import maxwell_response
@@ -150,10 +147,10 @@ def test_second_mass_engagement_adds_a_late_deceleration_rise():
 
 def test_sensor_offset_and_contact_shift_act_on_the_measurement_only():
     p = _p(bias_mps2=5.0, contact_shift_s=0.0)
-    x, v, a, meas, _ = model_measurement(("sensor_offset",), p, dt_s=1e-3, n_out=150, v0_mps=V0, mass_kg=M, cfc=None)
-    assert np.allclose(meas[0, 1:] - a[0, 1:], 5.0)
+    h = model_measurement(("sensor_offset",), p, dt_s=1e-3, n_out=150, v0_mps=V0, mass_kg=M, cfc=None)
+    assert np.allclose(h.measured_model_mps2[0, 1:] - h.accel_mps2[0, 1:], 5.0)
     p["contact_shift_s"] = np.array([0.002])
-    x2, v2, a2, meas2, _ = model_measurement((), p, dt_s=1e-3, n_out=150, v0_mps=V0, mass_kg=M, cfc=None)
+    x2, v2, a2, _ = model_measurement((), p, dt_s=1e-3, n_out=150, v0_mps=V0, mass_kg=M, cfc=None)
     r = kelvin_response(np.arange(150) * 1e-3 - 0.002, v0_mps=V0, k_n_per_m=K, c_ns_per_m=C, mass_kg=M)
     assert np.allclose(x2[0], r.crush_m, atol=1e-9) and np.allclose(a2[0], r.accel_mps2, atol=1e-6)
 
@@ -194,9 +191,9 @@ def test_fine_lab_grid_integrates_coarse_and_matches_the_closed_form_measurement
     # the same filtered measurement as the closed-form Kelvin path (which is evaluated on the grid itself)
     dt = 1.0 / 4000.0
     p = _p(contact_shift_s=0.0003, unloading_ratio=1.0)
-    *_, closed, _ = model_measurement((), p, dt_s=dt, n_out=600, v0_mps=V0, mass_kg=M, cfc=180)
-    x, v, a, ode, touch = model_measurement(("plastic_unloading",), p, dt_s=dt, n_out=600, v0_mps=V0, mass_kg=M,
-                                            cfc=180)
+    closed = model_measurement((), p, dt_s=dt, n_out=600, v0_mps=V0, mass_kg=M, cfc=180).measured_model_mps2
+    run = model_measurement(("plastic_unloading",), p, dt_s=dt, n_out=600, v0_mps=V0, mass_kg=M, cfc=180)
+    x, ode = run.crush_m, run.measured_model_mps2
     # linear read-back of a 1 ms RK4 history: within 0.5 % of the peak (the lab's resolution is 0.4 % rms)
     assert np.max(np.abs(ode - closed)) < 5e-3 * np.max(np.abs(closed))
     assert np.sqrt(np.mean((ode - closed) ** 2)) < 1e-3 * np.max(np.abs(closed))
@@ -229,19 +226,18 @@ def test_a_batched_measurement_row_equals_the_same_model_run_alone():
     for i in range(3):
         alone = model_measurement(effects, {k: v[i : i + 1] for k, v in batch.items()}, dt_s=1e-3, n_out=180,
                                   v0_mps=V0, mass_kg=M, cfc=60)
-        for got, want in zip(together, alone, strict=True):
-            assert np.allclose(got[i], want[0], rtol=1e-12, atol=1e-9)
+        for name in ("crush_m", "velocity_mps", "accel_mps2", "touching", "measured_model_mps2", "contact_force_n"):
+            got, want = getattr(together, name), getattr(alone, name)
+            assert np.allclose(got[i], want[0], rtol=1e-12, atol=1e-9), name
 
 
 def test_a_modelled_measurement_does_not_depend_on_what_ran_before():
     # reproducibility (same file, same report): the filter path must not switch with the process's history
-    from crashdash.lab import composite
-
     params = {"k_n_per_m": np.array([K]), "c_ns_per_m": np.array([C]), "contact_shift_s": np.array([0.0])}
-    composite._FILTER_MATRICES.clear()
-    cold = model_measurement((), params, dt_s=1e-3, n_out=150, v0_mps=V0, mass_kg=M, cfc=60)[3]
+    simulate._FILTER_MATRICES.clear()
+    cold = model_measurement((), params, dt_s=1e-3, n_out=150, v0_mps=V0, mass_kg=M, cfc=60).measured_model_mps2
     for _ in range(3):  # many rows filtered on this grid since
         model_measurement((), {k: np.repeat(v, 200) for k, v in params.items()}, dt_s=1e-3, n_out=150, v0_mps=V0,
                           mass_kg=M, cfc=60)
-    warm = model_measurement((), params, dt_s=1e-3, n_out=150, v0_mps=V0, mass_kg=M, cfc=60)[3]
+    warm = model_measurement((), params, dt_s=1e-3, n_out=150, v0_mps=V0, mass_kg=M, cfc=60).measured_model_mps2
     assert np.array_equal(cold, warm)

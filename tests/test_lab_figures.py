@@ -5,7 +5,7 @@ from __future__ import annotations
 import plotly.graph_objects as go
 
 from crashdash.lab import figures as lf
-from crashdash.lab.composite import predict
+from crashdash.lab.whatif import predict
 from crashdash.lab.diagnose import diagnose
 from crashdash.pulse import process_pulse
 from crashdash.readers import read_crash_bytes

@@ -9,10 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from crashdash.lab.composite import LabFit, predict, prepare
+from crashdash.lab.fitting import LabFit
+from crashdash.lab.measured import prepare
+from crashdash.lab.whatif import predict
 from crashdash.lab.diagnose import Diagnosis, diagnose_data, is_adequate
 from crashdash.lab.hidden import HiddenCase, case_file_text, simulate_truth, standard_cases, truth_on_pulse_axis
-from crashdash.models.fit import nrmse
+from crashdash.models.scoring import nrmse
 from crashdash.pulse import PulseSettings, process_pulse
 from crashdash.readers import read_crash_bytes
 

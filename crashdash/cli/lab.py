@@ -18,14 +18,15 @@ from crashdash.cli import (
     record_from_args,
     settings_from_args,
 )
-from crashdash.cli import v0_from_args
+from crashdash.cli import mass_kg_arg, v0_from_args, v0_mps_arg
 from crashdash.errors import CrashDataError
 from crashdash.lab.effects import EFFECTS
 from crashdash.units import G_MPS2
 
 if TYPE_CHECKING:  # pragma: no cover
-    from crashdash.lab.composite import LabFit, Prediction
+    from crashdash.lab.fitting import LabFit
     from crashdash.lab.iso18571 import ObjectiveRating
+    from crashdash.lab.whatif import Prediction
 
 CSV_COLUMNS: tuple[str, ...] = ("time_s", "measured_accel_mps2", "model_accel_mps2", "model_velocity_mps",
                                 "model_crush_m")
@@ -53,9 +54,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"kelvin[+EFFECT...], effects: {effects} (default: kelvin)")
     f.add_argument("--out", metavar="PRED.csv", help="write measured and model histories as CSV (" +
                    ", ".join(CSV_COLUMNS) + ")")
-    f.add_argument("--predict-v0", type=_positive_float, metavar="M_S",
+    f.add_argument("--predict-v0", type=v0_mps_arg, metavar="M_S",
                    help="what-if: run the fitted model at this impact speed [m/s]")
-    f.add_argument("--predict-mass", type=_positive_float, metavar="KG",
+    f.add_argument("--predict-mass", type=mass_kg_arg, metavar="KG",
                    help="what-if: run the fitted model at this test mass [kg] (default: the test's)")
     add_occupant_arguments(f)  # the what-if's occupant a0
     f.set_defaults(handler=_fit)
@@ -148,22 +149,23 @@ def fit_result_dict(fit: LabFit, adequate: bool, rating: ObjectiveRating,
 
 
 def _fit(args: argparse.Namespace) -> int:
-    from crashdash.lab.composite import fit_stepwise, predict, prepare
     from crashdash.lab.diagnose import is_adequate
     from crashdash.lab.effects import parse_model
     from crashdash.lab.iso18571 import iso18571_rating
+    from crashdash.lab.session import LabSession
 
     effects = parse_model(args.model)
     pulse = _pulse_from_args(args)
-    data = prepare(pulse)
-    fit = fit_stepwise(data, effects)
+    session = LabSession(pulse)
+    data = session.data
+    fit = session.fit(effects)
     core = data.core_mask
     rating = iso18571_rating(data.t_s[core], data.accel_mps2[core], fit.history.measured_model_mps2[core])
     prediction = None
     if args.predict_v0 is not None or args.predict_mass is not None:
         slack_m, restraint_hz = occupant_inputs_from_args(args)
-        prediction = predict(
-            fit.effects, fit.parameters,
+        prediction = session.predict(
+            effects,
             v0_mps=args.predict_v0 if args.predict_v0 is not None else data.v0_mps,
             mass_kg=args.predict_mass if args.predict_mass is not None else data.mass_kg,
             slack_m=slack_m,

@@ -2,10 +2,10 @@
 
 Method
 ------
-1. The current model is fitted (:func:`crashdash.lab.composite.fit_stepwise`) and its modelled measurement (same CFC
+1. The current model is fitted (:func:`crashdash.lab.fitting.fit_stepwise`) and its modelled measurement (same CFC
    filter as the test) is compared with the processed pulse over the lab window.
 2. **Noise floor.** σ is the standard deviation of the pre-trigger after the same filtering
-   (:func:`crashdash.lab.composite.pretrigger_noise`). The floor in nrmse units is
+   (:func:`crashdash.lab.measured.pretrigger_noise`). The floor in nrmse units is
    ``√((σ/max|a|)² + r²)`` with the lab's resolution r = :data:`RESOLUTION_NRMSE` (what a perfect model still misses
    through grid sampling, filter and contact-step discretisation, detector lag and filtered sensor ringing).
    Filtered samples are correlated, so the window holds only ``N_eff = 2·ENBW·T`` independent samples (ENBW: the
@@ -13,7 +13,7 @@ Method
    i.e. the residual is what noise of that level would leave 99 % of the time.
 3. **Evidence.** Residual over time with the ±3·floor band and the windows where it leaves the band; residual against
    measured crush and velocity; measured force m·|a| against crush and the model's.
-4. **Candidates.** Each effect not yet in the model is added and the composite refitted (warm start). Candidates are
+4. **Candidates.** Each effect not yet in the model (and not excluded by one in it) is added and the composite refitted (warm start). Candidates are
    ranked by a Bayesian information criterion on the residual, with the effective sample count and the floor:
    ``ΔBIC = N_eff·ln((RSS₁/N + r²)/(RSS₀/N + r²)) + Δp·ln(N_eff)`` (RSS in units of max|a|², r as above, so misfit
    below the lab's resolution is not evidence). A candidate **pays** when ΔBIC < 0; ``improvement`` is the fraction of
@@ -34,18 +34,12 @@ from numpy.typing import NDArray
 from scipy.stats import chi2
 
 from crashdash.errors import CrashDataError
-from crashdash.lab.composite import (
-    LabData,
-    LabFit,
-    ProgressCallback,
-    extend_fit,
-    fit_stepwise,
-    prepare,
-)
-from crashdash.lab.effects import EFFECTS, parse_model
+from crashdash.lab.effects import EFFECTS, compatible, parse_model
+from crashdash.lab.effects.base import pct as _pct
+from crashdash.lab.fitting import LabFit, ProgressCallback, extend_fit, fit_stepwise
 from crashdash.lab.iso18571 import ObjectiveRating, iso18571_rating
+from crashdash.lab.measured import LabData, prepare
 from crashdash.pulse import ProcessedPulse
-from crashdash.units import G_MPS2
 
 RESOLUTION_NRMSE: float = 0.004
 """The lab's resolution r [-]: nrmse a perfect model still shows on a clean synthetic test (measured ≈ 0.02–0.1 % for
@@ -224,12 +218,8 @@ def evidence(data: LabData, fit: LabFit, pulse: ProcessedPulse) -> Evidence:
     )
 
 
-def _pct(x: float) -> str:
-    return f"{100.0 * x:.1f} %"
-
-
 def explain(effect: str, data: LabData, current: LabFit, cand: LabFit, ev: Evidence) -> str:
-    """Plain-language reason for a candidate, tied to what the measurement shows.
+    """Plain-language reason for a candidate, tied to what the measurement shows (the effect's own words).
 
     Parameters
     ----------
@@ -239,66 +229,18 @@ def explain(effect: str, data: LabData, current: LabFit, cand: LabFit, ev: Evide
     cand : the fit with the effect added
     ev : evidence of the current model
     """
-    p = cand.parameters
-    t, a_meas = data.t_s, data.accel_mps2
-    a_cur = current.history.measured_model_mps2
+    if effect not in EFFECTS:
+        raise CrashDataError(f"Unknown effect {effect!r}.")
     gain = f"nrmse {_pct(current.nrmse)} → {_pct(cand.nrmse)}"
     if _explains(1.0 - cand.rss / current.rss if current.rss > 0 else 0.0) == "none":
         # its fitted parameters then mean nothing (often at a bound): do not describe a mechanism the data do not show
         return f"Adding {effect} explains none of the misfit ({gain}): the measurement shows no sign of it."
-    if effect == "sensor_offset":
-        t_sep = data.separation_time_s or current.separation_time_s or 0.8 * float(t[-1])
-        tail = t > t_sep
-        level = float(np.mean(a_meas[tail])) if tail.sum() > 2 else p["bias_mps2"]
-        return (f"After separation the measured acceleration stays at {level / G_MPS2:+.2f} g instead of returning "
-                f"to zero, so the velocity keeps drifting: a sensor zero shift of {p['bias_mps2'] / G_MPS2:+.2f} g "
-                f"from the impact on ({gain}).")
-    if effect == "nonlinear_stiffness":
-        beta, n = p["beta_per_m_n"], p["exponent_n"]
-        c_max = float(np.max(ev.measured_crush_m))
-        factor = 1.0 + beta * c_max**n
-        late = ev.measured_crush_m > 0.6 * c_max
-        more = float(np.mean(ev.residual_mps2[late])) if late.any() else 0.0
-        if beta >= 0:
-            trend = ("the measured force keeps rising with crush while the model's flattens"
-                     if more > 0 else "the measured force–deflection curve bends upward")
-            kind = "progressive stiffness"
-        else:
-            trend = "the measured force falls behind the model's straight spring at large crush"
-            kind = "softening (progressive buckling)"
-        return (f"{trend[0].upper() + trend[1:]}: {kind}, the stiffness at maximum crush is {factor:.2f} × the "
-                f"initial one (F = k·x·(1 + {beta:.3g}·x^{n:.2f}); {gain}).")
-    if effect == "plastic_unloading":
-        cur_cor = current.restitution
-        cor = cand.restitution
-        return (f"The measured pulse collapses quickly after maximum crush while the model unloads along its loading "
-                f"spring: elasto-plastic unloading {p['unloading_ratio']:.1f} × stiffer than loading, leaving a "
-                f"permanent crush; COR {_fmt(cur_cor)} → {_fmt(cor)} ({gain}).")
-    if effect == "series_damping":
-        i_peak = int(np.argmin(a_meas))
-        t_m = data.time_of_max_crush_s
-        where = f" ({100.0 * t[i_peak] / t_m:.0f} % of t_m)" if t_m else ""
-        return (f"The measured force peaks early, at {1e3 * t[i_peak]:.0f} ms{where}, and decays while the crush "
-                f"still grows: the spring force relaxes through a damper in series (Maxwell branch, τ = "
-                f"{1e3 * p['relaxation_time_s']:.0f} ms; {gain}).")
-    if effect == "second_mass":
-        behind = a_meas - a_cur  # negative where the test decelerates harder than the model
-        j = int(np.argmin(behind))
-        crush_at = float(ev.measured_crush_m[j])
-        return (f"The test decelerates harder than the model around {1e3 * t[j]:.0f} ms (crush {crush_at:.2f} m): a "
-                f"second peak that starts at a fixed crush, as when the engine ({_pct(p['mass_fraction'])} of the mass) "
-                f"strikes the barrier after {p['gap_m']:.2f} m and loads the body through its mounts "
-                f"({p['mount_hz']:.0f} Hz; {gain}).")
-    raise CrashDataError(f"Unknown effect {effect!r}.")
+    return EFFECTS[effect].explain(data, current, cand, ev, gain)
 
 
 def _explains(improvement: float) -> str:
     # a negative improvement means the optimiser found no fit better than the current model (a local minimum)
     return _pct(improvement) if improvement > 0.0005 else "none"
-
-
-def _fmt(x: float | None) -> str:
-    return "n/a" if x is None else f"{x:.2f}"
 
 
 def diagnose_data(
@@ -314,16 +256,18 @@ def diagnose_data(
 
     Parameters
     ----------
-    data : measured pulse on the lab grid (:func:`crashdash.lab.composite.prepare`)
+    data : measured pulse on the lab grid (:func:`crashdash.lab.measured.prepare`)
     pulse : the processed pulse it came from
     base : effects of the current model
     base_fit : the current model already fitted to ``data`` (skips refitting)
-    candidates : effects to try (default: every library effect not in the model)
+    candidates : effects to try (default: every library effect that can be added to the model)
     progress : optional callback(message, fraction done)
     """
     eff = parse_model(list(base))
-    todo = [e for e in (candidates if candidates is not None else EFFECTS) if e not in eff]
-    parse_model(todo)
+    unknown = [e for e in (candidates or ()) if e not in EFFECTS]
+    if unknown:
+        raise CrashDataError(f"Unknown effect {unknown[0]!r}; choose from {', '.join(EFFECTS)}.")
+    todo = [e for e in (candidates if candidates is not None else EFFECTS) if compatible(e, eff)]
     steps = len(todo) + 1
     if base_fit is None:
         if progress:

@@ -15,8 +15,10 @@ import plotly.graph_objects as go
 
 from crashdash.downsample import minmax_downsample
 from crashdash.figures import MARK_COLOR, MEASURED_COLOR, MODEL_COLORS
-from crashdash.lab.composite import LabData, LabFit, Prediction
 from crashdash.lab.diagnose import Candidate, Evidence
+from crashdash.lab.fitting import LabFit
+from crashdash.lab.measured import LabData
+from crashdash.lab.whatif import Prediction
 from crashdash.units import G_MPS2
 
 MAX_POINTS: int = 2000
@@ -122,8 +124,9 @@ def what_if_figure(data: LabData, prediction: Prediction, *, measured_label: str
     """The predicted (unfiltered, physical) pulse next to the measured test [g]."""
     fig = go.Figure(_line(data.measured_time_s * 1e3, data.measured_full_mps2 / G_MPS2, name=measured_label,
                           color=MEASURED_COLOR))
-    end = np.searchsorted(prediction.t_s, max(float(data.t_s[-1]), 1.2 * (prediction.time_of_max_crush_s or 0.0)))
-    fig.add_trace(_line(prediction.t_s[: end + 1] * 1e3, prediction.accel_mps2[: end + 1] / G_MPS2,
+    hist = prediction.history
+    end = np.searchsorted(hist.t_s, max(float(data.t_s[-1]), 1.2 * (prediction.time_of_max_crush_s or 0.0)))
+    fig.add_trace(_line(hist.t_s[: end + 1] * 1e3, hist.accel_mps2[: end + 1] / G_MPS2,
                         name=f"predicted at {prediction.v0_mps:.3g} m/s, {prediction.mass_kg:.4g} kg",
                         color=MODEL_COLORS[2], gl=False))
     fig.update_layout(**_layout(x_title="time from contact [ms]", y_title="acceleration [g]", title="What-if"))

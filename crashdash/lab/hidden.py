@@ -1,7 +1,7 @@
 """Synthetic tests with a hidden effect: the proof that the model lab finds what the Kelvin baseline lacks.
 
 Each case is a truth (Kelvin base plus zero, one or two effects, simulated with
-:func:`crashdash.lab.composite.simulate_batch` at a fine step) written as a DAQ-like file by
+:func:`crashdash.lab.simulate.simulate_batch` at a fine step) written as a DAQ-like file by
 :func:`crashdash.synth.synthesize_test` (pre-trigger, noise, ringing, varied rates, units, signs, delayed contact).
 The lab never sees the truth: the tests read the file through the reader registry, process it with
 :func:`crashdash.pulse.process_pulse` and diagnose it, then compare with the noiseless truth kept here.
@@ -12,15 +12,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from crashdash.errors import require_positive
 from crashdash.filters import cfc_filter
-from crashdash.lab.composite import kinematics, simulate_batch
-from crashdash.lab.effects import parse_model
+from crashdash.lab.effects import EFFECTS, parse_model
+from crashdash.lab.history import ModelHistory
+from crashdash.lab.simulate import simulate_batch
 from crashdash.models.kelvin import kelvin_parameters
 from crashdash.synth import AccelUnit, SignConvention, TimeUnit, synthesize_test
 from crashdash.units import KMH_PER_MPS
@@ -72,35 +73,19 @@ class HiddenCase:
         return {"k_n_per_m": k, "c_ns_per_m": c, **self.parameters}
 
 
-@dataclass(frozen=True)
-class Truth:
-    """The noiseless truth of a case, from contact.
-
-    Attributes
-    ----------
-    t_s : time since contact [s]
-    accel_mps2 : what a perfect sensor reads (physical acceleration plus any sensor offset) [m/s²]
-    physical_accel_mps2, velocity_mps, crush_m : the body's motion [m/s², m/s, m]
-    max_crush_m, time_of_max_crush_s : truth C [m] and t_m [s]
-    """
-
-    t_s: NDArray[np.float64]
-    accel_mps2: NDArray[np.float64]
-    physical_accel_mps2: NDArray[np.float64]
-    velocity_mps: NDArray[np.float64]
-    crush_m: NDArray[np.float64]
-    max_crush_m: float | None
-    time_of_max_crush_s: float | None
-
-
-def simulate_truth(case: HiddenCase, *, v0_mps: float | None = None, mass_kg: float | None = None) -> Truth:
-    """The case's noiseless truth, optionally at another impact speed or mass (same structure).
+def simulate_truth(case: HiddenCase, *, v0_mps: float | None = None, mass_kg: float | None = None) -> ModelHistory:
+    """The case's noiseless truth from contact, optionally at another impact speed or mass (same structure).
 
     Parameters
     ----------
     case : the case
     v0_mps : impact speed [m/s]; default the case's
     mass_kg : test mass [kg]; default the case's
+
+    Returns
+    -------
+    ModelHistory; ``measured_model_mps2`` is what a perfect sensor reads (physical acceleration plus any effect of
+    the sensor, unfiltered)
     """
     v0 = case.v0_mps if v0_mps is None else v0_mps
     mass = case.mass_kg if mass_kg is None else mass_kg
@@ -108,19 +93,20 @@ def simulate_truth(case: HiddenCase, *, v0_mps: float | None = None, mass_kg: fl
     eff = parse_model(list(case.effects))
     params = {k: np.array([v]) for k, v in case.truth_parameters().items()}
     n = int(math.ceil(case.duration_s / TRUTH_STEP_S))
-    x, v, a, touch = simulate_batch(eff, params, dt_s=TRUTH_STEP_S, n_steps=n, v0_mps=v0, mass_kg=mass)
-    t = np.arange(n + 1, dtype=np.float64) * TRUTH_STEP_S
-    sensor = a[0] + (case.parameters.get("bias_mps2", 0.0) if "sensor_offset" in eff else 0.0)
-    crush, t_m, _, _ = kinematics(t, x[0], v[0], touch[0], v0)
-    return Truth(t_s=t, accel_mps2=sensor, physical_accel_mps2=a[0], velocity_mps=v[0], crush_m=x[0],
-                 max_crush_m=crush, time_of_max_crush_s=t_m)
+    hist = simulate_batch(eff, params, dt_s=TRUTH_STEP_S, n_steps=n, v0_mps=v0, mass_kg=mass).row(0)
+    sensor = hist.accel_mps2
+    for name in eff:
+        offset = EFFECTS[name].measurement_offset(params)
+        if offset is not None:
+            sensor = sensor + offset[0]
+    return replace(hist, t_s=np.arange(n + 1, dtype=np.float64) * TRUTH_STEP_S, measured_model_mps2=sensor)
 
 
 def case_file_text(case: HiddenCase) -> str:
     """The DAQ-like delimited file of a case (labelled synthetic; mass and speed in the metadata)."""
     truth = simulate_truth(case)
     return synthesize_test(
-        truth.t_s, truth.accel_mps2, fs_hz=case.fs_hz, pre_trigger_s=case.pre_trigger_s, noise_g=case.noise_g,
+        truth.t_s, truth.measured_model_mps2, fs_hz=case.fs_hz, pre_trigger_s=case.pre_trigger_s, noise_g=case.noise_g,
         ringing_g=case.ringing_g, ringing_hz=case.ringing_hz, sign=case.sign, time_unit=case.time_unit,
         accel_unit=case.accel_unit, contact_delay_s=case.contact_delay_s, mass_kg=case.mass_kg,
         impact_speed_kmh=case.v0_mps * KMH_PER_MPS, title=f"Synthetic hidden-effect case {case.name}", seed=case.seed,
@@ -142,7 +128,7 @@ def truth_on_pulse_axis(case: HiddenCase, time_s: NDArray[np.float64], contact_t
     """
     truth = simulate_truth(case)
     t_true = time_s + contact_time_s - case.contact_delay_s
-    a = np.where(t_true >= 0.0, np.interp(t_true, truth.t_s, truth.accel_mps2), 0.0)
+    a = np.where(t_true >= 0.0, np.interp(t_true, truth.t_s, truth.measured_model_mps2), 0.0)
     return cfc_filter(a, fs_hz=fs_hz, cfc=cfc) if cfc is not None else a
 
 

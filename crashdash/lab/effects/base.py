@@ -1,0 +1,242 @@
+"""What an effect is: its parameters, the force terms it adds to the equations of motion, its starts and its words.
+
+A lab model is the Kelvin base (spring k ∥ damper c on the vehicle mass, Pawlus et al. section 2) plus zero or more
+named effects. An effect is one subclass of :class:`Effect` in one module of :mod:`crashdash.lab.effects`, registered
+by one line in that package's ``REGISTRY``. It owns everything about itself:
+
+- its parameters (SI, bounded, with defaults, neutral values and the optimiser's step scale: :class:`Parameter`);
+- the terms it adds to the equations of motion (:meth:`Effect.configure` on a :class:`Mechanics`), or what it adds to
+  the modelled measurement (:meth:`Effect.measurement_offset`, for effects of the sensor, not the car);
+- its starting values for a fit (:meth:`Effect.starts`), from the measured pulse and the current fit;
+- the parameter values at which it (nearly) vanishes (:attr:`Effect.near_neutral`), so an extended fit can always
+  restart from the model it extends;
+- its explanation in plain words, tied to the evidence (:meth:`Effect.explain`).
+
+Every effect nests the Kelvin model: at its neutral values the composite is exactly the model it extends, so adding an
+effect can never make the best fit worse (the fitter starts from the current model).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from crashdash.lab.diagnose import Evidence
+    from crashdash.lab.fitting import LabFit
+    from crashdash.lab.measured import LabData
+
+Array = NDArray[np.float64]
+Params = Mapping[str, Array]
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One bounded model parameter.
+
+    Attributes
+    ----------
+    name : key, with the unit in the name (``k_n_per_m``, ``gap_m``, ``beta``)
+    unit : unit for display (``"N/m"``, ``"-"``)
+    lower, upper : SI bounds of the fit
+    default : starting value when nothing better is known
+    neutral : value at which the effect vanishes (the composite is Kelvin); ``None`` when no single value does
+    scale : ``"log"`` fits the logarithm (positive quantities spanning decades), ``"linear"`` the value itself
+    description : one line
+    step : the optimiser's step scale in internal units (its ``x_scale``; finite-difference steps are 1e-3 × it);
+        ``None``: 0.3 for a log parameter, else relative (see :meth:`step_scale`)
+    step_floor : for a relative step, the smallest magnitude the step follows [SI]
+    step_form : ``"floor_first"``: 0.3·max(|value|, floor); ``"scaled_floor"``: max(0.3·|value|, floor)
+    """
+
+    name: str
+    unit: str
+    lower: float
+    upper: float
+    default: float
+    neutral: float | None
+    scale: Literal["log", "linear"]
+    description: str
+    step: float | None = None
+    step_floor: float = 1e-6
+    step_form: Literal["floor_first", "scaled_floor"] = "floor_first"
+
+    def clip(self, value: float) -> float:
+        """``value`` moved just inside the bounds (a fitter needs a strictly feasible start)."""
+        span = self.upper - self.lower
+        return float(min(max(value, self.lower + 1e-9 * span), self.upper - 1e-9 * span))
+
+    def step_scale(self, value: float) -> float:
+        """Step scale at ``value`` [internal units]: fixed, or 30 % of the magnitude with a floor.
+
+        A parameter spanning decades on a linear scale (the damping, the stiffening coefficient β) gets a step that
+        follows its magnitude: with a fixed step, fits that end at β of some tens crawled along the β–k valley.
+        """
+        if self.scale == "log":
+            return 0.3 if self.step is None else self.step
+        if self.step is not None:
+            return self.step
+        if self.step_form == "scaled_floor":
+            return max(abs(value) * 0.3, self.step_floor)
+        return max(abs(value), self.step_floor) * 0.3
+
+    def to_internal(self, value: float) -> float:
+        """The value the optimiser works on (the logarithm on a log scale)."""
+        return math.log(value) if self.scale == "log" else value
+
+    def to_external(self, u: float | Array) -> float | Array:
+        """The SI value of an internal one."""
+        return np.exp(u) if self.scale == "log" else u
+
+
+KELVIN_PARAMETERS: tuple[Parameter, ...] = (
+    Parameter("k_n_per_m", "N/m", 1.0e3, 1.0e9, 2.0e5, None, "log", "front-structure stiffness"),
+    Parameter("c_ns_per_m", "N·s/m", 0.0, 1.0e7, 5.0e3, None, "linear", "front-structure damping",
+              step_floor=1.0e3),
+    Parameter("contact_shift_s", "s", -0.005, 0.005, 0.0, None, "linear",
+              "model contact instant minus the detected one (detector lag)", step=5.0e-4),
+)
+"""Parameters of the Kelvin base. The contact shift absorbs the lag of the contact detector (a few samples); it is
+part of every model, so it never favours one effect over another."""
+
+
+SpringLaw = Callable[[Array], Array]
+Term = Callable[[Array, Array, Array, Array], Array]
+"""A rate term ``(state, derivative, spring force, body acceleration) -> body acceleration``: writes the derivatives
+of its own states into ``derivative`` and returns the body acceleration with its force added."""
+
+
+class Mechanics:
+    """The equations of motion of a batch of composite models, assembled from the Kelvin base and the effects' terms.
+
+    The body (mass ``body_mass_kg``, the sensor's mass) moves in the crush coordinate x (state 0, velocity state 1,
+    ẋ(0) = v0); the barrier pushes with ``F = F_s + c·ẋ`` and cannot pull. An effect changes the equations through
+    these hooks (each optional; effects are configured in registry order, so a later one wraps an earlier one):
+
+    - ``spring`` / ``spring_slope``: the crush characteristic g(s) and g'(s) [N, N/m] (default k·s);
+    - ``deflection_index``: state index of the spring's own deflection s (default 0: s = x);
+    - ``limits``: ``(F_s, s) -> F_s`` applied after the characteristic (e.g. an unloading envelope);
+    - ``terms``: rate terms (:data:`Term`) for extra states and forces on the body;
+    - ``after_step``: ``state -> state`` after each RK4 step (history variables, impact projections);
+    - ``outputs``: name → ``(derivative, state) -> values`` recorded at every grid point;
+    - ``free_flight_is_final``: once the body leaves the barrier nothing moves it again (False when another mass
+      still acts on it), so a batch whose rows all fly free can stop integrating.
+
+    Parameters
+    ----------
+    k_n_per_m, c_ns_per_m : Kelvin stiffness [N/m] and damping [N·s/m], arrays (B,)
+    v0_mps : impact speed [m/s]
+    mass_kg : test mass [kg]
+    """
+
+    def __init__(self, k_n_per_m: Array, c_ns_per_m: Array, *, v0_mps: float, mass_kg: float):
+        self.k = np.asarray(k_n_per_m, dtype=np.float64)
+        self.c = np.asarray(c_ns_per_m, dtype=np.float64)
+        self.batch = int(self.k.size)
+        self.v0_mps = float(v0_mps)
+        self.mass_kg = float(mass_kg)
+        self.body_mass_kg: Array = np.full(self.batch, float(mass_kg))
+        k = self.k
+        self.spring: SpringLaw = lambda s: k * s
+        self.spring_slope: SpringLaw = lambda s: k
+        self.deflection_index = 0
+        self.limits: list[Callable[[Array, Array], Array]] = []
+        self.terms: list[Term] = []
+        self.after_step: list[Callable[[Array], Array]] = []
+        self.outputs: dict[str, Callable[[Array, Array], Array]] = {}
+        self.free_flight_is_final = True
+        self.initial: list[float] = [0.0, float(v0_mps)]
+        self.on_start: list[Callable[[], None]] = []
+
+    def add_states(self, *initial: float) -> int:
+        """Append states with their initial values; returns the index of the first."""
+        first = len(self.initial)
+        self.initial.extend(float(v) for v in initial)
+        return first
+
+
+class Effect:
+    """A physical mechanism that can be added to the Kelvin base (subclass per effect; see the module notes).
+
+    Class attributes
+    ----------------
+    name : key used in model strings (``kelvin+plastic_unloading``)
+    title : short human name
+    parameters : the effect's extra parameters
+    in_the_car : what the mechanism is in a real vehicle
+    in_the_data : how it shows in the measured pulse (the evidence the diagnosis looks for)
+    near_neutral : parameter values at which it (nearly) vanishes and the composite reproduces the model it extends
+    excludes : effects it cannot be combined with (two descriptions of one thing)
+    integrated : whether it needs the ODE integrator (False: the closed-form Kelvin path still applies)
+    """
+
+    name: ClassVar[str]
+    title: ClassVar[str]
+    parameters: ClassVar[tuple[Parameter, ...]]
+    in_the_car: ClassVar[str]
+    in_the_data: ClassVar[str]
+    near_neutral: ClassVar[Mapping[str, float]]
+    excludes: ClassVar[tuple[str, ...]] = ()
+    integrated: ClassVar[bool] = True
+
+    @property
+    def n_parameters(self) -> int:
+        """Number of extra parameters the effect adds."""
+        return len(self.parameters)
+
+    def configure(self, mech: Mechanics, params: Params) -> None:
+        """Add the effect's terms to the equations of motion (default: none).
+
+        Parameters
+        ----------
+        mech : the equations being assembled
+        params : parameter name → array (B,) [SI]
+        """
+
+    def measurement_offset(self, params: Params) -> Array | None:
+        """What the effect adds to the modelled measurement from contact on [m/s²], arrays (B,); ``None``: nothing."""
+        return None
+
+    def starts(self, data: LabData, current: LabFit | None) -> list[dict[str, float]]:
+        """Starting values of the effect's parameters for a fit (one or more dicts) [SI].
+
+        Parameters
+        ----------
+        data : the measured pulse on the lab grid
+        current : the current model's fit (its residual can place the start), ``None`` when unknown
+        """
+        return [{p.name: p.default for p in self.parameters}]
+
+    def explain(self, data: LabData, current: LabFit, candidate: LabFit, evidence: Evidence, gain: str) -> str:
+        """Plain-language reason for the candidate, tied to what the measurement shows.
+
+        Parameters
+        ----------
+        data : the measured pulse on the lab grid
+        current : the current model's fit
+        candidate : the fit with the effect added
+        evidence : evidence of the current model
+        gain : the error change as text (``"nrmse 5.1 % → 0.8 %"``)
+        """
+        raise NotImplementedError
+
+
+def crush_scale_m(data: LabData) -> float:
+    """The measured maximum crush C, or a third of v0 × the window when the test never stops [m]."""
+    c = data.max_crush_m
+    return c if c and c > 0 else data.v0_mps * float(data.t_s[-1]) / 3
+
+
+def pct(x: float) -> str:
+    """A fraction as per cent with one decimal."""
+    return f"{100.0 * x:.1f} %"
+
+
+def fmt(x: float | None) -> str:
+    """A number with two decimals, ``n/a`` for ``None``."""
+    return "n/a" if x is None else f"{x:.2f}"
