@@ -14,18 +14,17 @@ from crashdash.channels import ChannelSpread, channel_spread, parse_channel_list
 from crashdash.errors import CrashDataError, require_positive
 from crashdash.models.fit import ModelFit, fit_kelvin, fit_maxwell
 from crashdash.models.kelvin import KelvinMethod1, kelvin_method1
-from crashdash.models.occupant import OccupantSeverity, occupant_severity
+from crashdash.models.occupant import (  # the occupant defaults live with the occupant model
+    DEFAULT_RESTRAINT_HZ,
+    DEFAULT_SLACK_M,
+    OccupantSeverity,
+    occupant_severity,
+)
 from crashdash.pulse import ProcessedPulse, PulseMetrics, PulseSettings, process_pulse, pulse_metrics
 from crashdash.record import CrashRecord, Signal
 
 if TYPE_CHECKING:  # pragma: no cover
     from crashdash.severity import SeverityReport
-
-
-DEFAULT_SLACK_M: float = 0.3
-"""Default occupant slack δ [m]: free travel before the restraint engages (a belted front occupant, typical)."""
-DEFAULT_RESTRAINT_HZ: float = 7.0
-"""Default restraint natural frequency [Hz] (the paper's Fig. 8)."""
 
 
 @dataclass(frozen=True)

@@ -1,36 +1,31 @@
-"""Live model trials behind the app's sliders: a Kelvin or Maxwell model with a chosen (ζ, f) against the pulse.
+"""Live model trials behind the app's sliders: a closed-form model (Kelvin, Maxwell) with a chosen (ζ, f) against
+the pulse.
 
-Each trial derives (k, c) from (ζ, f, m), evaluates the closed-form response on the measured samples of the contact
-phase [contact, measured separation] and scores it with :func:`crashdash.models.fit.score_model`, the function the
-fits score with: the model acceleration passes through the same CFC filter as the measurement (CFC route), then NRMSE
-of acceleration (:func:`crashdash.models.fit.nrmse`), so snapping the sliders to the fitted values shows the fit's own
-NRMSE. Also the
-NRMSE of velocity and crush and the errors of the maximum crush C and of its time t_m. Closed forms and one filter
-pass only, so a trial takes about a millisecond and a slider can redraw on every move.
+Each trial derives (k, c) from (ζ, f, m) with the model's :attr:`~crashdash.models.base.ClosedFormModel.parameters`,
+evaluates its closed-form response on the measured samples of the contact window and scores it with
+:func:`crashdash.models.scoring.score_model`, the function the fits score with (model filtered like the measurement,
+NRMSE of acceleration), so snapping the sliders to the fitted values shows the fit's own NRMSE. Also the NRMSE of
+velocity and crush and the errors of the maximum crush C and of its time t_m. Closed forms and one filter pass only,
+so a trial takes about a millisecond and a slider can redraw on every move.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from crashdash.errors import CrashDataError, require_positive
-from crashdash.models.fit import SHIFT_BOUND_S, ModelFn, nrmse, score_model
-from crashdash.models.kelvin import KelvinProperties, kelvin_parameters, kelvin_properties, kelvin_response
-from crashdash.models.maxwell import (
-    MaxwellProperties,
-    maxwell_parameters,
-    maxwell_properties,
-    maxwell_response,
-    maxwell_tau_m,
-    maxwell_transition_damping,
-)
+from crashdash.models.base import ClosedFormModel, ModelFn
+from crashdash.models.fit import SHIFT_BOUND_S
+from crashdash.models.maxwell import maxwell_tau_m, maxwell_transition_damping
+from crashdash.models.registry import closed_form_model
 from crashdash.models.response import Response
+from crashdash.models.scoring import nrmse, score_model, window_end_s
+from crashdash.models.scoring import contact_window as _window
 from crashdash.pulse import ProcessedPulse, PulseMetrics
 
 
@@ -66,7 +61,7 @@ class ModelTrial:
 
     Attributes
     ----------
-    model : ``"kelvin"`` or ``"maxwell"``
+    model : the model's registry name (``"kelvin"``, ``"maxwell"``)
     zeta : damping ratio [-] (Kelvin ζ = c/(2mω); Maxwell ζ = k/(2cω))
     f_hz : undamped natural frequency ω/(2π) [Hz]
     k_n_per_m : spring stiffness [N/m]
@@ -76,7 +71,7 @@ class ModelTrial:
     errors : how it matches the measurement
     """
 
-    model: Literal["kelvin", "maxwell"]
+    model: str
     zeta: float
     f_hz: float
     k_n_per_m: float
@@ -87,16 +82,15 @@ class ModelTrial:
 
 
 def contact_window(pulse: ProcessedPulse, metrics: PulseMetrics) -> NDArray[np.bool_]:
-    """Samples of the contact phase: from contact (t = 0) to separation t_f, or to the end of the record.
+    """Samples of the contact phase: from contact (t = 0) to separation t_f, or to the end of the record (the one
+    window of :mod:`crashdash.models.scoring`).
 
     Parameters
     ----------
     pulse : the processed pulse (times from contact) [s]
     metrics : its metrics (for t_f) [s]
     """
-    t = pulse.time_s
-    end = metrics.separation_time_s if metrics.separation_time_s is not None else float(t[-1])
-    window = (t >= 0.0) & (t <= end)
+    window = _window(pulse.time_s, end_s=window_end_s(pulse.time_s, metrics.separation_time_s))
     if np.count_nonzero(window) < 3:
         raise CrashDataError("The contact phase has fewer than 3 samples; check the contact instant and sample rate.")
     return window
@@ -129,7 +123,7 @@ def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn: ModelFn
     window = contact_window(pulse, metrics)
     response = model_fn(pulse.time_s[window])
     cfc = pulse.settings.cfc if pulse.settings.route == "cfc" else None
-    end = metrics.separation_time_s if metrics.separation_time_s is not None else float(pulse.time_s[-1])
+    end = window_end_s(pulse.time_s, metrics.separation_time_s)
     score = score_model(pulse.time_s, pulse.accel_mps2, model_fn, end_s=end, cfc=cfc,
                         sample_rate_hz=pulse.sample_rate_hz, cell_average=cell_average and cfc is not None)
     tm = metrics.time_of_max_crush_s
@@ -146,44 +140,40 @@ def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn: ModelFn
     return response, errors
 
 
-def _shifted(fn: ModelFn, shift_s: float) -> ModelFn:
-    """``t -> Response`` of a model whose contact instant is ``shift_s`` later than the detected one."""
-    if not math.isfinite(shift_s) or abs(shift_s) > SHIFT_BOUND_S * (1.0 + 1e-9):
-        raise CrashDataError(f"contact_shift_s must be within ±{SHIFT_BOUND_S * 1000:.0f} ms, got {shift_s!r}.")
-
-    def model(t: NDArray[np.float64]) -> Response:
-        r = fn(t - shift_s)
-        return replace(r, t_s=np.asarray(t, dtype=np.float64), separation_time_s=r.separation_time_s + shift_s)
-
-    return model
-
-
 def _mass(pulse: ProcessedPulse) -> float:
     if pulse.mass_kg is None:
         raise CrashDataError("The pulse has no test mass; give the mass to compare a model with it.")
     return float(pulse.mass_kg)
 
 
-# (ζ, f, m) -> (k, c), closed-form properties, closed-form response, and whether the model is compared as
-# sample-interval averages: as its fit compares it (fit_maxwell fits a contact shift by default, fit_kelvin does not)
-_MODELS: dict[str, tuple[Callable[..., tuple[float, float]], Callable[..., KelvinProperties | MaxwellProperties],
-                         Callable[..., Response], bool]] = {
-    "kelvin": (kelvin_parameters, kelvin_properties, kelvin_response, False),
-    "maxwell": (maxwell_parameters, maxwell_properties, maxwell_response, True),
-}
+def model_trial(model: Literal["kelvin", "maxwell"] | ClosedFormModel, pulse: ProcessedPulse, metrics: PulseMetrics,
+                *, zeta: float, f_hz: float, contact_shift_s: float = 0.0) -> ModelTrial:
+    """A closed-form model with damping ratio ζ and natural frequency f against the pulse.
 
+    The model is compared as its fit compares it (:func:`crashdash.models.fit.fit_pulse`): as sample-interval
+    averages when its onset is a ramp (Maxwell, fitted with a contact shift), as point values otherwise.
 
-def _trial(model: Literal["kelvin", "maxwell"], pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float,
-           f_hz: float, contact_shift_s: float) -> ModelTrial:
-    parameters_fn, properties_fn, response_fn, cell_average = _MODELS[model]
+    Parameters
+    ----------
+    model : a registered model name or a :class:`~crashdash.models.base.ClosedFormModel`
+    pulse : the processed pulse, with ``mass_kg`` [SI]
+    metrics : its metrics [SI]
+    zeta : damping ratio in the model's own definition [-], ≥ 0
+    f_hz : undamped natural frequency [Hz], > 0
+    contact_shift_s : the model's contact instant relative to the detected one [s], as a fit's ``contact_shift_s``,
+        within ±:data:`crashdash.models.fit.SHIFT_BOUND_S`
+    """
+    spec = closed_form_model(model)
+    if not math.isfinite(contact_shift_s) or abs(contact_shift_s) > SHIFT_BOUND_S * (1.0 + 1e-9):
+        raise CrashDataError(f"contact_shift_s must be within ±{SHIFT_BOUND_S * 1000:.0f} ms, got {contact_shift_s!r}.")
     mass = _mass(pulse)
-    k, c = parameters_fn(zeta=zeta, f_hz=f_hz, mass_kg=mass)
-    props = properties_fn(v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass)
-    fn = _shifted(lambda t: response_fn(t, v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass),
-                  contact_shift_s)
+    k, c = spec.parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass)
+    props = spec.properties(v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass)
+    fn = spec.response_fn(v0_mps=pulse.v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass,
+                          contact_shift_s=contact_shift_s)
     response, errors = model_errors(pulse, metrics, fn, model_tm_s=props.time_of_max_crush_s + contact_shift_s,
-                                    model_crush_m=props.max_crush_m, cell_average=cell_average)
-    return ModelTrial(model=model, zeta=float(zeta), f_hz=float(f_hz), k_n_per_m=k, c_ns_per_m=c,
+                                    model_crush_m=props.max_crush_m, cell_average=spec.onset_is_ramp)
+    return ModelTrial(model=spec.name, zeta=float(zeta), f_hz=float(f_hz), k_n_per_m=k, c_ns_per_m=c,
                       separation_time_s=response.separation_time_s, response=response, errors=errors)
 
 
@@ -199,7 +189,7 @@ def kelvin_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f
     f_hz : undamped natural frequency [Hz], > 0
     contact_shift_s : the model's contact instant relative to the detected one [s], as a fit's ``contact_shift_s``
     """
-    return _trial("kelvin", pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=contact_shift_s)
+    return model_trial("kelvin", pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=contact_shift_s)
 
 
 def maxwell_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float,
@@ -215,7 +205,7 @@ def maxwell_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, 
     contact_shift_s : the model's contact instant relative to the detected one [s]; the Maxwell fit fits one (its
         ramp onset is detected late), so snapping to the fit needs it to reproduce the fit's NRMSE
     """
-    return _trial("maxwell", pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=contact_shift_s)
+    return model_trial("maxwell", pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=contact_shift_s)
 
 
 @dataclass(frozen=True)

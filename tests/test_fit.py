@@ -13,34 +13,17 @@ from crashdash.models.fit import compare_models, fit_kelvin, fit_maxwell, fit_mo
 from crashdash.models.kelvin import kelvin_parameters, kelvin_response
 from crashdash.models.maxwell import maxwell_response
 from crashdash.pulse import PulseSettings, process_pulse
-from crashdash.record import Signal
 
-G = 9.80665
+# The DAQ-like pulses come from the bank's realistic channel (tests/conftest.py, daq_1200kg): m = 1200 kg, v0 = 15.6 m/s
 M, V0 = 1200.0, 15.6
-FS = 10_000.0
-PRE_S = 0.05  # pre-trigger: contact at t = 50 ms in the file's time base
-
-
-def daq_signal(response_fn, k, c, *, seed=3, noise_g=0.3, ringing_g=2.0, ringing_hz=300.0, sign=1.0):
-    """File-like channel: pre-trigger, white noise, structural ringing after contact, optional decel-positive sign."""
-    t_file = np.arange(0.0, 0.7, 1.0 / FS)
-    t_rel = t_file - PRE_S
-    truth = response_fn(t_rel, v0_mps=V0, k_n_per_m=k, c_ns_per_m=c, mass_kg=M).accel_mps2
-    rng = np.random.default_rng(seed)
-    ring = np.where((t_rel > 0) & (truth != 0.0), ringing_g * G * np.sin(2 * math.pi * ringing_hz * t_rel), 0.0)
-    a = truth + noise_g * G * rng.standard_normal(t_file.size) + ring
-    return Signal(name="X", time_s=t_file, accel_mps2=sign * a, sample_rate_hz=FS, unit_in_file="m/s^2")
-
-
-def processed(signal):
-    return process_pulse(signal, v0_mps=V0, mass_kg=M, settings=PulseSettings(cfc=60))
+CFC60 = PulseSettings(cfc=60)
 
 
 @pytest.mark.parametrize("zeta,f_hz", [(0.15, 4.0), (0.35, 6.0)])
-def test_fit_kelvin_recovers_k_c_within_2_percent(zeta, f_hz):
+def test_fit_kelvin_recovers_k_c_within_2_percent(zeta, f_hz, daq_1200kg):
     # acceptance: a synthetic Kelvin test with realistic noise (0.3 g) and ringing (2 g at 300 Hz)
     k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=M)
-    fit = fit_kelvin(processed(daq_signal(kelvin_response, k, c)))
+    fit = fit_kelvin(daq_1200kg("kelvin", zeta, f_hz).process(CFC60))
     assert fit.model == "kelvin" and fit.success
     assert fit.k_n_per_m == pytest.approx(k, rel=0.02)
     assert fit.c_ns_per_m == pytest.approx(c, rel=0.02)
@@ -51,9 +34,9 @@ def test_fit_kelvin_recovers_k_c_within_2_percent(zeta, f_hz):
                       "restitution"}
 
 
-def test_fit_kelvin_decel_positive_file():
+def test_fit_kelvin_decel_positive_file(daq_1200kg):
     k, c = kelvin_parameters(zeta=0.2, f_hz=5.0, mass_kg=M)
-    fit = fit_kelvin(processed(daq_signal(kelvin_response, k, c, sign=-1.0, seed=11)))
+    fit = fit_kelvin(daq_1200kg("kelvin", 0.2, 5.0, sign=-1.0, seed=11).process(CFC60))
     assert fit.k_n_per_m == pytest.approx(k, rel=0.02) and fit.c_ns_per_m == pytest.approx(c, rel=0.02)
 
 
@@ -63,9 +46,9 @@ def maxwell_k_c(zeta, f_hz):
     return k, k / (2 * zeta * omega)  # zeta = k/(2 c omega)
 
 
-def test_fit_maxwell_recovers_k_c_and_comparison_prefers_it():
+def test_fit_maxwell_recovers_k_c_and_comparison_prefers_it(daq_1200kg):
     k, c = maxwell_k_c(0.3, 5.0)
-    pulse = processed(daq_signal(maxwell_response, k, c))
+    pulse = daq_1200kg("maxwell", 0.3, 5.0).process(CFC60)
     fit = fit_maxwell(pulse)
     assert fit.k_n_per_m == pytest.approx(k, rel=0.02)
     assert fit.c_ns_per_m == pytest.approx(c, rel=0.02)
@@ -76,9 +59,8 @@ def test_fit_maxwell_recovers_k_c_and_comparison_prefers_it():
     assert "Maxwell fits better overall" in cmp_.summary
 
 
-def test_comparison_prefers_kelvin_on_kelvin_pulse():
-    k, c = kelvin_parameters(zeta=0.3, f_hz=5.0, mass_kg=M)
-    cmp_ = compare_models(processed(daq_signal(kelvin_response, k, c)))
+def test_comparison_prefers_kelvin_on_kelvin_pulse(daq_1200kg):
+    cmp_ = compare_models(daq_1200kg("kelvin", 0.3, 5.0).process(CFC60))
     assert cmp_.better_overall == "kelvin"
     assert cmp_.better_loading == "kelvin"
 
@@ -112,10 +94,8 @@ def test_nrmse_definition():
         nrmse([1.0], [0.0])
 
 
-def test_errors():
-    k, c = kelvin_parameters(zeta=0.2, f_hz=5.0, mass_kg=M)
-    sig = daq_signal(kelvin_response, k, c)
-    pulse = process_pulse(sig, v0_mps=V0, mass_kg=None, settings=PulseSettings(cfc=60))
+def test_errors(kelvin_daq_1200kg):
+    pulse = kelvin_daq_1200kg.process(CFC60, mass_kg=None)
     with pytest.raises(CrashDataError, match="mass"):
         fit_kelvin(pulse)
     with pytest.raises(CrashDataError):
@@ -125,9 +105,9 @@ def test_errors():
 
 
 @pytest.mark.parametrize("seed", [1, 3])
-def test_fit_maxwell_over_seeds(seed):
+def test_fit_maxwell_over_seeds(seed, daq_1200kg):
     k, c = maxwell_k_c(0.3, 5.0)
-    fit = fit_maxwell(processed(daq_signal(maxwell_response, k, c, seed=seed)))
+    fit = fit_maxwell(daq_1200kg("maxwell", 0.3, 5.0, seed=seed).process(CFC60))
     assert fit.k_n_per_m == pytest.approx(k, rel=0.02) and fit.c_ns_per_m == pytest.approx(c, rel=0.02)
     assert abs(fit.contact_shift_s) < 1e-3
 

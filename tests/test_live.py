@@ -9,31 +9,14 @@ import pytest
 
 from crashdash import live
 from crashdash.errors import CrashDataError
-from crashdash.models.kelvin import kelvin_parameters, kelvin_response
 from crashdash.models.fit import fit_kelvin, fit_maxwell
-from crashdash.models.maxwell import maxwell_parameters, maxwell_response
-from crashdash.pulse import PulseSettings, process_pulse, pulse_metrics
-from crashdash.record import Signal
+from crashdash.pulse import PulseSettings
 
-MASS_KG, V0_MPS = 873.0, 11.0
-RAW = PulseSettings(cfc=None, remove_offset=False, detect_contact=False, sign="sae")
+MASS_KG = 873.0  # the bank's pole pulses (tests/conftest.py): m = 873 kg, v0 = 11 m/s
 
 
-def _pulse_from(response_fn, *, fs_hz=10_000.0, duration_s=0.4, settings=RAW):
-    t = np.arange(0.0, duration_s, 1.0 / fs_hz)
-    accel = response_fn(t).accel_mps2
-    signal = Signal(name="model", time_s=t, accel_mps2=accel, sample_rate_hz=fs_hz, unit_in_file="m/s^2")
-    pulse = process_pulse(signal, v0_mps=V0_MPS, mass_kg=MASS_KG, settings=settings)
-    return pulse, pulse_metrics(pulse)
-
-
-def _kelvin(zeta, f_hz):
-    k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=MASS_KG)
-    return lambda t: kelvin_response(t, v0_mps=V0_MPS, k_n_per_m=k, c_ns_per_m=c, mass_kg=MASS_KG)
-
-
-def test_kelvin_trial_at_the_true_parameters_matches():
-    pulse, metrics = _pulse_from(_kelvin(0.2, 5.0))
+def test_kelvin_trial_at_the_true_parameters_matches(kelvin_pole_11mps_pulse):
+    pulse, metrics = kelvin_pole_11mps_pulse
     trial = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0)
     # k = 4π²f²m, c = 4πfζm (Pawlus et al. eqs. 29-30), checked by hand for f = 5 Hz, ζ = 0.2, m = 873 kg
     assert trial.k_n_per_m == pytest.approx(4 * math.pi**2 * 25 * 873)
@@ -45,8 +28,8 @@ def test_kelvin_trial_at_the_true_parameters_matches():
     assert e.filtered_cfc is None
 
 
-def test_kelvin_trial_errors_grow_away_from_the_truth():
-    pulse, metrics = _pulse_from(_kelvin(0.2, 5.0))
+def test_kelvin_trial_errors_grow_away_from_the_truth(kelvin_pole_11mps_pulse):
+    pulse, metrics = kelvin_pole_11mps_pulse
     near = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0).errors
     stiff = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=6.0).errors
     damped = live.kelvin_trial(pulse, metrics, zeta=0.4, f_hz=5.0).errors
@@ -57,9 +40,9 @@ def test_kelvin_trial_errors_grow_away_from_the_truth():
     assert stiff.model_tm_s == pytest.approx(metrics.time_of_max_crush_s * 5.0 / 6.0, rel=1e-3)
 
 
-def test_kelvin_trial_filters_the_model_like_the_measurement():
-    pulse, metrics = _pulse_from(_kelvin(0.2, 5.0), settings=PulseSettings(cfc=60, remove_offset=False,
-                                                                             detect_contact=False, sign="sae"))
+def test_kelvin_trial_filters_the_model_like_the_measurement(kelvin_pole_11mps):
+    pulse, metrics = kelvin_pole_11mps.processed(PulseSettings(cfc=60, remove_offset=False, detect_contact=False,
+                                                               sign="sae"))
     trial = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0)
     assert trial.errors.filtered_cfc == 60
     # both sides see the same CFC 60 smoothing of the contact step, so the match stays close
@@ -68,10 +51,8 @@ def test_kelvin_trial_filters_the_model_like_the_measurement():
     assert trial.response.t_s.size == np.count_nonzero(window)
 
 
-def test_maxwell_trial_at_the_true_parameters_matches():
-    k, c = maxwell_parameters(zeta=0.3, f_hz=3.0, mass_kg=MASS_KG)
-    pulse, metrics = _pulse_from(lambda t: maxwell_response(t, v0_mps=V0_MPS, k_n_per_m=k, c_ns_per_m=c,
-                                                            mass_kg=MASS_KG))
+def test_maxwell_trial_at_the_true_parameters_matches(maxwell_pole_11mps_pulse):
+    pulse, metrics = maxwell_pole_11mps_pulse
     e = live.maxwell_trial(pulse, metrics, zeta=0.3, f_hz=3.0).errors
     assert e.nrmse_accel < 1e-3 and abs(e.crush_error) < 1e-3 and abs(e.tm_error) < 1e-3
     beyond = live.maxwell_trial(pulse, metrics, zeta=1.5, f_hz=3.0).errors
@@ -91,15 +72,15 @@ def test_transition_curve():
     assert tm[-1] == pytest.approx(1 / (4 * 3.0), rel=0.02)
 
 
-def test_contact_window_needs_samples():
-    pulse, metrics = _pulse_from(_kelvin(0.2, 5.0), fs_hz=40.0, duration_s=0.05)
+def test_contact_window_needs_samples(make_pulse):
+    pulse, metrics = make_pulse("kelvin", zeta=0.2, f_hz=5.0, fs_hz=40.0, record_s=0.05).processed()
     with pytest.raises(CrashDataError, match="fewer than 3 samples"):
         live.contact_window(pulse, metrics)
 
 
-def test_contact_shift_moves_the_model_onset():
+def test_contact_shift_moves_the_model_onset(make_pulse):
     true_shift = 0.002
-    pulse, metrics = _pulse_from(lambda t: _kelvin(0.2, 5.0)(t - true_shift))
+    pulse, metrics = make_pulse("kelvin", zeta=0.2, f_hz=5.0, contact_shift_s=true_shift).processed()
     unshifted = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0)
     shifted = live.kelvin_trial(pulse, metrics, zeta=0.2, f_hz=5.0, contact_shift_s=true_shift)
     assert shifted.errors.nrmse_accel < 0.1 * unshifted.errors.nrmse_accel
@@ -111,21 +92,13 @@ def test_contact_shift_moves_the_model_onset():
 
 
 @pytest.mark.parametrize("model", ["kelvin", "maxwell"])
-def test_snapping_to_the_fit_reproduces_its_nrmse(model):
-    # the trial and the fit score with the one function (crashdash.models.fit.score_model): a trial at the fitted
+def test_snapping_to_the_fit_reproduces_its_nrmse(model, kelvin_pole_11mps, maxwell_pole_11mps, make_pulse):
+    # the trial and the fit score with the one function (crashdash.models.scoring.score_model): a trial at the fitted
     # (ζ, f, contact shift) must show the fit's own NRMSE, not a near value
-    if model == "kelvin":
-        truth = _kelvin(0.2, 5.0)
-    else:
-        k, c = maxwell_parameters(zeta=0.3, f_hz=3.0, mass_kg=MASS_KG)
-        truth = lambda t: maxwell_response(t, v0_mps=V0_MPS, k_n_per_m=k, c_ns_per_m=c, mass_kg=MASS_KG)  # noqa: E731
-    rng = np.random.default_rng(3)
-    fs_hz = 10_000.0
-    t = np.arange(-0.02, 0.4, 1.0 / fs_hz)
-    accel = np.where(t >= 0, truth(np.clip(t, 0.0, None)).accel_mps2, 0.0) + 2.0 * rng.standard_normal(t.size)
-    signal = Signal(name="model", time_s=t, accel_mps2=accel, sample_rate_hz=fs_hz, unit_in_file="m/s^2")
-    pulse = process_pulse(signal, v0_mps=V0_MPS, mass_kg=MASS_KG, settings=PulseSettings(cfc=60))
-    metrics = pulse_metrics(pulse)
+    bank = kelvin_pole_11mps if model == "kelvin" else maxwell_pole_11mps
+    noisy = make_pulse(bank.model, zeta=bank.zeta, f_hz=bank.f_hz, record_s=0.42, pre_trigger_s=0.02,
+                       noise_g=2.0 / 9.80665)  # 2 m/s² of noise after a 20 ms pre-trigger
+    pulse, metrics = noisy.processed(PulseSettings(cfc=60))
     fit = (fit_kelvin if model == "kelvin" else fit_maxwell)(pulse)
     trial_fn = live.kelvin_trial if model == "kelvin" else live.maxwell_trial
     trial = trial_fn(pulse, metrics, zeta=fit.zeta, f_hz=fit.f_hz, contact_shift_s=fit.contact_shift_s)

@@ -1,58 +1,51 @@
-"""Least-squares fit of the Kelvin and Maxwell impact models to a measured crash pulse, and their comparison.
+"""Least-squares fit of a closed-form impact model (Kelvin, Maxwell, any :class:`~crashdash.models.base.ClosedFormModel`)
+to a measured crash pulse, and the comparison of two fits.
 
-What is fitted: the two parameters (k, c) of the closed-form model (:func:`~crashdash.models.kelvin.kelvin_response`,
-:func:`~crashdash.models.maxwell.maxwell_response`) for the known mass and impact speed, so that the model
+What is fitted: the two parameters (k, c) of the model for the known mass and impact speed, so that the model
 acceleration matches the processed (filtered, SAE sign) measured acceleration over the contact window
-[contact, measured separation] (the end of the record when the pulse does not separate in it).
+[contact, measured separation] (the end of the record when the pulse does not separate in it), scored as every model
+comparison of crashdash is (:mod:`crashdash.models.scoring`).
 
 How:
 - Parameters are searched as (ln f, ln ζ) with f = √(k/m)/(2π) and the model's own ζ (Kelvin c/(2mω), Maxwell
   k/(2cω)), bounded (:data:`F_BOUNDS_HZ`, :data:`ZETA_BOUNDS`): well scaled, k and c stay positive.
-- Start: method 1 (the closed-form inversion of t_c/t_m) where the measured t_m and C make it feasible, plus a coarse
-  grid of ζ with f chosen to keep the measured t_m; the best of these starts ``scipy.optimize.least_squares`` (trf,
-  finite-difference Jacobian of two columns: each residual costs one closed-form evaluation and one filter pass).
-- The measurement is CFC filtered, which rounds the step a damped Kelvin pulse has at contact and spreads it a few ms
-  ahead of contact. The model acceleration is therefore passed through the same filter
-  (:func:`crashdash.filters.cfc_filter`, same class and sample rate) before the residual is taken, so both sides see
-  the same smoothing. (Pass ``cfc=None`` to compare the raw closed form.)
+- Start: method 1 (the model's closed-form inversion of t_c/t_m) where the measured t_m and C make it feasible, plus a
+  coarse grid of ζ (:attr:`~crashdash.models.base.ClosedFormModel.fit_zeta_range`) with f chosen to keep the measured
+  t_m; the best of these starts ``scipy.optimize.least_squares`` (trf, finite-difference Jacobian of two columns:
+  each residual costs one closed-form evaluation and one filter pass).
+- The model acceleration passes through the measurement's CFC filter before the residual is taken, so both sides see
+  the same smoothing (pass ``cfc=None`` to compare the raw closed form).
 - Long, oversampled windows are decimated for the residual (at most :data:`MAX_RESIDUAL_SAMPLES` samples); the model
   is still evaluated and filtered at the full rate. The reported ``nrmse`` uses every sample of the window.
-
-``nrmse`` = RMS(model − measured) / max|measured| over the window.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import least_squares
 
 from crashdash.errors import CrashDataError, require_positive
-from crashdash.filters import cfc_filter
-from crashdash.models.kelvin import (
-    kelvin_method1,
-    kelvin_parameters,
-    kelvin_properties,
-    kelvin_response,
-    kelvin_tau_m,
-)
-from crashdash.models.maxwell import (
-    maxwell_method1,
-    maxwell_parameters,
-    maxwell_properties,
-    maxwell_response,
-    maxwell_tau_m,
-)
+from crashdash.models.base import ClosedFormModel, ModelFn
+from crashdash.models.registry import closed_form_model
 from crashdash.models.response import Response
-
-if TYPE_CHECKING:  # pragma: no cover
-    from crashdash.pulse import ProcessedPulse
+from crashdash.models.scoring import (
+    FILTER_MARGIN_S,
+    ModelScore,
+    contact_window,
+    model_accel_as_measured,
+    nrmse,
+    score_model,
+    window_end_s,
+)
+from crashdash.pulse import ProcessedPulse, pulse_metrics
 
 ModelName = Literal["kelvin", "maxwell"]
+"""The names of the registered closed-form models (:data:`crashdash.models.registry.CLOSED_FORM_MODELS`)."""
 
 F_BOUNDS_HZ: tuple[float, float] = (0.05, 500.0)
 """Natural-frequency search range of the fits [Hz]."""
@@ -62,116 +55,6 @@ MAX_RESIDUAL_SAMPLES: int = 1500
 """The residual uses at most this many (evenly strided) samples of the window."""
 SHIFT_BOUND_S: float = 0.005
 """With ``fit_shift``, the model's contact instant may move this far either way from the detected one [s]."""
-FILTER_MARGIN_S: float = 0.030
-"""The model is evaluated and filtered from this long before contact to this long after the window [s]."""
-
-
-def nrmse(model: ArrayLike, measured: ArrayLike) -> float:
-    """Normalised RMS error RMS(model − measured) / max|measured| [-].
-
-    Parameters
-    ----------
-    model : model samples [any unit]
-    measured : measured samples at the same times [same unit]; not all zero
-    """
-    m = np.asarray(model, dtype=np.float64)
-    y = np.asarray(measured, dtype=np.float64)
-    if m.shape != y.shape or m.size == 0:
-        raise CrashDataError("nrmse needs two non-empty arrays of the same length.")
-    scale = float(np.max(np.abs(y)))
-    if scale == 0.0:
-        raise CrashDataError("The measured signal is zero over the window: nothing to compare against.")
-    return float(np.sqrt(np.mean((m - y) ** 2)) / scale)
-
-
-ModelFn = Callable[[NDArray[np.float64]], Response]
-"""A model as a function of time: ``t_s -> Response`` (closed form, contact at t = 0 unless shifted)."""
-
-
-def model_accel_as_measured(t_s: ArrayLike, model_fn: ModelFn, *, cfc: int | None, sample_rate_hz: float,
-                            cell_average: bool = False) -> NDArray[np.float64]:
-    """The model acceleration on the samples ``t_s`` as the measurement sees it.
-
-    Parameters
-    ----------
-    t_s : sample times relative to contact [s], uniform at ``sample_rate_hz`` (the filter segment)
-    model_fn : the model, ``t_s -> Response`` [s -> SI]
-    cfc : CFC class the measurement was filtered with; the model is filtered the same way (None: not filtered) [-]
-    sample_rate_hz : sample rate [Hz], > 0
-    cell_average : take the average over each sample interval [-], Δv/Δt of the model velocity, instead of the point
-        value (continuous in a contact shift although a damped Kelvin pulse starts with a step)
-
-    Returns
-    -------
-    model acceleration [m/s²] on ``t_s``
-    """
-    t = np.asarray(t_s, dtype=np.float64)
-    if cell_average:
-        half_dt = 0.5 / sample_rate_hz
-        acc = (model_fn(t + half_dt).velocity_mps - model_fn(t - half_dt).velocity_mps) * sample_rate_hz
-    else:
-        acc = model_fn(t).accel_mps2
-    if cfc is not None:
-        acc = cfc_filter(acc, fs_hz=sample_rate_hz, cfc=cfc)
-    return acc
-
-
-@dataclass(frozen=True)
-class ModelScore:
-    """How a model's acceleration matches a measured one over the contact window (:func:`score_model`).
-
-    Attributes
-    ----------
-    window : samples of the contact window [contact, end] on the given time axis
-    segment : samples the model acceleration was evaluated (and filtered) on: the window widened by
-        :data:`FILTER_MARGIN_S` each side when filtered, else the window itself
-    segment_accel_mps2 : the model acceleration as compared, on ``segment`` [m/s²]
-    nrmse_accel : :func:`nrmse` of the compared model acceleration over the window [-]
-    """
-
-    window: NDArray[np.bool_] = field(repr=False)
-    segment: NDArray[np.bool_] = field(repr=False)
-    segment_accel_mps2: NDArray[np.float64] = field(repr=False)
-    nrmse_accel: float
-
-    @property
-    def window_accel_mps2(self) -> NDArray[np.float64]:
-        """The compared model acceleration on the window samples [m/s²]."""
-        return self.segment_accel_mps2[self.window[self.segment]]
-
-
-def score_model(t_s: ArrayLike, accel_mps2: ArrayLike, model_fn: ModelFn, *, end_s: float, cfc: int | None,
-                sample_rate_hz: float, cell_average: bool = False) -> ModelScore:
-    """Score a model against a measured acceleration over the contact window [0, ``end_s``].
-
-    The one scoring step of crashdash: the fits' ``nrmse`` (:func:`fit_model_to_pulse`) and the app's live trials
-    (:mod:`crashdash.live`) both come from it, so a trial at a fit's parameters shows the fit's own NRMSE. The model
-    acceleration is filtered like the measurement (:func:`model_accel_as_measured`) over the window widened by
-    :data:`FILTER_MARGIN_S` each side (so the filter's start-up falls outside the window), then compared.
-
-    Parameters
-    ----------
-    t_s : sample times relative to contact [s], increasing, uniform (pre-contact samples allowed)
-    accel_mps2 : measured (processed) acceleration, SAE sign [m/s²]
-    model_fn : the model, ``t_s -> Response`` [s -> SI]
-    end_s : end of the contact window [s] (measured separation, or the end of the record)
-    cfc : CFC class the measurement was filtered with (None: compare the raw closed form) [-]
-    sample_rate_hz : sample rate [Hz], > 0
-    cell_average : compare sample-interval averages of the model acceleration [-] (see :func:`model_accel_as_measured`)
-
-    Returns
-    -------
-    ModelScore
-    """
-    require_positive(sample_rate_hz=sample_rate_hz)
-    t = np.asarray(t_s, dtype=np.float64)
-    a = np.asarray(accel_mps2, dtype=np.float64)
-    window = (t >= 0.0) & (t <= end_s)
-    segment = (t >= -FILTER_MARGIN_S) & (t <= end_s + FILTER_MARGIN_S) if cfc is not None else window
-    acc = model_accel_as_measured(t[segment], model_fn, cfc=cfc, sample_rate_hz=sample_rate_hz,
-                                  cell_average=cell_average)
-    return ModelScore(window=window, segment=segment, segment_accel_mps2=acc,
-                      nrmse_accel=nrmse(acc[window[segment]], a[window]))
 
 
 @dataclass(frozen=True)
@@ -180,7 +63,7 @@ class ModelFit:
 
     Attributes
     ----------
-    model : "kelvin" or "maxwell"
+    model : the model's registry name (:attr:`~crashdash.models.base.ClosedFormModel.name`: "kelvin", "maxwell")
     k_n_per_m : spring stiffness [N/m]
     c_ns_per_m : damping coefficient [N·s/m]
     zeta : the model's damping ratio [-] (Kelvin c/(2mω), Maxwell k/(2cω))
@@ -252,29 +135,19 @@ class ModelFit:
         }
 
 
-def _k_c(model: str, f_hz: float, zeta: float, mass_kg: float) -> tuple[float, float]:
-    return (kelvin_parameters if model == "kelvin" else maxwell_parameters)(zeta=zeta, f_hz=f_hz, mass_kg=mass_kg)
-
-
-def _response(model: str, t: NDArray[np.float64], v0: float, k: float, c: float, m: float) -> Response:
-    fn = kelvin_response if model == "kelvin" else maxwell_response
-    return fn(t, v0_mps=v0, k_n_per_m=k, c_ns_per_m=c, mass_kg=m)
-
-
-def _starts(model: str, v0: float, m: float, tm: float | None, crush: float | None) -> list[tuple[str, float, float]]:
+def _starts(spec: ClosedFormModel, v0: float, m: float, tm: float | None, crush: float | None
+            ) -> list[tuple[str, float, float]]:
     """Candidate (label, f_hz, ζ) starting points."""
     out: list[tuple[str, float, float]] = []
     if tm is not None and crush is not None and tm > 0 and crush > 0:
-        m1 = (kelvin_method1 if model == "kelvin" else maxwell_method1)(v0_mps=v0, tm_s=tm, crush_m=crush, mass_kg=m)
+        m1 = spec.method1(v0_mps=v0, tm_s=tm, crush_m=crush, mass_kg=m)
         if m1.feasible:
             out.append(("method 1", m1.f_hz, max(m1.zeta, 2.0 * ZETA_BOUNDS[0])))
-    zetas = np.geomspace(0.02, 4.0, 10) if model == "kelvin" else np.geomspace(0.02, 3.0, 10)
-    for z in zetas:
-        if tm is not None and tm > 0:
-            tau = kelvin_tau_m(float(z)) if model == "kelvin" else maxwell_tau_m(float(z))
-            if math.isfinite(tau):
-                out.append(("grid", tau / (2.0 * math.pi * tm), float(z)))
-                continue
+    for z in np.geomspace(*spec.fit_zeta_range, 10):
+        f_start = spec.start_frequency_hz(float(z), tm) if tm is not None and tm > 0 else None
+        if f_start is not None:
+            out.append(("grid", f_start, float(z)))
+            continue
         for f in (1.0, 3.0, 10.0, 30.0):
             out.append(("grid", f, float(z)))
     lo_f, hi_f = F_BOUNDS_HZ
@@ -287,7 +160,7 @@ def fit_model_to_pulse(
     *,
     v0_mps: float,
     mass_kg: float,
-    model: ModelName = "kelvin",
+    model: ModelName | ClosedFormModel = "kelvin",
     separation_s: float | None = None,
     tm_s: float | None = None,
     crush_m: float | None = None,
@@ -303,7 +176,7 @@ def fit_model_to_pulse(
     accel_mps2 : measured (processed) acceleration, SAE sign [m/s²]
     v0_mps : impact speed [m/s], > 0
     mass_kg : vehicle mass [kg], > 0
-    model : "kelvin" or "maxwell" [-]
+    model : a registered model name (``"kelvin"``, ``"maxwell"``) or a :class:`~crashdash.models.base.ClosedFormModel`
     separation_s : measured separation time t_f [s], > 0: the window end (default: the end of the record)
     tm_s : measured time of maximum crush [s], > 0, optional: method-1 start and ``tm_error``
     crush_m : measured maximum crush [m], > 0, optional: method-1 start and ``crush_error``
@@ -319,14 +192,11 @@ def fit_model_to_pulse(
     -------
     ModelFit
     """
-    from scipy.optimize import least_squares
-
     require_positive(v0_mps=v0_mps, mass_kg=mass_kg)
     for name, val in (("separation_s", separation_s), ("tm_s", tm_s), ("crush_m", crush_m)):
         if val is not None:
             require_positive(**{name: val})
-    if model not in ("kelvin", "maxwell"):
-        raise CrashDataError(f"model must be 'kelvin' or 'maxwell', got {model!r}.")
+    spec = closed_form_model(model)
     t = np.asarray(t_s, dtype=np.float64)
     a = np.asarray(accel_mps2, dtype=np.float64)
     if t.ndim != 1 or t.shape != a.shape or t.size < 10:
@@ -335,8 +205,8 @@ def fit_model_to_pulse(
         raise CrashDataError("t_s must be finite and strictly increasing and accel_mps2 finite.")
     fs = float(sample_rate_hz) if sample_rate_hz is not None else 1.0 / float(np.median(np.diff(t)))
     require_positive(sample_rate_hz=fs)
-    end = float(separation_s) if separation_s is not None else float(t[-1])
-    win = (t >= 0.0) & (t <= end)
+    end = window_end_s(t, separation_s)
+    win = contact_window(t, end_s=end)
     if np.count_nonzero(win) < 10:
         raise CrashDataError("The contact window has fewer than 10 samples: the record is too short to fit a model.")
     if float(np.max(np.abs(a[win]))) == 0.0:
@@ -352,8 +222,8 @@ def fit_model_to_pulse(
     scale = float(np.max(np.abs(a[win])))
 
     def model_fn(f_hz: float, zeta: float, shift: float) -> ModelFn:
-        k, c = _k_c(model, f_hz, zeta, mass_kg)
-        return lambda tt: _response(model, tt - shift, v0_mps, k, c, mass_kg)
+        k, c = spec.parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass_kg)
+        return spec.response_fn(v0_mps=v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg, contact_shift_s=shift)
 
     def model_accel(f_hz: float, zeta: float, shift: float) -> NDArray[np.float64]:
         # with a shift: sample-cell averages (Δv/Δt), continuous in the shift, so its derivative exists
@@ -364,7 +234,7 @@ def fit_model_to_pulse(
         shift = float(p[2]) / 1000.0 if fit_shift else 0.0  # the shift is searched in ms (well scaled)
         return (model_accel(math.exp(p[0]), math.exp(p[1]), shift)[idx_res] - y_res) / scale
 
-    starts = _starts(model, v0_mps, mass_kg, tm_s, crush_m)
+    starts = _starts(spec, v0_mps, mass_kg, tm_s, crush_m)
     extra = [0.0] if fit_shift else []
     costs = [float(np.sum(resid(np.array([math.log(f), math.log(z), *extra])) ** 2)) for _, f, z in starts]
     best = int(np.argmin(costs))
@@ -375,25 +245,21 @@ def fit_model_to_pulse(
                         diff_step=[1e-7, 1e-7, 1e-4][: lo.size], xtol=1e-10, ftol=1e-12, gtol=1e-12, max_nfev=300)
     f_hz, zeta = math.exp(sol.x[0]), math.exp(sol.x[1])
     shift_s = float(sol.x[2]) / 1000.0 if fit_shift else 0.0
-    k, c = _k_c(model, f_hz, zeta, mass_kg)
-
-    resp = _response(model, t - shift_s, v0_mps, k, c, mass_kg)
-    resp = Response(t_s=t, crush_m=resp.crush_m, velocity_mps=resp.velocity_mps, accel_mps2=resp.accel_mps2,
-                    separation_time_s=resp.separation_time_s + shift_s)
+    k, c = spec.parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass_kg)
+    fitted = spec.response_fn(v0_mps=v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg, contact_shift_s=shift_s)
+    resp = fitted(t)
     # the reported score: filtered like the residual; unfiltered, the point values of the closed form
-    score = score_model(t, a, model_fn(f_hz, zeta, shift_s), end_s=end, cfc=cfc, sample_rate_hz=fs,
+    score = score_model(t, a, fitted, end_s=end, cfc=cfc, sample_rate_hz=fs,
                         cell_average=fit_shift and cfc is not None)
     compared = resp.accel_mps2.copy()
     compared[score.segment] = score.segment_accel_mps2
     err = score.nrmse_accel
-    props_fn = kelvin_properties if model == "kelvin" else maxwell_properties
-    props = props_fn(v0_mps=v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg)
+    props = spec.properties(v0_mps=v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg)
     crush_err = None if crush_m is None else (props.max_crush_m - crush_m) / crush_m
     tm_model = props.time_of_max_crush_s + shift_s
     tm_err = None if tm_s is None else (tm_model - tm_s) / tm_s
     at_bound = bool(np.any(np.isclose(sol.x[:2], lo[:2], atol=1e-6)) or np.any(np.isclose(sol.x[:2], hi[:2], atol=1e-6)))
-    name = model.capitalize()
-    msg = (f"{name} fit from the {label} start ({sol.nfev + len(starts)} evaluations"
+    msg = (f"{spec.label} fit from the {label} start ({sol.nfev + len(starts)} evaluations"
            + (f", model filtered with CFC {cfc}" if cfc is not None else ", model not filtered")
            + f"): ζ = {zeta:.4g}, f = {f_hz:.4g} Hz"
            + (f", contact shift {shift_s * 1e3:+.2f} ms" if fit_shift else "")
@@ -402,7 +268,7 @@ def fit_model_to_pulse(
            + f", NRMSE {err:.2%}"
            + ("; the optimum is at a search bound, so the model family may not suit this pulse." if at_bound else "."))
     return ModelFit(
-        model=model, k_n_per_m=k, c_ns_per_m=c, zeta=zeta, f_hz=f_hz, nrmse=err, max_crush_m=props.max_crush_m,
+        model=spec.name, k_n_per_m=k, c_ns_per_m=c, zeta=zeta, f_hz=f_hz, nrmse=err, max_crush_m=props.max_crush_m,
         time_of_max_crush_s=tm_model, restitution=props.restitution,
         separation_time_s=resp.separation_time_s, crush_error=crush_err, tm_error=tm_err, contact_shift_s=shift_s,
         success=bool(sol.success) and not at_bound, message=msg, start=label, filtered_cfc=cfc,
@@ -410,9 +276,7 @@ def fit_model_to_pulse(
     )
 
 
-def _pulse_inputs(pulse: "ProcessedPulse", *, filter_model: bool) -> dict:
-    from crashdash.pulse import pulse_metrics
-
+def _pulse_inputs(pulse: ProcessedPulse, *, filter_model: bool) -> dict:
     if pulse.mass_kg is None:
         raise CrashDataError("The pulse has no vehicle mass: give the test mass (--mass) to fit a model.")
     metrics = pulse_metrics(pulse)
@@ -422,7 +286,25 @@ def _pulse_inputs(pulse: "ProcessedPulse", *, filter_model: bool) -> dict:
                 cfc=route_cfc if filter_model else None, sample_rate_hz=pulse.sample_rate_hz)
 
 
-def fit_kelvin(pulse: "ProcessedPulse", *, filter_model: bool = True, fit_shift: bool = False) -> ModelFit:
+def fit_pulse(pulse: ProcessedPulse, model: ModelName | ClosedFormModel, *, filter_model: bool = True,
+              fit_shift: bool | None = None) -> ModelFit:
+    """Fit a closed-form model (k, c) to a processed pulse (window: contact to the measured separation).
+
+    Parameters
+    ----------
+    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg`` [SI]
+    model : a registered model name or a :class:`~crashdash.models.base.ClosedFormModel`
+    filter_model : pass the model through the pulse's CFC filter before comparing [-] (CFC route only)
+    fit_shift : also fit a contact-time shift [-] (see :func:`fit_model_to_pulse`); None = when the model's onset is
+        a ramp (:attr:`~crashdash.models.base.ClosedFormModel.onset_is_ramp`, Maxwell), not for a step (Kelvin)
+    """
+    spec = closed_form_model(model)
+    kw = _pulse_inputs(pulse, filter_model=filter_model)
+    shift = spec.onset_is_ramp if fit_shift is None else fit_shift
+    return fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model=spec, fit_shift=shift, **kw)
+
+
+def fit_kelvin(pulse: ProcessedPulse, *, filter_model: bool = True, fit_shift: bool = False) -> ModelFit:
     """Fit a Kelvin model (k, c) to a processed pulse (window: contact to the measured separation).
 
     Parameters
@@ -433,11 +315,10 @@ def fit_kelvin(pulse: "ProcessedPulse", *, filter_model: bool = True, fit_shift:
         pulse starts with a step, which contact detection finds to within a sample, and a free shift trades off
         against k for heavily damped pulses.
     """
-    kw = _pulse_inputs(pulse, filter_model=filter_model)
-    return fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="kelvin", fit_shift=fit_shift, **kw)
+    return fit_pulse(pulse, "kelvin", filter_model=filter_model, fit_shift=fit_shift)
 
 
-def fit_maxwell(pulse: "ProcessedPulse", *, filter_model: bool = True, fit_shift: bool = True) -> ModelFit:
+def fit_maxwell(pulse: ProcessedPulse, *, filter_model: bool = True, fit_shift: bool = True) -> ModelFit:
     """Fit a Maxwell model (k, c) to a processed pulse (window: contact to the measured separation).
 
     Parameters
@@ -448,8 +329,7 @@ def fit_maxwell(pulse: "ProcessedPulse", *, filter_model: bool = True, fit_shift
         starts from zero acceleration (a ramp), so a threshold detector finds its contact systematically late
         (≈ 0.3–0.5 ms in the tests), which otherwise biases k by 1–2 %.
     """
-    kw = _pulse_inputs(pulse, filter_model=filter_model)
-    return fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="maxwell", fit_shift=fit_shift, **kw)
+    return fit_pulse(pulse, "maxwell", filter_model=filter_model, fit_shift=fit_shift)
 
 
 @dataclass(frozen=True)
@@ -528,7 +408,7 @@ def compare_fits(t_s: ArrayLike, accel_mps2: ArrayLike, kelvin: ModelFit, maxwel
                            summary=summary)
 
 
-def compare_models(pulse: "ProcessedPulse", *, filter_model: bool = True) -> ModelComparison:
+def compare_models(pulse: ProcessedPulse, *, filter_model: bool = True) -> ModelComparison:
     """Fit Kelvin and Maxwell to the same processed pulse and say which fits better, overall and per phase.
 
     Parameters
@@ -540,7 +420,11 @@ def compare_models(pulse: "ProcessedPulse", *, filter_model: bool = True) -> Mod
     -----
     Each model is fitted as :func:`fit_kelvin` and :func:`fit_maxwell` do by default (contact shift for Maxwell only).
     """
-    kw = _pulse_inputs(pulse, filter_model=filter_model)
-    kel = fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="kelvin", fit_shift=False, **kw)
-    max_ = fit_model_to_pulse(pulse.time_s, pulse.accel_mps2, model="maxwell", fit_shift=True, **kw)
-    return compare_fits(pulse.time_s, pulse.accel_mps2, kel, max_, tm_s=kw["tm_s"])
+    kel = fit_pulse(pulse, "kelvin", filter_model=filter_model)
+    max_ = fit_pulse(pulse, "maxwell", filter_model=filter_model)
+    return compare_fits(pulse.time_s, pulse.accel_mps2, kel, max_, tm_s=pulse_metrics(pulse).time_of_max_crush_s)
+
+
+__all__ = ["F_BOUNDS_HZ", "FILTER_MARGIN_S", "MAX_RESIDUAL_SAMPLES", "SHIFT_BOUND_S", "ZETA_BOUNDS", "ModelComparison",
+           "ModelFit", "ModelFn", "ModelName", "ModelScore", "compare_fits", "compare_models", "fit_kelvin",
+           "fit_maxwell", "fit_model_to_pulse", "fit_pulse", "model_accel_as_measured", "nrmse", "score_model"]

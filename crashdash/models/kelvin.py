@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_nonnegative, require_positive
+from crashdash.models.base import ClosedFormModel
 from crashdash.models.response import Response, ZetaLike, contact_response, same_kind, zeta_array
 
 
@@ -228,17 +229,6 @@ def kelvin_restitution(zeta: ZetaLike) -> ZetaLike:
     zr = np.maximum(z + np.sqrt(np.maximum(z**2 - 1.0, 0.0)), 1.0)  # ζ + r (ζ − r = 1/(ζ + r))
     cor = np.where(z <= 1.0, np.exp(-2.0 * z * tm), np.exp(-2.0 * tm / zr) / zr**2)
     return same_kind(cor.reshape(np.shape(zeta)), zeta)
-
-
-def kelvin_frequency(*, k_n_per_m: float, mass_kg: float) -> float:
-    """Undamped natural frequency f = √(k/m)/(2π) [Hz].
-
-    Parameters
-    ----------
-    k_n_per_m : spring stiffness [N/m], > 0
-    mass_kg : vehicle mass [kg], > 0
-    """
-    return kelvin_natural_frequency(k_n_per_m=k_n_per_m, mass_kg=mass_kg) / (2.0 * math.pi)
 
 
 @dataclass(frozen=True)
@@ -622,3 +612,18 @@ def kelvin_method1(
         centroid_time_s=tc,
         message=f"{why} {use}",
     )
+
+
+KELVIN = ClosedFormModel(
+    name="kelvin",
+    label="Kelvin",
+    zeta_definition="ζ = c/(2mω)",
+    parameters=kelvin_parameters,
+    response=kelvin_response,
+    properties=kelvin_properties,
+    tau_m=kelvin_tau_m,
+    method1=kelvin_method1,
+    fit_zeta_range=(0.02, 4.0),
+    onset_is_ramp=False,
+)
+"""The Kelvin model (spring ∥ damper) as a :class:`~crashdash.models.base.ClosedFormModel`."""

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_nonnegative, require_positive
+from crashdash.models.base import ClosedFormModel
 from crashdash.models.response import Response, ZetaLike, contact_response, same_kind, zeta_array
 
 MAXWELL_TC_OVER_TM_MAX: float = 2.0 / math.pi
@@ -339,3 +340,18 @@ def maxwell_method1(*, v0_mps: float, tm_s: float, crush_m: float, mass_kg: floa
                f"({err * 100:+.1f} %).")
     return MaxwellMethod1(ratio=ratio, feasible=bool(feasible), zeta=zeta, f_hz=omega / (2.0 * math.pi),
                           k_n_per_m=k, c_ns_per_m=c, model_crush_m=model_crush, crush_error=err, message=msg)
+
+
+MAXWELL = ClosedFormModel(
+    name="maxwell",
+    label="Maxwell",
+    zeta_definition="ζ = k/(2cω)",
+    parameters=maxwell_parameters,
+    response=maxwell_response,
+    properties=maxwell_properties,
+    tau_m=maxwell_tau_m,
+    method1=maxwell_method1,
+    fit_zeta_range=(0.02, 3.0),
+    onset_is_ramp=True,
+)
+"""The Maxwell model (spring in series with a damper) as a :class:`~crashdash.models.base.ClosedFormModel`."""

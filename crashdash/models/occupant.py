@@ -20,6 +20,11 @@ from crashdash.units import G_MPS2
 
 TStarMethod = Literal["ridedown", "square_wave"]
 
+DEFAULT_SLACK_M: float = 0.3
+"""Default occupant slack δ [m]: free travel before the restraint engages (a belted front occupant, typical)."""
+DEFAULT_RESTRAINT_HZ: float = 7.0
+"""Default restraint natural frequency [Hz] (the paper's Fig. 8)."""
+
 _T_STAR_FORMULAS = {
     "ridedown": "t* = sqrt(delta/C) * t_m (ridedown relation, the paper's worked example 6.4)",
     "square_wave": "t* = sqrt(2 delta / ESW) (eq. 23, ideal square wave)",
