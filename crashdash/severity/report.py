@@ -257,7 +257,7 @@ def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = N
     occupant : also hold the occupant model against each dummy's chest X [-] (the slow part, ≈ 0.5 s per dummy)
     published : published values by (vehicle, seat) [-]; None: read from the EV5 file when the record is one
     """
-    from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M
+    from crashdash.models.occupant import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M
 
     slack = DEFAULT_SLACK_M if slack_m is None else slack_m
     freq = DEFAULT_RESTRAINT_HZ if restraint_hz is None else restraint_hz

@@ -1,0 +1,173 @@
+"""Severity figures: ASI(t) with the class limits, the HIC windows on the head curve, the 3 ms clip on the chest
+curve, the occupant models over the measured chest. Presentation only (the numbers come from the report); styled
+like :mod:`crashdash.figures`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import plotly.graph_objects as go
+
+from crashdash.downsample import DEFAULT_MAX_POINTS
+from crashdash.figures import MARK_COLOR, MEASURED_COLOR, MODEL_COLORS, _base_layout, _gl, _hline, _svg
+from crashdash.severity.asi import CLASSES
+from crashdash.severity.chest import chest_resultant
+from crashdash.severity.hic import head_resultant
+from crashdash.severity.occupant_dummy import OccupantVsDummy
+from crashdash.severity.report import DummySeverity, SeverityReport, asi_curves
+from crashdash.units import G_MPS2
+
+WINDOW_COLORS = ("rgba(214, 39, 40, 0.16)", "rgba(44, 160, 44, 0.16)")
+
+
+def _layout(*, x_title: str, y_title: str, height: int, title: str | None) -> dict[str, Any]:
+    layout = _base_layout(height=height, title=title)
+    layout["xaxis"] = dict(title=dict(text=x_title), zeroline=False)
+    layout["yaxis"] = dict(title=dict(text=y_title), zeroline=True, zerolinecolor="#cccccc")
+    return layout
+
+
+def _band(fig: go.Figure, t1: float, t2: float, *, color: str, label: str) -> None:
+    fig.add_vrect(x0=t1, x1=t2, fillcolor=color, line_width=0, layer="below",
+                  annotation_text=label, annotation_position="top left", annotation_font_size=12)
+
+
+def asi_figure(report: SeverityReport, *, height: int = 380, title: str | None = "ASI(t), EN 1317-1") -> go.Figure:
+    """ASI(t) of both editions with the EN 1317-2 class limits (A 1.0, B 1.4, C 1.9) and each maximum marked.
+
+    Parameters
+    ----------
+    report : the severity report [-]
+    height : figure height [px]
+    title : figure title, or None
+    """
+    fig = go.Figure(layout=_layout(x_title="time [s] (file time base)", y_title="ASI [-]", height=height,
+                                   title=title))
+    curves = asi_curves(report)
+    labels = {"1998": "ASI 1998 (50 ms average)", "2010": "ASI 2010 (13 Hz Butterworth)"}
+    for i, (edition, r) in enumerate(curves.items()):
+        fig.add_trace(_svg(r.t_s, r.asi_curve, name=labels[edition], color=MODEL_COLORS[i] if i else MEASURED_COLOR,
+                           max_points=1500))
+        fig.add_trace(go.Scatter(x=[r.time_s], y=[r.value], mode="markers", name=f"max {r.value:.2f}",
+                                 marker=dict(color=MODEL_COLORS[i] if i else MEASURED_COLOR, size=9),
+                                 showlegend=False, hovertemplate=f"ASI {edition} max: %{{y:.3f}}<extra></extra>"))
+    for name, top in CLASSES:
+        _hline(fig, top, yref="y", label=f"class {name} ≤ {top:g}")
+    return fig
+
+
+def hic_figure(dummy: DummySeverity, *, height: int = 380, max_points: int = DEFAULT_MAX_POINTS) -> go.Figure:
+    """Resultant head acceleration (CFC 1000) with the HIC15 and HIC36 windows shaded, and the lab's published
+    window drawn when there is one.
+
+    Parameters
+    ----------
+    dummy : one dummy of the report [-]
+    height : figure height [px]
+    max_points : points of the trace [-]
+    """
+    fig = go.Figure(layout=_layout(x_title="time [s] (file time base)", y_title="head resultant [g]", height=height,
+                                   title=f"Head, {dummy.position}: HIC windows"))
+    head = None if dummy.inputs is None else head_resultant(dummy.inputs)
+    if head is None:
+        fig.add_annotation(text="no head accelerometers", showarrow=False, x=0.5, y=0.5, xref="paper", yref="paper")
+        return fig
+    t, a_g, _ = head
+    fig.add_trace(_gl(t, a_g, name="head resultant (CFC 1000)", color=MEASURED_COLOR, max_points=max_points))
+    for i, key in enumerate(("hic36", "hic15")):
+        c = dummy.get(key)
+        if c is not None and c.value is not None and c.window_s is not None:
+            _band(fig, c.window_s[0], c.window_s[1], color=WINDOW_COLORS[i], label=f"{key.upper()} = {c.value:.0f}")
+    pub = dummy.published
+    if pub is not None and pub.hic_t1_s is not None and pub.hic_t2_s is not None:
+        peak = float(a_g.max())
+        fig.add_trace(go.Scatter(x=[pub.hic_t1_s, pub.hic_t2_s], y=[1.04 * peak, 1.04 * peak], mode="lines+markers",
+                                 name=f"published by the lab: HIC {pub.hic:.0f}", line=dict(color=MARK_COLOR, width=2),
+                                 hovertemplate="published window: %{x:.5f} s<extra></extra>"))
+    return fig
+
+
+def chest_figure(dummy: DummySeverity, *, height: int = 380, max_points: int = DEFAULT_MAX_POINTS) -> go.Figure:
+    """Resultant chest acceleration (CFC 180) with the 3 ms clip level and the intervals above it (3 ms in total).
+
+    Parameters
+    ----------
+    dummy : one dummy of the report [-]
+    height : figure height [px]
+    max_points : points of the trace [-]
+    """
+    fig = go.Figure(layout=_layout(x_title="time [s] (file time base)", y_title="chest resultant [g]", height=height,
+                                   title=f"Chest, {dummy.position}: 3 ms clip"))
+    chest = None if dummy.inputs is None else chest_resultant(dummy.inputs.chest)
+    if chest is None:
+        fig.add_annotation(text="no chest accelerometers", showarrow=False, x=0.5, y=0.5, xref="paper", yref="paper")
+        return fig
+    t, a, _ = chest
+    fig.add_trace(_gl(t, a / G_MPS2, name="chest resultant (CFC 180)", color=MEASURED_COLOR, max_points=max_points))
+    c = dummy.get("chest_3ms_g")
+    if c is not None and c.value is not None:
+        _hline(fig, c.value, yref="y", label=f"3 ms clip = {c.value:.1f} g", color=MODEL_COLORS[0])
+        for t1, t2 in c.details.get("intervals_s", []):
+            fig.add_vrect(x0=t1, x1=t2, fillcolor=WINDOW_COLORS[0], line_width=0, layer="below")
+    if dummy.published is not None and dummy.published.chest_3ms_g is not None:
+        _hline(fig, dummy.published.chest_3ms_g, yref="y", dash="dash",
+               label=f"published by the lab: {dummy.published.chest_3ms_g:.1f} g")
+    for lim in (c.limits if c is not None else ()):
+        _hline(fig, lim.value, yref="y", label=f"{lim.label} {lim.value:g} g", dash="dashdot")
+    return fig
+
+
+def occupant_dummy_figure(comparison: OccupantVsDummy, *, height: int = 420) -> go.Figure:
+    """Measured chest X (CFC 180) with the paper model at its defaults, the fitted restraint and the loop's best
+    model, each with its nrmse.
+
+    Parameters
+    ----------
+    comparison : one occupant-vs-dummy result [-]
+    height : figure height [px]
+    """
+    o = comparison
+    fig = go.Figure(layout=_layout(x_title="time [s] (file time base)", y_title="chest X acceleration [g]",
+                                   height=height, title=f"Occupant model vs dummy ({o.position})"))
+    fig.add_trace(_gl(o.t_s, o.measured_mps2 / G_MPS2, name=f"dummy chest X ({o.chest_channel}, CFC 180)",
+                      color=MEASURED_COLOR, max_points=DEFAULT_MAX_POINTS))
+    best = o.steps[-1]
+    curves = [(o.paper_mps2, f"paper model δ = {o.default_slack_m:g} m, f = {o.default_restraint_hz:g} Hz "
+                             f"(nrmse {o.paper_model_nrmse:.1%})", "dot"),
+              (o.fitted_mps2, f"fitted δ = {o.fitted['slack_m']:.3g} m, f = {o.fitted['restraint_hz']:.3g} Hz "
+                              f"(nrmse {o.fitted['nrmse']:.1%})", "dash")]
+    if len(o.steps) > 1:
+        curves.append((o.best_mps2, f"{best['model']} (nrmse {best['nrmse']:.1%})", None))
+    for i, (y, name, dash) in enumerate(curves):
+        fig.add_trace(_svg(o.t_s, np.asarray(y) / G_MPS2, name=name, color=MODEL_COLORS[i], max_points=800,
+                           dash=dash))
+    fig.update_layout(legend=dict(orientation="h", yanchor="top", y=-0.18, xanchor="left", x=0.0),
+                      margin=dict(b=120))
+    return fig
+
+
+def criteria_rows(report: SeverityReport) -> list[dict[str, Any]]:
+    """One table row per criterion (vehicle first, then each dummy): what, value, class, window, limits, channels,
+    CFC, reason, and the lab's published value where it has one."""
+    rows: list[dict[str, Any]] = []
+    published_keys = {"hic36": "hic", "chest_3ms_g": "chest_3ms_g", "femur_left_n": "femur_left_n",
+                      "femur_right_n": "femur_right_n"}
+
+    def row(who: str, c, published: float | None = None) -> dict[str, Any]:
+        return {"who": who, "criterion": c.label, "value": c.value, "unit": c.unit, "class": c.classification or "",
+                "window / instant [ms]": (f"{c.window_s[0] * 1000:.2f}–{c.window_s[1] * 1000:.2f}" if c.window_s
+                                          else (f"{c.time_s * 1000:.2f}" if c.time_s is not None else "")),
+                "limits": ", ".join(f"{lim.label}: {lim.value:g}" for lim in c.limits),
+                "published by the lab": published, "channels": ", ".join(c.channels),
+                "CFC": c.cfc, "reason": c.reason or ""}
+
+    for c in report.vehicle_criteria:
+        rows.append(row(f"vehicle {report.vehicle}".strip(), c))
+    for d in report.dummies:
+        for c in d.criteria:
+            pub = None
+            if d.published is not None and c.key in published_keys:
+                pub = getattr(d.published, published_keys[c.key])
+            rows.append(row(d.position, c, pub))
+    return rows
