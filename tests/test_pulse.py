@@ -20,7 +20,8 @@ from crashdash.synth import kelvin_test_file
 G = 9.80665
 RAW = PulseSettings(cfc=None)
 METRIC_KEYS = ["peak_decel_g", "peak_time_s", "max_crush_m", "time_of_max_crush_s", "separation_time_s",
-               "rebound_speed_mps", "restitution", "delta_v_mps", "esw_mps2", "centroid_time_s", "tc_over_tm"]
+               "rebound_speed_mps", "restitution", "delta_v_mps", "esw_mps2", "centroid_time_s", "tc_over_tm",
+               "barrier_peak_force_n", "barrier_energy_ratio", "impulse_ratio"]
 
 
 def _signal(t, a, fs):
@@ -307,7 +308,7 @@ def test_metrics_to_dict_is_json_with_the_contract_keys():
 @pytest.mark.parametrize(
     "kwargs",
     [dict(cfc=0), dict(cfc="60"), dict(sign="up"), dict(route="fft"), dict(n_gaussians=0), dict(n_gaussians=2.5),
-     dict(contact_time_s=float("nan"))],
+     dict(contact_time_s=float("nan")), dict(detect_contact="yes")],
 )
 def test_settings_validated(kwargs):
     with pytest.raises(CrashDataError):
@@ -341,3 +342,56 @@ def test_property_process_pulse_raises_only_crashdataerror(values, fs, start, cf
         pulse_metrics(pulse).to_dict()
     except CrashDataError:
         pass
+
+
+# ------------------------------------------------------------------------------ time zero and barrier balances
+def _late_half_sine(onset=0.004, amp=30 * G, length=0.1, fs=10_000.0):
+    t = _grid(fs)
+    tau = t - onset
+    return t, np.where((tau >= 0) & (tau <= length), -amp * np.sin(np.pi * np.clip(tau, 0, length) / length), 0.0)
+
+
+def test_time_zero_source_decides_between_the_file_and_detection():
+    t, a = _late_half_sine()
+    sig = _signal(t, a, 10_000.0)
+    auto = process_pulse(sig, v0_mps=10.0)
+    assert auto.contact_source == "detected" and auto.contact_time_s == pytest.approx(0.004, abs=0.0006)
+    from_file = process_pulse(sig, v0_mps=10.0, time_zero_source="file")
+    assert from_file.contact_source == "file" and from_file.contact_time_s == 0.0
+    assert from_file.onset_time_s == pytest.approx(auto.contact_time_s)
+    assert any("Onset of deceleration" in s for s in from_file.steps)
+    meta = process_pulse(sig, v0_mps=10.0, time_zero_source="metadata")
+    assert meta.contact_source == "metadata"
+    forced = process_pulse(sig, v0_mps=10.0, time_zero_source="file", settings=PulseSettings(detect_contact=True))
+    assert forced.contact_source == "detected"
+    off = process_pulse(sig, v0_mps=10.0, settings=PulseSettings(detect_contact=False))
+    assert off.contact_source == "file" and off.contact_time_s == 0.0
+    manual = process_pulse(sig, v0_mps=10.0, settings=PulseSettings(contact_time_s=0.001), time_zero_source="file")
+    assert manual.contact_source == "manual"
+    # the file's t = 0 keeps the crush of the first 4 ms: C grows by v0·onset (closed form of the shifted half-sine)
+    c_file, c_auto = pulse_metrics(from_file).max_crush_m, pulse_metrics(auto).max_crush_m
+    assert c_file - c_auto == pytest.approx(10.0 * auto.contact_time_s, rel=0.02)
+    with pytest.raises(CrashDataError, match="time_zero_source"):
+        process_pulse(sig, v0_mps=10.0, time_zero_source="trigger")
+
+
+@pytest.mark.parametrize("cfc", [None, 60])
+def test_barrier_balances_of_a_rigid_body(cfc):
+    # F = −m·a for a rigid vehicle: ∫F dx to t_m = ½·m·v0² and ∫F dt to separation = m·ΔV (formulas.md §8)
+    from dataclasses import replace
+
+    t, a = _late_half_sine(onset=0.0)
+    mass, v0 = 1200.0, 10.0
+    pulse = process_pulse(_signal(t, a, 10_000.0), v0_mps=v0, mass_kg=mass, settings=PulseSettings(cfc=cfc),
+                          time_zero_source="file")
+    with_barrier = replace(pulse, barrier_force_n=-mass * pulse.accel_mps2)
+    m = pulse_metrics(with_barrier)
+    assert m.barrier_peak_force_n == pytest.approx(mass * 30 * G, rel=0.005)
+    assert m.barrier_energy_ratio == pytest.approx(1.0, abs=0.002)
+    assert m.impulse_ratio == pytest.approx(1.0, abs=0.002)
+    assert pulse_metrics(pulse).barrier_energy_ratio is None
+    heavy = pulse_metrics(replace(pulse, barrier_force_n=-1.3 * mass * pulse.accel_mps2))
+    from crashdash.pulse import balance_warnings
+    assert len(balance_warnings(heavy)) == 2 and not balance_warnings(m)
+    no_mass = pulse_metrics(replace(with_barrier, mass_kg=None))
+    assert no_mass.barrier_peak_force_n is not None and no_mass.impulse_ratio is None
