@@ -71,7 +71,8 @@ def format_analysis(d: dict) -> str:
         ("route", d["route"]),
         ("sign", "flipped (file is deceleration-positive)" if d["sign_flipped"] else "SAE (as in file)"),
         ("offset removed", _fmt(d["offset_mps2"], ".3g", 1 / G_MPS2, "g")),
-        ("contact instant", f"{_fmt(d['contact_time_s'], '.4f', unit='s')} ({_CONTACT_SOURCES.get(d.get('contact_source'), '?')})"),
+        ("contact instant", f"{_fmt(d['contact_time_s'], '.4f', unit='s')} "
+                            f"({_CONTACT_SOURCES.get(str(d.get('contact_source')), '?')})"),
         ("onset of deceleration", _onset_text(d)),
         ("channels averaged", ", ".join(d.get("channels_used") or []) or "—"),
         ("test mass", _fmt(d["mass_kg"], ".5g", unit="kg")),
