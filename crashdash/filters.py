@@ -3,7 +3,7 @@
 A two-pole Butterworth low-pass given by J211-1's difference equations, run forward and then backward over the data
 (phaseless, four-pole overall). The data are extended at both ends before filtering and the extension is cut off
 afterwards. References: SAE J211-1 (Instrumentation for impact test, electronic instrumentation), appendix C;
-``/work/shared/reference/formulas.md`` section 5.
+ISO 6487. The design equations and the choices made here are written out in ``docs/theory/pulse-and-filter.md``.
 """
 
 from __future__ import annotations

@@ -4,8 +4,8 @@ The one place where acceleration is integrated (:func:`integrate`). :func:`proce
 preprocessing steps (contact instant, offset, sign, CFC filter or Gaussian approximation) and integrates from the
 contact instant; :func:`pulse_metrics` reads t_m, C, t_f, COR, ESW, … off the result.
 
-Formulas: the paper of Pawlus et al. (crash-pulse quantities) and docs/theory/real-files.md (time zero, barrier
-balances). Sign: SAE J211 (deceleration negative), v(0) = v0 > 0.
+Formulas: the paper of Pawlus et al. (crash-pulse quantities, written out in docs/theory/pulse-and-filter.md) and
+docs/theory/real-files.md (time zero, barrier balances). Sign: SAE J211 (deceleration negative), v(0) = v0 > 0.
 """
 
 from __future__ import annotations

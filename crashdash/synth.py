@@ -334,7 +334,3 @@ def kelvin_test_file(
         accel_unit=accel_unit, contact_delay_s=contact_delay_s, mass_kg=mass_kg, impact_speed_kmh=impact_speed_kmh,
         title=title, seed=seed,
     )
-
-
-kelvin_sample_csv = kelvin_test_file
-"""The name ``docs/ARCHITECTURE.md`` uses for :func:`kelvin_test_file`."""

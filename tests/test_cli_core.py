@@ -25,7 +25,7 @@ ANALYZE_KEYS = {
 
 
 def kelvin_truth(v0: float, zeta: float, f_hz: float) -> tuple[float, float]:
-    """t_m and C of a Kelvin impact, written out from formulas.md §2 (not from crashdash)."""
+    """t_m and C of a Kelvin impact, written out from Pawlus et al. section 2 (not from crashdash)."""
     omega = 2 * math.pi * f_hz
     r = math.sqrt(1 - zeta**2)
     tm = math.atan(r / zeta) / r / omega

@@ -17,7 +17,7 @@ def _json(capsys) -> dict:
 
 
 def test_kelvin_fiesta_infeasible_json(capsys):
-    # formulas.md: t_c/t_m = 0.694 > 2/pi -> no Kelvin solution
+    # Pawlus et al. section 6.3 data: t_c/t_m = 0.694 > 2/pi -> no Kelvin solution (docs/theory/models.md, errata)
     assert main(["kelvin", *FIESTA, "--json"]) == 0
     d = _json(capsys)
     assert d["feasible"] is False

@@ -161,7 +161,7 @@ def test_design_charts_mark_the_test():
     fig11 = figures.frequency_chart_figure(chart.zeta, chart.f_tm, zeta_marked=0.05, f_tm_marked=0.2423)
     assert fig11.data[-1].y[0] == 0.2423
     fig4 = figures.restitution_chart_figure(chart.zeta, chart.cor, zeta_marked=1.0, measured_restitution=0.1)
-    # formulas.md: COR(ζ = 1) = e^-2 = 0.135
+    # Pawlus et al. eq. 7 as ζ → 1: COR = e^-2 = 0.135
     assert fig4.data[-1].y[0] == pytest.approx(0.135, abs=1e-3)
 
 

@@ -13,7 +13,7 @@ from scipy.signal import butter, lfilter, lfilter_zi
 from crashdash.errors import CrashDataError
 from crashdash.filters import CFC_CLASSES, cfc_coefficients, cfc_filter, cfc_frequency_response, j211_pass
 
-# SAE J211-1 nominal -3 dB frequencies of the classes [Hz] (J211-1 table 1 / formulas.md section 5).
+# SAE J211-1 nominal -3 dB frequencies of the classes [Hz] (SAE J211-1 table 1).
 NOMINAL_3DB_HZ = {60: 100.0, 180: 300.0, 600: 1000.0, 1000: 1650.0}
 
 

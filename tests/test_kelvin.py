@@ -102,8 +102,8 @@ def test_tf_is_twice_tm_for_zeta_zero_paper_section_2_3():
     assert kelvin_tau_m(0.0) == pytest.approx(math.pi / 2)
 
 
-def test_ratio_endpoints_formulas_md():
-    # formulas.md section 2: t_c/t_m falls from 2/pi at zeta -> 0 to 1/e at zeta -> 1
+def test_ratio_endpoints_2_over_pi_and_1_over_e():
+    # Pawlus et al. eq. 27 at its ends: tau_m -> pi/2, tau_c -> 1 as zeta -> 0 (2/pi); tau_m -> 1, tau_c -> 1/e at 1
     assert kelvin_centroid_ratio(0.0) == pytest.approx(2 / math.pi)
     assert kelvin_centroid_ratio(1.0) == pytest.approx(math.exp(-1))
     assert kelvin_centroid_ratio(1.0 - 1e-7) == pytest.approx(math.exp(-1), rel=1e-6)
@@ -125,7 +125,7 @@ def test_ratio_strictly_decreasing(z, dz):
 
 
 def test_paper_fiesta_ft_m_and_f():
-    # Pawlus et al. 6.3 / formulas.md: zeta = 0.05 -> f t_m = 0.2423 -> f = 2.2 Hz at t_m = 0.11 s
+    # Pawlus et al. section 6.3 (eq. 28, Fig. 11): zeta = 0.05 -> f t_m = 0.2423 -> f = 2.2 Hz at t_m = 0.11 s
     assert kelvin_f_tm(0.05) == pytest.approx(0.2423, abs=5e-5)
     assert kelvin_f_tm(0.05) / 0.11 == pytest.approx(2.2, abs=0.005)
 
@@ -142,7 +142,8 @@ def test_paper_fiesta_rounded_f_k_c():
 
 
 def test_method1_fiesta_is_infeasible_and_explains():
-    # formulas.md: t_c/t_m = (0.84/11)/0.11 = 0.694 > 2/pi -> no Kelvin solution
+    # Pawlus et al. section 6.3 data: t_c/t_m = (0.84/11)/0.11 = 0.694 > 2/pi -> no Kelvin solution (the paper's
+    # erratum, docs/theory/models.md)
     r = kelvin_method1(v0_mps=11.0, tm_s=0.11, crush_m=0.84, mass_kg=873.0)
     assert r.ratio == pytest.approx(0.694, abs=5e-4)
     assert r.feasible is False
@@ -184,7 +185,7 @@ def test_method1_recovers_k_c_from_ode_measurements(zeta_true):
 
 
 def test_zeta_from_ratio_square_wave():
-    # a square wave has t_c/t_m = 0.5 (formulas.md); compare with an independent brentq on eq. 27
+    # a square wave has t_c/t_m = 0.5 (constant A: t_m = v0/A, C = v0²/(2A), t_c = C/v0 = t_m/2); compare with an independent brentq on eq. 27
     def eq27(z):
         r = math.sqrt(1 - z * z)
         at = math.atan(r / z)
@@ -238,7 +239,7 @@ def test_timing_chart_marks_tm_tf():
 
 def test_response_pre_contact_and_free_flight():
     k, c = kelvin_parameters(zeta=0.2, f_hz=2.0, mass_kg=M)
-    # formulas.md section 2 (paper eqs. 7-8), written out: t_f = arccos(2ζ²−1)/(ω√(1−ζ²)),
+    # Pawlus et al. eqs. 7-8, written out: t_f = arccos(2ζ²−1)/(ω√(1−ζ²)),
     # COR = exp(−ζ/√(1−ζ²)·arccos(2ζ²−1)); ζ = 0.2 gives COR = 0.5717
     zeta, omega = 0.2, 2 * math.pi * 2.0
     t_f = math.acos(2 * zeta**2 - 1) / (omega * math.sqrt(1 - zeta**2))

@@ -78,8 +78,8 @@ def test_tm_crush_separation_cor_match_ode_events(zeta):
     assert p.tc_over_tm == pytest.approx(sol.y_events[0][0][0] / V0 / sol.t_events[0][0], rel=1e-7)
 
 
-def test_tm_formula_formulas_md():
-    # formulas.md section 3: omega sqrt(1-zeta^2) t_m = pi - arctan(sqrt(1-zeta^2)/zeta)
+def test_tm_formula_paper_section_3():
+    # Pawlus et al. section 3 (eq. 14 solved for zeta < 1): omega sqrt(1-zeta^2) t_m = pi - arctan(sqrt(1-zeta^2)/zeta)
     for z in (0.1, 0.5, 0.9):
         r = math.sqrt(1 - z * z)
         assert maxwell_tau_m(z) == pytest.approx((math.pi - math.atan(r / z)) / r, rel=1e-12)
@@ -88,7 +88,7 @@ def test_tm_formula_formulas_md():
 
 
 def test_transition_damping_and_asymptote():
-    # formulas.md: transition damping c = sqrt(k m)/2 gives zeta = 1, t_m -> infinity, crush -> m v0 / c
+    # Pawlus et al. section 3: transition damping c = sqrt(k m)/2 gives zeta = 1, t_m -> infinity, crush -> m v0 / c
     c_t = maxwell_transition_damping(k_n_per_m=K, mass_kg=M)
     assert c_t == pytest.approx(math.sqrt(K * M) / 2)
     assert maxwell_damping_ratio(k_n_per_m=K, c_ns_per_m=c_t, mass_kg=M) == pytest.approx(1.0)
@@ -128,7 +128,8 @@ def test_method1_round_trip_from_ode(zeta, f_hz, mass):
 
 
 def test_method1_fiesta_infeasible():
-    # formulas.md: the Maxwell model cannot reach t_c/t_m above 2/pi either; the Fiesta ratio is 0.694
+    # The Maxwell model cannot reach t_c/t_m above 2/pi either (docs/theory/models.md); the Fiesta ratio of Pawlus
+    # et al. section 6.3 is 0.694
     r = maxwell_method1(v0_mps=11.0, tm_s=0.11, crush_m=0.84, mass_kg=873.0)
     assert r.feasible is False and r.zeta == 0.0 and r.c_ns_per_m == math.inf
     assert r.ratio > MAXWELL_TC_OVER_TM_MAX

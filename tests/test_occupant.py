@@ -42,7 +42,8 @@ def test_square_wave_t_star_eq23():
 
 
 def test_formulas_agree_for_true_square_wave():
-    # formulas.md: the two t* agree only when t_m = 2C/v0
+    # Pawlus et al. eq. 23 (t* = √(2δ/ESW)) and the ridedown relation of section 6.4 (t* = √(δ/C)·t_m) agree
+    # only when t_m = 2C/v0
     a = occupant_severity(v0_mps=10.0, crush_m=0.5, tm_s=0.1, slack_m=0.2, restraint_hz=7.0)
     b = occupant_severity(v0_mps=10.0, crush_m=0.5, tm_s=0.1, slack_m=0.2, restraint_hz=7.0, method="square_wave")
     assert a.t_star_s == pytest.approx(b.t_star_s, rel=1e-12)

@@ -56,7 +56,7 @@ def test_no_pre_contact_samples_means_no_offset_removal_and_a_warning():
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 @pytest.mark.parametrize("fs", [10_000.0, 20_000.0])
 def test_contact_of_a_step_pulse_found_to_a_sample(sign, fs):
-    # A Kelvin pulse with damping starts with a step (formulas.md section 2: a(0) = -2 zeta omega v0).
+    # A Kelvin pulse with damping starts with a step (Pawlus et al. eq. 4 at t = 0: a(0) = -2 zeta omega v0).
     t, _ = _record(fs=fs)
     rng = np.random.default_rng(2)
     contact = 0.0123

@@ -20,7 +20,7 @@ def test_the_python_example_runs() -> None:
     assert proc.returncode == 0, proc.stderr
     crush_m, tm_s, cor = (float(v) for v in proc.stdout.splitlines()[0].split())
     # The bundled sample is a synthetic Kelvin pole impact (README): v0 = 35 km/h, ζ = 0.2, f = 5 Hz. Written out from
-    # formulas.md §2: ω t_m = arctan(√(1−ζ²)/ζ)/√(1−ζ²) = 1.3977 → t_m = 44.49 ms; C = (v0/ω)·e^(−ζωt_m) = 0.2340 m;
+    # Pawlus et al. section 2 (eq. 27 text, C = x(t_m)): ω t_m = arctan(√(1−ζ²)/ζ)/√(1−ζ²) = 1.3977 → t_m = 44.49 ms; C = (v0/ω)·e^(−ζωt_m) = 0.2340 m;
     # COR = exp(−ζ/√(1−ζ²)·arccos(2ζ²−1)) = 0.5718. The measured pulse carries noise and ringing: 2 % on each.
     assert abs(crush_m / 0.2340 - 1) < 0.02
     assert abs(tm_s / 0.04449 - 1) < 0.02

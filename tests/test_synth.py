@@ -134,7 +134,7 @@ def test_bundled_sample_is_what_make_samples_writes():
 
 
 def test_bundled_sample_analyses_to_its_truth():
-    # Kelvin closed forms (formulas.md section 2) for zeta = 0.2, f = 5 Hz, v0 = 35 km/h
+    # Kelvin closed forms (Pawlus et al. section 2, eqs. 2-4 and 27) for zeta = 0.2, f = 5 Hz, v0 = 35 km/h
     record = read_crash_file(SAMPLE)
     v0 = record.metadata.impact_speed_mps
     pulse = process_pulse(record.signal(), v0_mps=v0, mass_kg=record.metadata.mass_kg)
