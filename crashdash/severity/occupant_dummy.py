@@ -30,7 +30,7 @@ from crashdash.filters import cfc_frequency_response
 from crashdash.models.occupant import occupant_severity
 from crashdash.units import G_MPS2
 
-STEP_S: float = 0.00025
+STEP_S: float = 0.0005
 """Integration step of the restraint models [s]."""
 RESOLUTION_NRMSE: float = 0.004
 """Resolution r of the ranking, as the vehicle lab's (:data:`crashdash.lab.diagnose.RESOLUTION_NRMSE`) [-]."""
@@ -194,8 +194,9 @@ class _Problem:
 
     def __init__(self, t: NDArray[np.float64], vehicle: NDArray[np.float64], chest: NDArray[np.float64],
                  window: NDArray[np.bool_], n_eff: float) -> None:
-        self.t, self.vehicle, self.chest, self.window = t, vehicle, chest, window
-        self.measured = chest[window]
+        last = int(np.flatnonzero(window)[-1]) + 1  # the models run only as far as the window
+        self.t, self.vehicle, self.chest, self.window = t[:last], vehicle[:last], chest[:last], window[:last]
+        self.measured = chest[:last][self.window]
         self.scale = float(np.max(np.abs(self.measured)))
         self.n = int(window.sum())
         self.n_eff = n_eff
@@ -228,7 +229,7 @@ def _fit(problem: _Problem, names: list[str], bounds: list[tuple[float, float]],
             return problem.residual({**(fixed or {}), **dict(zip(names, x.tolist()))})
 
         sol = least_squares(fun, x0a, bounds=(lo, hi), x_scale=np.maximum(np.abs(x0a), 1e-3), diff_step=1e-3,
-                            max_nfev=60, xtol=1e-6, ftol=1e-8)
+                            max_nfev=40, xtol=1e-5, ftol=1e-7)
         params = {**(fixed or {}), **dict(zip(names, sol.x.tolist()))}
         rss = float(np.sum(sol.fun**2))
         if best is None or rss < best[1]:
@@ -333,6 +334,7 @@ def occupant_vs_dummy(t_s: NDArray[np.float64], vehicle_accel_mps2: NDArray[np.f
         remaining.remove(best.effect)
     paper_resp, fitted_resp, best_resp = (problem.response(default), problem.response(fitted),
                                           problem.response(current))
+    w = problem.window
     a0_paper = _a0_formula(v0_mps, crush_m, tm_s, slack_m, restraint_hz)
     if a0_paper is None:
         notes.append("a0 by the paper's formula (ESW·DAF) needs the impact speed, the maximum dynamic crush C and "
@@ -345,10 +347,10 @@ def occupant_vs_dummy(t_s: NDArray[np.float64], vehicle_accel_mps2: NDArray[np.f
         fitted={"slack_m": fitted["slack_m"], "restraint_hz": fitted["restraint_hz"], "nrmse": fitted_nrmse},
         candidates=tuple(first_round), steps=tuple(steps), a0_paper_g=a0_paper,
         a0_formula_fitted_g=_a0_formula(v0_mps, crush_m, tm_s, fitted["slack_m"], fitted["restraint_hz"]),
-        a0_fitted_g=float(-fitted_resp[window].min() / G_MPS2), a0_best_g=float(-best_resp[window].min() / G_MPS2),
+        a0_fitted_g=float(-fitted_resp[w].min() / G_MPS2), a0_best_g=float(-best_resp[w].min() / G_MPS2),
         chest_3ms_g=chest_3ms_g, chest_x_peak_g=peak / G_MPS2, notes=tuple(notes),
-        t_s=t[window], measured_mps2=chest[window], paper_mps2=paper_resp[window], fitted_mps2=fitted_resp[window],
-        best_mps2=best_resp[window])
+        t_s=problem.t[w], measured_mps2=problem.measured, paper_mps2=paper_resp[w], fitted_mps2=fitted_resp[w],
+        best_mps2=best_resp[w])
 
 
 def _effect_of(parameter: str) -> str:
