@@ -115,6 +115,34 @@ def _finite_float(text: str) -> float:
     return value
 
 
+def _within_limits(check: Any, text: str) -> float:
+    try:
+        return float(check(_positive_float(text), what="value"))
+    except CrashDataError as exc:  # argparse prints it as one line and exits 2
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def mass_kg_arg(text: str) -> float:
+    """argparse type of a test mass [kg] within :data:`crashdash.limits.MASS_RANGE_KG` (the app's limits)."""
+    from crashdash.limits import check_mass_kg
+
+    return _within_limits(check_mass_kg, text)
+
+
+def v0_mps_arg(text: str) -> float:
+    """argparse type of an impact speed [m/s] within :data:`crashdash.limits.V0_RANGE_MPS` (the app's limits)."""
+    from crashdash.limits import check_v0_mps
+
+    return _within_limits(check_v0_mps, text)
+
+
+def v0_kmh_arg(text: str) -> float:
+    """argparse type of an impact speed [km/h] within :data:`crashdash.limits.V0_RANGE_KMH` (the app's limits)."""
+    from crashdash.limits import check_v0_kmh
+
+    return _within_limits(check_v0_kmh, text)
+
+
 def add_input_arguments(parser: argparse.ArgumentParser, *, file_nargs: str | None = None) -> None:
     """Add the crash-file and processing flags shared by ``analyze``, ``diagnose``, ``fit`` and ``report``.
 
@@ -129,10 +157,10 @@ def add_input_arguments(parser: argparse.ArgumentParser, *, file_nargs: str | No
                         help="acceleration channel to use; several separated by commas are averaged (e.g. 093,094); "
                         "default: the left/right rear-seat (or sill) X mean where the test has one, else the "
                         "longitudinal channel")
-    parser.add_argument("--mass", type=_positive_float, metavar="KG", help="test mass [kg] (default: file metadata)")
+    parser.add_argument("--mass", type=mass_kg_arg, metavar="KG", help="test mass [kg] (default: file metadata)")
     speed = parser.add_mutually_exclusive_group()
-    speed.add_argument("--v0", type=_positive_float, metavar="M_S", help="impact speed [m/s] (default: file metadata)")
-    speed.add_argument("--v0-kmh", type=_positive_float, metavar="KMH", help="impact speed [km/h]")
+    speed.add_argument("--v0", type=v0_mps_arg, metavar="M_S", help="impact speed [m/s] (default: file metadata)")
+    speed.add_argument("--v0-kmh", type=v0_kmh_arg, metavar="KMH", help="impact speed [km/h]")
     parser.add_argument("--cfc", type=int, choices=(60, 180, 600, 1000), default=60,
                         help="SAE J211-1 channel frequency class (default: 60)")
     parser.add_argument("--no-filter", action="store_true", help="do not CFC-filter (overrides --cfc)")

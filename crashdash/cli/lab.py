@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from crashdash.cli import (
-    _positive_float,
     add_input_arguments,
     add_occupant_arguments,
     occupant_inputs_from_args,

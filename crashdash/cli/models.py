@@ -7,6 +7,7 @@ import math
 
 from crashdash.cli import print_json
 from crashdash.errors import CrashDataError
+from crashdash.limits import check_mass_kg, check_v0_mps
 from crashdash.models.kelvin import kelvin_method1
 from crashdash.models.occupant import occupant_severity
 
@@ -65,6 +66,8 @@ def _table(rows: list[tuple[str, str]]) -> str:
 def _kelvin(args: argparse.Namespace) -> int:
     _check({"--v0": args.v0, "--tm": args.tm, "--crush": args.crush, "--mass": args.mass, "--zeta": args.zeta,
             "--f": args.f_hz}, allow_zero=("--zeta",))
+    check_v0_mps(args.v0, what="--v0")
+    check_mass_kg(args.mass, what="--mass")
     r = kelvin_method1(v0_mps=args.v0, tm_s=args.tm, crush_m=args.crush, mass_kg=args.mass, zeta=args.zeta,
                        f_hz=args.f_hz)
     if args.json:
@@ -88,6 +91,7 @@ def _kelvin(args: argparse.Namespace) -> int:
 def _occupant(args: argparse.Namespace) -> int:
     _check({"--v0": args.v0, "--crush": args.crush, "--tm": args.tm, "--slack": args.slack,
             "--restraint-hz": args.restraint_hz})
+    check_v0_mps(args.v0, what="--v0")
     r = occupant_severity(v0_mps=args.v0, crush_m=args.crush, tm_s=args.tm, slack_m=args.slack,
                           restraint_hz=args.restraint_hz, method=args.t_star)
     if args.json:

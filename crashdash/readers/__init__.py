@@ -14,12 +14,21 @@ from os import PathLike
 from pathlib import Path, PurePosixPath
 
 from crashdash.errors import CrashDataError
+from crashdash.limits import format_mb, max_file_bytes, max_upload_bytes
 
 # Importing a reader module registers it; its priority sets the sniffing order (delimited text, the catch-all, last).
 from crashdash.readers import delimited as _delimited  # noqa: F401  (registers "delimited")
 from crashdash.readers import ev5 as _ev5  # noqa: F401  (registers "nhtsa-ev5")
 from crashdash.readers import isomme as _isomme  # noqa: F401  (registers "iso-mme")
-from crashdash.readers._files import FileSet, binary_kind, expand_zip, is_zip_archive
+from crashdash.readers._files import (
+    FileSet,
+    binary_kind,
+    expand_zip,
+    is_inside,
+    is_zip_archive,
+    refuse_non_regular,
+    too_large,
+)
 from crashdash.readers._registry import READERS, register_reader, supported_formats_text
 from crashdash.record import CrashRecord
 
@@ -58,7 +67,7 @@ def _dispatch(files: FileSet, *, time_unit: str | None, accel_unit: str | None) 
 
 
 def read_crash_file(path: str | PathLike[str], *, time_unit: str | None = None,
-                    accel_unit: str | None = None) -> CrashRecord:
+                    accel_unit: str | None = None, within: str | PathLike[str] | None = None) -> CrashRecord:
     """Read a crash-test file, test folder or zip archive.
 
     Parameters
@@ -67,6 +76,8 @@ def read_crash_file(path: str | PathLike[str], *, time_unit: str | None = None,
         folder holding such a set or one text file, or a ``.zip`` of any of these [-]
     time_unit : unit of the time column when the file does not say: ``s``, ``ms``, ``us`` [-]
     accel_unit : unit of acceleration channels that do not say: ``g``, ``m/s2``, ``ft/s2`` [-]
+    within : when given, ``path`` and every file read for it must resolve (links followed) inside this folder
+        (a server's data folder; see :mod:`crashdash.datadir`) [-]
 
     Returns
     -------
@@ -79,24 +90,24 @@ def read_crash_file(path: str | PathLike[str], *, time_unit: str | None = None,
         For a missing, unreadable or unrecognised input, with one line naming the fix.
     """
     p = Path(path).expanduser()
+    root = None if within is None else Path(within).expanduser().resolve()
+    if root is not None and not is_inside(p, root):
+        raise CrashDataError(f"{p.name} points outside the data folder; it is not read.")
     if not p.exists():
         raise CrashDataError(f"No such file or folder: {p}.")
     if p.is_dir():
-        return _dispatch(FileSet.from_folder(p, primary=None, label=str(p)), time_unit=time_unit,
+        return _dispatch(FileSet.from_folder(p, primary=None, label=str(p), root=root), time_unit=time_unit,
                          accel_unit=accel_unit)
-    try:
-        with p.open("rb") as fh:
-            head = fh.read(8)
-    except OSError as exc:
-        raise CrashDataError(f"Cannot read {p}: {exc.strerror or exc}.") from None
-    if head[:2] == b"PK":
-        data = FileSet.from_folder(p.parent, primary=p.name, label=str(p)).read(p.name)
+    refuse_non_regular(p, label=p.name)  # a device or pipe: refused before a byte is read (a FIFO would block)
+    files = FileSet.from_folder(p.parent, primary=p.name, label=str(p), root=root)
+    if files.read(p.name)[:2] == b"PK":
+        data = files.take(p.name)
         if is_zip_archive(data):
-            members = expand_zip(data, label=str(p))
+            members = expand_zip(data, label=p.name)
+            del data
             return _dispatch(FileSet.from_mapping(members, label=str(p)), time_unit=time_unit,
                              accel_unit=accel_unit)
-    return _dispatch(FileSet.from_folder(p.parent, primary=p.name, label=str(p)), time_unit=time_unit,
-                     accel_unit=accel_unit)
+    return _dispatch(files, time_unit=time_unit, accel_unit=accel_unit)
 
 
 def read_crash_bytes(files: Mapping[str, bytes], *, time_unit: str | None = None,
@@ -117,14 +128,25 @@ def read_crash_bytes(files: Mapping[str, bytes], *, time_unit: str | None = None
     if not files:
         raise CrashDataError("No file given; upload a crash-test file (CSV/text, an NHTSA EV5 set or a zip).")
     expanded: dict[str, bytes] = {}
+    file_limit, upload_limit = max_file_bytes(), max_upload_bytes()
+    total = 0
     for name, data in files.items():
         if not isinstance(data, (bytes, bytearray, memoryview)):
             raise CrashDataError(f"Upload {name!r} is not bytes; pass the file content.")
-        data = bytes(data)
+        data = data if isinstance(data, bytes) else bytes(data)
+        shown = PurePosixPath(str(name).replace("\\", "/")).name
+        if len(data) > file_limit:
+            raise too_large(shown, len(data), file_limit)
         if is_zip_archive(data):
-            expanded.update(expand_zip(data, label=str(name)))
+            members = expand_zip(data, label=shown, limit=upload_limit - total)
+            total += sum(len(v) for v in members.values())
+            expanded.update(members)
         else:
+            total += len(data)
             expanded[str(name)] = data
+        if total > upload_limit:
+            raise CrashDataError(f"The upload holds {format_mb(total)}, over the {format_mb(upload_limit)} limit of "
+                                 "one upload (setting CRASHDASH_MAX_UPLOAD_MB).")
     names = list(files)
     label = names[0] if len(names) == 1 else f"{len(names)} uploaded files"
     return _dispatch(FileSet.from_mapping(expanded, label=label), time_unit=time_unit, accel_unit=accel_unit)

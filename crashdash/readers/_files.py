@@ -5,15 +5,14 @@ from __future__ import annotations
 import io
 import os
 import re
+import stat
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from functools import cached_property
 from pathlib import Path, PurePosixPath
 
 from crashdash.errors import CrashDataError
-
-MAX_FILE_BYTES: int = 256 * 1024 * 1024
-"""Largest single file a reader accepts [bytes] (crash-test channel files are a few MB at most)."""
+from crashdash.limits import format_mb, max_file_bytes, max_upload_bytes
 
 MAX_ZIP_MEMBERS: int = 5000
 """Most members a zip upload may have."""
@@ -24,6 +23,7 @@ MAX_FOLDER_ENTRIES: int = 20000
 TEXT_SUFFIXES: tuple[str, ...] = (".csv", ".tsv", ".txt", ".dat", ".asc", ".prn", ".tab")
 """File name endings taken to be delimited text."""
 
+_CHUNK_BYTES = 1 << 20
 _ZIP_MAGIC = b"PK\x03\x04"
 _EMPTY_ZIP_MAGIC = b"PK\x05\x06"
 _OLE_MAGIC = b"\xd0\xcf\x11\xe0\xa1\xb1\x1a\xe1"
@@ -56,8 +56,20 @@ class FileSet:
         return tuple(sorted(names))
 
     def read(self, name: str) -> bytes:
-        """The bytes of one file of the set."""
-        return self._read(name)
+        """The bytes of one file of the set (the last file read is kept, so sniffing and reading it read it once)."""
+        last = getattr(self, "_last", None)
+        if last is not None and last[0] == name:
+            return last[1]
+        self._last = None  # let the previous file go before reading the next
+        data = self._read(name)
+        self._last = (name, data)
+        return data
+
+    def take(self, name: str) -> bytes:
+        """Like :meth:`read`, but the set keeps no reference: the caller may free the bytes as soon as it is done."""
+        data = self.read(name)
+        self._last = None
+        return data
 
     def one_with_suffix(self, suffix: str, kind: str) -> str | None:
         """The one file of the set whose name ends with ``suffix`` (any case), or ``None`` when there is none.
@@ -99,15 +111,24 @@ class FileSet:
         return [n for n in self.names if n.lower().endswith(TEXT_SUFFIXES)]
 
     @classmethod
-    def from_folder(cls, folder: Path, *, primary: str | None, label: str) -> FileSet:
+    def from_folder(cls, folder: Path, *, primary: str | None, label: str, root: Path | None = None) -> FileSet:
         """Files of a folder on disk (and of its sub-folders, two levels deep).
+
+        Only regular files are listed and read (devices, pipes and sockets are refused before any byte is read), each
+        one up to :func:`crashdash.limits.max_file_bytes`.
 
         Parameters
         ----------
         folder : the folder [-]
         primary : name of the file the user pointed at inside it, or ``None`` [-]
         label : name for messages [-]
+        root : when given, every file must resolve (symbolic links followed) to a place inside this folder; others
+            are left out of the listing and refused when read (a server's data folder) [-]
         """
+        inside = None if root is None else Path(root).resolve()
+
+        def allowed(path: Path) -> bool:
+            return inside is None or is_inside(path, inside)
 
         def list_names() -> list[str]:
             found: list[str] = []
@@ -122,9 +143,10 @@ class FileSet:
                 for entry in entries[:budget]:
                     budget -= 1
                     try:
-                        if entry.is_file():
+                        if entry.is_file() and allowed(Path(entry.path)):
                             found.append(prefix + entry.name)
-                        elif entry.is_dir() and depth < 2 and not entry.name.startswith("."):
+                        elif (entry.is_dir() and depth < 2 and not entry.name.startswith(".")
+                              and allowed(Path(entry.path))):
                             stack.append((Path(entry.path), prefix + entry.name + "/", depth + 1))
                     except OSError:
                         continue
@@ -132,14 +154,10 @@ class FileSet:
 
         def read(name: str) -> bytes:
             path = folder / name
-            try:
-                size = path.stat().st_size
-                if size > MAX_FILE_BYTES:
-                    raise CrashDataError(f"{path} is {size / 1e6:.0f} MB, larger than the "
-                                         f"{MAX_FILE_BYTES / 1e6:.0f} MB a crash-test file can reasonably be.")
-                return path.read_bytes()
-            except OSError as exc:
-                raise CrashDataError(f"Cannot read {path}: {exc.strerror or exc}.") from None
+            shown = PurePosixPath(name).name
+            if not allowed(path):
+                raise CrashDataError(f"{shown} points outside the data folder; it is not read.")
+            return read_regular_file(path, label=shown)
 
         return cls(label, list_names, read, primary)
 
@@ -159,6 +177,98 @@ class FileSet:
             return clean[name]
 
         return cls(label, list(clean), read, primary)
+
+
+def is_inside(path: Path, folder: Path) -> bool:
+    """True when ``path``, with every symbolic link resolved, lies inside ``folder`` (itself resolved) [-]."""
+    try:
+        return Path(path).resolve().is_relative_to(Path(folder).resolve())
+    except (OSError, RuntimeError):  # a link loop
+        return False
+
+
+def file_kind(mode: int) -> str:
+    """What a file of this ``st_mode`` is, for messages: ``"a character device"``, ``"a named pipe (FIFO)"`` …"""
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISCHR(mode):
+        return "a character device"
+    if stat.S_ISBLK(mode):
+        return "a block device"
+    if stat.S_ISFIFO(mode):
+        return "a named pipe (FIFO)"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def refuse_non_regular(path: Path, *, label: str) -> os.stat_result:
+    """The ``stat`` of ``path`` (links followed) when it is a regular file, else a one-line refusal; reads no byte.
+
+    Parameters
+    ----------
+    path : the file [-]
+    label : its name, for messages [-]
+
+    Raises
+    ------
+    CrashDataError
+        For a missing or unreadable path, or one that is a device, pipe, socket or folder.
+    """
+    try:
+        info = os.stat(path)
+    except OSError as exc:
+        raise CrashDataError(f"Cannot read {label}: {exc.strerror or exc}.") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise CrashDataError(f"{label} is {file_kind(info.st_mode)}, not a regular file; give a crash-test file "
+                             "or folder.")
+    return info
+
+
+def too_large(label: str, size: float, limit: int, what: str = "is") -> CrashDataError:
+    """The one-line refusal of an input over a size limit (naming the setting that raises it)."""
+    return CrashDataError(f"{label} {what} {'more than ' if what != 'is' else ''}{format_mb(size)}, over the "
+                          f"{format_mb(limit)} limit of one file (setting CRASHDASH_MAX_FILE_MB).")
+
+
+def read_regular_file(path: Path, *, label: str, limit: int | None = None) -> bytes:
+    """The bytes of a regular file, refusing devices, pipes and sockets before reading and stopping at the limit.
+
+    The limit holds for the bytes actually read, whatever size the file system reports (a file may grow while it
+    is read; ``/proc`` files report 0).
+
+    Parameters
+    ----------
+    path : the file [-]
+    label : its name, for messages [-]
+    limit : most bytes accepted [bytes]; default :func:`crashdash.limits.max_file_bytes`
+
+    Raises
+    ------
+    CrashDataError
+        For a file that is missing, unreadable, not a regular file or larger than the limit.
+    """
+    limit = max_file_bytes() if limit is None else limit
+    info = refuse_non_regular(path, label=label)
+    if info.st_size > limit:
+        raise too_large(label, info.st_size, limit)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+        with os.fdopen(fd, "rb", buffering=0) as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):  # replaced between stat and open
+                raise CrashDataError(f"{label} is not a regular file; give a crash-test file or folder.")
+            data = fh.read(info.st_size + 1) if info.st_size else b""
+            if len(data) <= info.st_size and info.st_size:
+                return data
+            buf = io.BytesIO()
+            buf.write(data)
+            while chunk := fh.read(_CHUNK_BYTES):
+                buf.write(chunk)
+                if buf.tell() > limit:
+                    raise too_large(label, buf.tell(), limit, what="grew to")
+            return buf.getvalue()
+    except OSError as exc:
+        raise CrashDataError(f"Cannot read {label}: {exc.strerror or exc}.") from None
 
 
 def is_zip_archive(data: bytes) -> bool:
@@ -189,19 +299,28 @@ def office_kind(data: bytes) -> str | None:
     return None
 
 
-def expand_zip(data: bytes, *, label: str) -> dict[str, bytes]:
+def expand_zip(data: bytes, *, label: str, limit: int | None = None) -> dict[str, bytes]:
     """The files inside a zip archive (folders, hidden files and macOS resource forks left out).
+
+    Members are unpacked in 1 MiB pieces and counted as they come: the limits hold for the bytes actually unpacked,
+    so a member whose header understates its size stops at the limit (the declared sizes only allow an early
+    refusal).
 
     Parameters
     ----------
     data : the zip archive [-]
     label : its name, for messages [-]
+    limit : most bytes all members may unpack to together [bytes]; default
+        :func:`crashdash.limits.max_upload_bytes`. Each member is also held to
+        :func:`crashdash.limits.max_file_bytes`.
 
     Raises
     ------
     CrashDataError
         For a corrupt, encrypted, empty or implausibly large archive.
     """
+    total_limit = max_upload_bytes() if limit is None else limit
+    member_limit = min(max_file_bytes(), total_limit)
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as zf:
             infos = [i for i in zf.infolist() if not i.is_dir()]
@@ -211,11 +330,28 @@ def expand_zip(data: bytes, *, label: str) -> dict[str, bytes]:
                 raise CrashDataError(f"{label} holds {len(infos)} files; a crash-test set has at most a few hundred.")
             if not infos:
                 raise CrashDataError(f"{label} is an empty zip archive.")
-            total = sum(i.file_size for i in infos)
-            if total > MAX_FILE_BYTES:
-                raise CrashDataError(f"{label} unpacks to {total / 1e6:.0f} MB, more than the "
-                                     f"{MAX_FILE_BYTES / 1e6:.0f} MB accepted.")
-            return {i.filename: zf.read(i) for i in infos}
+            declared = sum(i.file_size for i in infos)
+            if declared > total_limit:
+                raise CrashDataError(f"{label} unpacks to {format_mb(declared)}, over the {format_mb(total_limit)} "
+                                     "limit of one upload (setting CRASHDASH_MAX_UPLOAD_MB).")
+            out: dict[str, bytes] = {}
+            total = 0
+            for info in infos:
+                buf = io.BytesIO()
+                with zf.open(info) as member:
+                    while chunk := member.read(_CHUNK_BYTES):
+                        buf.write(chunk)
+                        total += len(chunk)
+                        if buf.tell() > member_limit:
+                            raise CrashDataError(
+                                f"{label}: {PurePosixPath(info.filename).name} unpacks to more than "
+                                f"{format_mb(member_limit)} (its header says {format_mb(info.file_size)}), over the "
+                                "limit of one file (setting CRASHDASH_MAX_FILE_MB).")
+                        if total > total_limit:
+                            raise CrashDataError(f"{label} unpacks to more than {format_mb(total_limit)}, over the "
+                                                 "limit of one upload (setting CRASHDASH_MAX_UPLOAD_MB).")
+                out[info.filename] = buf.getvalue()
+            return out
     except CrashDataError:
         raise
     except RuntimeError as exc:  # encrypted member
@@ -251,6 +387,33 @@ def binary_kind(data: bytes) -> str | None:
     return None
 
 
+def is_blank(data: bytes) -> bool:
+    """True for empty or all-whitespace bytes (without copying them)."""
+    return not data or data.isspace()
+
+
+def refuse_not_text(data: bytes, *, label: str) -> None:
+    """Refuse an empty file or one that is not text (spreadsheet, zip, NUL bytes …), naming the fix; reads the head.
+
+    Parameters
+    ----------
+    data : file content [-]
+    label : file name, for messages [-]
+
+    Raises
+    ------
+    CrashDataError
+        For an empty or a binary file.
+    """
+    if is_blank(data):
+        raise CrashDataError(f"{label} is empty.")
+    kind = binary_kind(data)
+    if kind is not None:
+        fix = "save the sheet as CSV and load that" if "sheet" in kind or "Excel" in kind else \
+            "export the data as CSV/text"
+        raise CrashDataError(f"{label} is {kind}, not a text file: {fix}.")
+
+
 def decode_text(data: bytes, *, label: str) -> str:
     """Decode a text file: UTF-8 (with or without BOM), UTF-16 with BOM, else Windows-1252.
 
@@ -264,13 +427,7 @@ def decode_text(data: bytes, *, label: str) -> str:
     CrashDataError
         For an empty file or one that is not text (spreadsheet, zip, NUL bytes …), naming the fix.
     """
-    if not data.strip():
-        raise CrashDataError(f"{label} is empty.")
-    kind = binary_kind(data)
-    if kind is not None:
-        fix = "save the sheet as CSV and load that" if "sheet" in kind or "Excel" in kind else \
-            "export the data as CSV/text"
-        raise CrashDataError(f"{label} is {kind}, not a text file: {fix}.")
+    refuse_not_text(data, label=label)
     if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
         try:
             return data.decode("utf-16")

@@ -57,7 +57,8 @@ def check_time(t_s: NDArray[np.float64], *, label: str) -> None:
                                  "time must be strictly increasing.")
         raise CrashDataError(f"{label}: time is not strictly increasing at data row {i + 2} "
                              f"({t[i + 1]:g} after {t[i]:g}); sort the file or remove the repeated block.")
-    step = float(np.median(dt))
+    step = float(np.median(dt, overwrite_input=True))  # in place: no second copy of a long time column
+    np.subtract(t[1:], t[:-1], out=dt)
     big = dt > (MAX_GAP_SAMPLES + 1.5) * step
     if big.any():
         i = int(np.argmax(big))
@@ -229,8 +230,10 @@ def make_uniform(t_s: NDArray[np.float64], y: NDArray[np.float64], *,
     (t_s, y, warning) : uniform times [s], samples [same unit], warning text (``""`` when none)
     """
     dt = np.diff(t_s)
-    step = float(np.median(dt))
-    jitter = float(np.max(np.abs(dt - step))) / step
+    longest, shortest = float(dt.max()), float(dt.min())
+    step = float(np.median(dt, overwrite_input=True))  # in place: no second copy of a long time column
+    del dt
+    jitter = max(longest - step, step - shortest) / step
     n = t_s.size
     if jitter <= JITTER_TOLERANCE:
         return t_s[0] + (t_s[-1] - t_s[0]) * (np.arange(n) / (n - 1)), y, ""

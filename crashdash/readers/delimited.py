@@ -12,22 +12,26 @@ What it understands
 * headerless tables (time first); their units come from ``time_unit`` / ``accel_unit`` or, for time only, from
   the time span (with a warning).
 
-Only the preamble and footer are scanned line by line; the numeric body is parsed by pandas' C parser.
+Only the preamble and footer are scanned line by line (the first lines and the last ones, found on the bytes
+without splitting the file); the numeric body is streamed from the bytes to pandas' C parser, so reading costs
+little more than the file and the parsed columns (``benchmarks/bench_read.py``).
 """
 
 from __future__ import annotations
 
-import io
+import codecs
 import math
 import re
 from dataclasses import dataclass, field
+from pathlib import PurePosixPath
 
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
 from crashdash.errors import CrashDataError
-from crashdash.readers._files import TEXT_SUFFIXES, FileSet, binary_kind, decode_text
+from crashdash.limits import MASS_RANGE_KG, V0_RANGE_KMH, check_mass_kg, check_v0_mps
+from crashdash.readers._files import TEXT_SUFFIXES, FileSet, binary_kind, refuse_not_text
 from crashdash.readers._registry import register_reader
 from crashdash.readers._signal import build_signal, check_time
 from crashdash.record import ChannelInfo, CrashRecord, Signal, TestMetadata, TimeZero
@@ -45,6 +49,12 @@ from crashdash.units import (
 FORMAT = "delimited"
 MAX_PREAMBLE_LINES: int = 5000
 """Lines searched for the start of the numeric table."""
+MAX_COLUMNS: int = 2000
+"""Most columns a table may have (an ISO-MME export has a few hundred channels at most)."""
+MAX_LINE_CHARS: int = 256 * 1024
+"""Longest line scanned [characters]; a longer one is no table row (e.g. every number of a file on one line)."""
+_HEAD_LINES = 2 * MAX_PREAMBLE_LINES + 16
+_CHUNK_BYTES = 1 << 20
 _CONFIRM_ROWS = 5
 _TIME_FLAG = "--time-unit s|ms (time_unit= in Python)"
 _ACCEL_FLAG = "--accel-unit g|m/s2|ft/s2 (accel_unit= in Python)"
@@ -116,6 +126,9 @@ def _find_body(lines: list[str], label: str) -> tuple[int, str, int]:
             n = _is_data_row(line, sep)
             if not n:
                 continue
+            if n > MAX_COLUMNS:
+                raise CrashDataError(f"{label}: line {i + 1} has {n} fields; a table has at most {MAX_COLUMNS} "
+                                     "columns (a time column and acceleration columns, one row per line).")
             checked = 0
             ok = True
             for follow in lines[i + 1:i + 1 + MAX_PREAMBLE_LINES]:
@@ -151,17 +164,86 @@ def _refuse_no_table(lines: list[str], label: str) -> None:
                          "columns, separated by comma, semicolon, tab or blanks).")
 
 
-def _find_end(lines: list[str], start: int, sep: str) -> int:
-    """One past the last numeric row (trailing text such as 'END OF DATA' stays out of the body)."""
-    end = len(lines)
-    scanned = 0
-    while end > start + 1 and scanned < MAX_PREAMBLE_LINES:
-        line = lines[end - 1]
+def _text_encoding(data: bytes) -> str:
+    """``"ascii"``, ``"utf-8"`` or ``"cp1252"`` for undecorated bytes, checked in 1 MiB pieces (no full copy)."""
+    if data.isascii():
+        return "ascii"
+    decoder = codecs.getincrementaldecoder("utf-8")()
+    view = memoryview(data)
+    try:
+        for i in range(0, len(view), _CHUNK_BYTES):
+            decoder.decode(view[i:i + _CHUNK_BYTES])
+        decoder.decode(b"", final=True)
+    except UnicodeDecodeError:
+        return "cp1252"
+    return "utf-8"
+
+
+def _prepare(data: bytes, label: str) -> tuple[bytes, int, str]:
+    """The bytes to scan (UTF-16 re-encoded as UTF-8, lone-CR line ends made LF), where text starts, its encoding."""
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        try:
+            return data.decode("utf-16").encode("utf-8"), 0, "utf-8"
+        except UnicodeDecodeError:
+            raise CrashDataError(f"{label} starts like UTF-16 text but does not decode; save it as UTF-8.") from None
+    start = 3 if data[:3] == b"\xef\xbb\xbf" else 0
+    head = data[start:start + _CHUNK_BYTES]
+    if b"\n" not in head and b"\r" in head:  # classic Mac line ends
+        data = data.replace(b"\r", b"\n")
+    return data, start, _text_encoding(data)
+
+
+def _line(raw: bytes, encoding: str) -> str:
+    return (raw[:-1] if raw.endswith(b"\r") else raw).decode(encoding, errors="replace")
+
+
+def _too_long(label: str, number: int, length: int) -> CrashDataError:
+    return CrashDataError(f"{label}: line {number} is {length:,} characters long, too long for a table row (at most "
+                          f"{MAX_COLUMNS} columns, one row per line); is every value on one line?")
+
+
+def _head_lines(buf: bytes, start: int, encoding: str, label: str) -> tuple[list[str], list[int]]:
+    """The first lines (decoded) and the offset where each starts, plus the offset after the last one."""
+    lines: list[str] = []
+    offsets: list[int] = []
+    pos, n = start, len(buf)
+    while pos < n and len(lines) < _HEAD_LINES:
+        nl = buf.find(b"\n", pos, pos + MAX_LINE_CHARS + 2)
+        if nl < 0 and n - pos > MAX_LINE_CHARS + 1:
+            piece = buf[pos:pos + MAX_LINE_CHARS]
+            if _NUMBER.fullmatch(piece.decode(encoding, errors="replace").strip()):
+                raise CrashDataError(f"{label} has only one numeric column; a time column and an acceleration "
+                                     "column are needed.")
+            following = buf.find(b"\n", pos)
+            raise _too_long(label, len(lines) + 1, (n if following < 0 else following) - pos)
+        end = n if nl < 0 else nl
+        offsets.append(pos)
+        lines.append(_line(buf[pos:end], encoding))
+        pos = n if nl < 0 else nl + 1
+    offsets.append(pos)
+    return lines, offsets
+
+
+def _find_end(buf: bytes, lowest: int, sep: str, encoding: str) -> tuple[int, list[str]]:
+    """One past the last numeric row, and the text lines after it (trailing text such as 'END OF DATA').
+
+    ``lowest`` is where the second body row starts: the body keeps at least its first row.
+    """
+    pos = len(buf)
+    footer: list[str] = []
+    while len(footer) < MAX_PREAMBLE_LINES and pos > lowest:
+        stop = pos - 1 if buf[pos - 1:pos] == b"\n" else pos
+        nl = buf.rfind(b"\n", lowest, stop)
+        begin = nl + 1 if nl >= 0 else lowest
+        if stop - begin > MAX_LINE_CHARS:
+            break
+        line = _line(buf[begin:stop], encoding)
         if line.strip() and not _is_comment(line) and _is_data_row(line, sep, time_first=False):
             break
-        end -= 1
-        scanned += 1
-    return end
+        footer.append(line)
+        pos = begin
+    footer.reverse()
+    return pos, footer
 
 
 def _header_tokens(line: str, sep: str, n: int) -> list[str] | None:
@@ -191,24 +273,27 @@ def _unit_in(token: str) -> str:
 _META = re.compile(r"^[#%;!/*\s]*([A-Za-z][\w .()\[\]/-]{0,60}?)\s*[:=]\s*(.*?)\s*$")
 
 
-def parse_table(text: str, *, label: str) -> Table:
+def parse_table(text: str | bytes, *, label: str) -> Table:
     """Split delimited text into header, units row, numeric body and text lines.
 
     Parameters
     ----------
-    text : the decoded file [-]
+    text : the file, decoded or as bytes (UTF-8 with or without BOM, UTF-16 with BOM, else Windows-1252) [-]
     label : file name for messages [-]
 
     Raises
     ------
     CrashDataError
-        When there is no numeric table, only one column, or a body row that does not parse.
+        When there is no numeric table, only one column, more than :data:`MAX_COLUMNS` columns, a line longer
+        than :data:`MAX_LINE_CHARS`, or a body row that does not parse.
     """
-    lines = text.splitlines()
+    buf, first, encoding = (text.encode("utf-8"), 0, "utf-8") if isinstance(text, str) else _prepare(text, label)
+    lines, offsets = _head_lines(buf, first, encoding, label)
     start, sep, ncols = _find_body(lines, label)
-    end = _find_end(lines, start, sep)
-    body_lines = lines[start:end]
-    sample = "\n".join(body_lines[:200])
+    end_offset, footer = _find_end(buf, offsets[start + 1], sep, encoding)
+    body_head = [ln for ln, off in zip(lines[start:start + 200], offsets[start:start + 200], strict=False)
+                 if off < end_offset]
+    sample = "\n".join(body_head)
     decimal = "," if sep != "," and re.search(r"\d,\d|,\d", sample) else "."
     names: tuple[str, ...] | None = None
     units: tuple[str, ...] | None = None
@@ -235,8 +320,10 @@ def parse_table(text: str, *, label: str) -> Table:
         elif not _is_comment(lines[j]) and not _META.match(lines[j]):
             notes.append(f"{label}: the line above the data ({lines[j].strip()[:60]!r}) does not have {ncols} "
                          "fields; it was not used as a header.")
-    text_lines = lines[:start if header_at is None else header_at] + lines[end:]
-    data = _parse_body(body_lines, sep, decimal, ncols, label, first_line=start + 1)
+    text_lines = lines[:start if header_at is None else header_at] + footer
+    data = _parse_body(memoryview(buf)[offsets[start]:end_offset], sep, decimal, label, first_line=start + 1,
+                       encoding="utf-8" if encoding in ("ascii", "utf-8") else "latin-1",
+                       rows_bound=buf.count(b"\n", offsets[start], end_offset) + 1)
     keep = [c for c in range(data.shape[1])
             if not (np.isnan(data[:, c]).all() and (names is None or c >= len(names) or not names[c]))]
     if len(keep) < data.shape[1]:
@@ -255,13 +342,49 @@ def parse_table(text: str, *, label: str) -> Table:
     return Table(names, units, data, tuple(text_lines), dict(_SEPARATORS)[sep], decimal, tuple(notes))
 
 
-def _parse_body(body_lines: list[str], sep: str, decimal: str, ncols: int, label: str,
-                first_line: int) -> NDArray[np.float64]:
-    body = "\n".join(body_lines)
+class _BytesReader:
+    """A read-only file over a slice of bytes, handed to pandas without copying the slice."""
+
+    def __init__(self, view: memoryview) -> None:
+        self._view = view
+        self._pos = 0
+
+    def read(self, size: int | None = -1) -> bytes:
+        stop = len(self._view) if size is None or size < 0 else self._pos + size
+        chunk = bytes(self._view[self._pos:stop])
+        self._pos += len(chunk)
+        return chunk
+
+    def __iter__(self) -> _BytesReader:  # pandas takes objects with read() and __iter__ as files
+        return self
+
+    def __next__(self) -> bytes:
+        raise StopIteration
+
+
+_CHUNK_ROWS = 262_144
+
+
+def _parse_body(body: memoryview, sep: str, decimal: str, label: str, first_line: int, encoding: str,
+                rows_bound: int) -> NDArray[np.float64]:
+    """The numeric body as a rows × columns array, parsed in chunks into one array sized by ``rows_bound``."""
+    out: NDArray[np.float64] | None = None
+    filled = 0
     try:
-        frame = pd.read_csv(io.StringIO(body), sep=r"\s+" if sep == " " else sep, decimal=decimal, header=None,
-                            comment="#", skipinitialspace=True, skip_blank_lines=True, dtype=np.float64,
-                            na_values=_NA_VALUES, keep_default_na=False, engine="c")
+        chunks = pd.read_csv(_BytesReader(body), sep=r"\s+" if sep == " " else sep, decimal=decimal, header=None,
+                             comment="#", skipinitialspace=True, skip_blank_lines=True, dtype=np.float64,
+                             na_values=_NA_VALUES, keep_default_na=False, engine="c", encoding=encoding,
+                             chunksize=_CHUNK_ROWS)
+        with chunks:
+            for frame in chunks:
+                block = frame.to_numpy(dtype=np.float64, copy=False)
+                if out is None:
+                    out = np.empty((max(rows_bound, block.shape[0]), block.shape[1]), dtype=np.float64)
+                if block.shape[1] != out.shape[1] or filled + block.shape[0] > out.shape[0]:
+                    raise CrashDataError(f"{label}: the data table does not parse (rows change their number of "
+                                         "fields); fix the table.")
+                out[filled:filled + block.shape[0]] = block
+                filled += block.shape[0]
     except pd.errors.ParserError as exc:
         m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
         if m:
@@ -275,7 +398,9 @@ def _parse_body(body_lines: list[str], sep: str, decimal: str, ncols: int, label
             from None
     except pd.errors.EmptyDataError:
         raise CrashDataError(f"{label} has a header but no numeric data rows.") from None
-    return frame.to_numpy(dtype=np.float64, copy=False)
+    if out is None:
+        raise CrashDataError(f"{label} has a header but no numeric data rows.")
+    return out[:filled]
 
 
 def split_name_unit(header: str) -> tuple[str, str]:
@@ -362,6 +487,11 @@ _SPEED_UNITS = {"kmh": 1 / KMH_PER_MPS, "km/h": 1 / KMH_PER_MPS, "kph": 1 / KMH_
 _MASS_UNITS = {"kg": 1.0, "lb": LB_KG, "lbs": LB_KG, "lbm": LB_KG, "t": 1000.0}
 
 
+def _shown(value: str) -> str:
+    """A file's value for a message: at most 40 characters (a 300-digit number is cut)."""
+    return value if len(value) <= 40 else value[:39] + "…"
+
+
 def parse_metadata(lines: tuple[str, ...] | list[str], *, label: str) -> tuple[TestMetadata, list[str]]:
     """Read ``key: value`` (or ``key = value``) lines into :class:`TestMetadata`.
 
@@ -394,23 +524,31 @@ def parse_metadata(lines: tuple[str, ...] | list[str], *, label: str) -> tuple[T
             unit = (suffix or (parsed[1] if parsed else "")).replace(" ", "")
             table = _MASS_UNITS if base in _MASS_KEYS else _SPEED_UNITS
             if parsed is None or not math.isfinite(parsed[0]) or parsed[0] <= 0:
-                notes.append(f"{label}: ignored {raw_key} = {value!r} (not a positive number).")
+                notes.append(f"{label}: ignored {raw_key} = {_shown(value)!r} (not a positive number).")
                 continue
             if unit not in table:
                 need = "kg" if base in _MASS_KEYS else "km/h or m/s"
-                notes.append(f"{label}: ignored {raw_key} = {value!r}: no unit ({need}); write e.g. "
+                notes.append(f"{label}: ignored {raw_key} = {_shown(value)!r}: no unit ({need}); write e.g. "
                              f"{'mass_kg' if base in _MASS_KEYS else 'impact_speed_kmh'}: ….")
                 continue
-            if base in _MASS_KEYS:
-                mass_kg = parsed[0] * table[unit]
-            else:
-                v0_mps = parsed[0] * table[unit]
+            si_value = parsed[0] * table[unit]
+            try:
+                if base in _MASS_KEYS:
+                    mass_kg = check_mass_kg(si_value, what=f"{raw_key} =")
+                else:
+                    v0_mps = check_v0_mps(si_value, what=f"{raw_key} =")
+            except CrashDataError:  # a unit slip in the file: not taken, the user gives the value
+                lo, hi, si = (*MASS_RANGE_KG, "kg") if base in _MASS_KEYS else (*V0_RANGE_KMH, "km/h")
+                shown = si_value if si == "kg" else si_value * KMH_PER_MPS
+                notes.append(f"{label}: ignored {raw_key} = {_shown(value)!r}: {shown:.4g} {si} is outside the "
+                             f"accepted {lo:g}–{hi:g} {si}.")
+                continue
             extra[raw_key] = value
         elif key == "time_zero":
             if value.strip().lower() in ("contact", "first contact", "first_contact"):
                 time_zero = "contact"
             else:
-                notes.append(f"{label}: ignored {raw_key} = {value!r}; the one value understood is 'contact' "
+                notes.append(f"{label}: ignored {raw_key} = {_shown(value)!r}; the one value understood is 'contact' "
                              "(t = 0 of the file is first contact).")
             extra[raw_key] = value
         elif base in _TITLE_KEYS and not title:
@@ -441,19 +579,25 @@ def read_delimited(files: FileSet, *, time_unit: str | None = None, accel_unit: 
     accel_unit : unit of acceleration columns that do not say: ``g``, ``m/s2``, ``ft/s2`` [-]
     """
     name = files.primary if files.primary is not None else files.text_files()[0]
-    label = name if files.primary is None else files.label
-    return read_delimited_text(decode_text(files.read(name), label=label), label=label, time_unit=time_unit,
-                               accel_unit=accel_unit)
+    source = name if files.primary is None else files.label
+    label = PurePosixPath(name.replace("\\", "/")).name or source  # messages name the file, not a server path
+    refuse_not_text(files.read(name), label=label)
+    return read_delimited_text(files.take(name), label=label, time_unit=time_unit, accel_unit=accel_unit,
+                               source=source)
 
 
-def read_delimited_text(text: str, *, label: str, time_unit: str | None = None,
-                        accel_unit: str | None = None) -> CrashRecord:
-    """Read decoded delimited text (see :func:`read_delimited`)."""
+def read_delimited_text(text: str | bytes, *, label: str, time_unit: str | None = None,
+                        accel_unit: str | None = None, source: str | None = None) -> CrashRecord:
+    """Read delimited text, decoded or as the file's bytes (see :func:`read_delimited`).
+
+    ``label`` names the file in messages; ``source`` (default ``label``) becomes :attr:`CrashRecord.source`.
+    """
     if time_unit is not None:
         parse_time_unit(time_unit)
     if accel_unit is not None:
         parse_accel_unit(accel_unit)
     table = parse_table(text, label=label)
+    del text  # the file's bytes: free them before the columns are checked
     warnings = list(table.warnings)
     ncol = table.data.shape[1]
     headers = list(table.names) if table.names is not None else (
@@ -521,5 +665,6 @@ def read_delimited_text(text: str, *, label: str, time_unit: str | None = None,
         return build_signal(key, t_s, table.data[:, columns[key]], factor_to_mps2=parse_accel_unit(unit_used),
                             unit_in_file=unit_used, label=label, warnings=tuple(notes))
 
-    return CrashRecord(source=label, format=FORMAT, channels=tuple(channels), default_channel=default,
+    return CrashRecord(source=label if source is None else source, format=FORMAT, channels=tuple(channels),
+                       default_channel=default,
                        metadata=metadata, warnings=tuple(warnings), loader=load)

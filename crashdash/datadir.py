@@ -1,0 +1,127 @@
+"""A server's folder of test files (``CRASHDASH_DATA_DIR``): what may be listed and read from it.
+
+Every path is resolved (symbolic links followed) and must land inside the folder: a link out of it (to ``/etc``, to
+a user's home) is neither listed nor read, and an entry that is not a regular file or a folder (a device such as
+``/dev/zero``, a pipe, a socket) is never opened. The app's Test data page lists and reads the folder through these
+functions only.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+from collections.abc import Mapping
+from os import PathLike
+from pathlib import Path
+
+from crashdash.errors import CrashDataError
+from crashdash.readers import read_crash_file
+from crashdash.readers._files import file_kind, is_inside
+from crashdash.record import CrashRecord
+
+DATA_DIR_ENV = "CRASHDASH_DATA_DIR"
+"""Environment variable naming the server's folder of test files (the Docker image sets ``/data``)."""
+
+MAX_LISTED: int = 2000
+"""Most entries listed from the folder (the rest are left out)."""
+
+
+def data_folder(environ: Mapping[str, str] | None = None) -> Path | None:
+    """The server's data folder, resolved, when ``CRASHDASH_DATA_DIR`` names an existing folder; else ``None``.
+
+    Parameters
+    ----------
+    environ : the environment to read (default ``os.environ``) [-]
+    """
+    value = (os.environ if environ is None else environ).get(DATA_DIR_ENV, "").strip()
+    if not value:
+        return None
+    try:
+        folder = Path(value).expanduser().resolve()
+    except (OSError, RuntimeError):
+        return None
+    return folder if folder.is_dir() else None
+
+
+def _usable(path: Path, folder: Path) -> bool:
+    if not is_inside(path, folder):
+        return False
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return stat.S_ISREG(mode) or stat.S_ISDIR(mode)
+
+
+def list_data_folder(folder: str | PathLike[str]) -> list[Path]:
+    """The test files and test folders directly in ``folder`` that may be read, sorted by name.
+
+    Hidden entries, entries resolving outside the folder, and anything that is neither a regular file nor a folder
+    are left out.
+
+    Parameters
+    ----------
+    folder : the data folder [-]
+    """
+    root = Path(folder).resolve()
+    found: list[Path] = []
+    try:
+        with os.scandir(root) as entries:
+            for entry in entries:
+                if len(found) >= MAX_LISTED:
+                    break
+                path = root / entry.name
+                if not entry.name.startswith(".") and _usable(path, root):
+                    found.append(path)
+    except OSError:
+        return []
+    return sorted(found, key=lambda p: p.name)
+
+
+def resolve_in_data_folder(folder: str | PathLike[str], entry: str | PathLike[str]) -> Path:
+    """The resolved path of ``entry`` (a name in the folder, or a path in it) when it may be read.
+
+    Parameters
+    ----------
+    folder : the data folder [-]
+    entry : a name listed by :func:`list_data_folder`, or a path inside the folder [-]
+
+    Raises
+    ------
+    CrashDataError
+        When the entry resolves outside the folder, does not exist, or is neither a regular file nor a folder.
+    """
+    root = Path(folder).resolve()
+    candidate = Path(entry)
+    path = candidate if candidate.is_absolute() else root / candidate
+    name = candidate.name or str(candidate)
+    if not is_inside(path, root):
+        raise CrashDataError(f"{name} points outside the data folder; it is not read.")
+    resolved = path.resolve()
+    try:
+        mode = os.stat(resolved).st_mode
+    except OSError:
+        raise CrashDataError(f"{name} is not in the data folder (any more); reload the page.") from None
+    if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        raise CrashDataError(f"{name} is {file_kind(mode)}, not a test file or folder; it is not read.")
+    return resolved
+
+
+def read_data_entry(folder: str | PathLike[str], entry: str | PathLike[str], *, time_unit: str | None = None,
+                    accel_unit: str | None = None) -> CrashRecord:
+    """Read a test file or folder of the data folder, every file it reads held inside the folder.
+
+    Parameters
+    ----------
+    folder : the data folder [-]
+    entry : a name listed by :func:`list_data_folder`, or a path inside the folder [-]
+    time_unit : unit of the time column when the file does not say: ``s``, ``ms``, ``us`` [-]
+    accel_unit : unit of acceleration channels that do not say: ``g``, ``m/s2``, ``ft/s2`` [-]
+
+    Raises
+    ------
+    CrashDataError
+        As :func:`resolve_in_data_folder`, and for anything the readers refuse.
+    """
+    path = resolve_in_data_folder(folder, entry)
+    return read_crash_file(path, time_unit=time_unit, accel_unit=accel_unit, within=folder)
