@@ -63,6 +63,7 @@ PAGES = [
     st.Page("pages/maxwell_model.py", title="Maxwell model", icon=":material/compare_arrows:", url_path="maxwell"),
     st.Page("pages/occupant_model.py", title="Occupant", icon=":material/airline_seat_recline_normal:",
             url_path="occupant"),
+    st.Page("pages/severity_page.py", title="Severity", icon=":material/health_and_safety:", url_path="severity"),
     st.Page("pages/html_report.py", title="Report", icon=":material/description:", url_path="report"),
     st.Page("pages/compare_tests.py", title="Compare tests", icon=":material/stacked_line_chart:", url_path="compare"),
     st.Page("pages/model_lab.py", title="Model lab", icon=":material/science:", url_path="model-lab"),

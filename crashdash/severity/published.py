@@ -103,3 +103,16 @@ def published_for_record(record: CrashRecord) -> dict[tuple[str, str], Published
         return parse_ev5_occupants(path.read_text(encoding="latin-1"))
     except OSError:
         return {}
+
+
+def published_from_files(files: dict[str, bytes]) -> dict[tuple[str, str], Published]:
+    """Published occupant values from an uploaded file set: the first ``*.EV5`` file among ``files`` ({} if none).
+
+    Parameters
+    ----------
+    files : file name → bytes, as uploaded [-]
+    """
+    for name, data in files.items():
+        if name.lower().endswith(".ev5"):
+            return parse_ev5_occupants(bytes(data).decode("latin-1"))
+    return {}

@@ -5,7 +5,7 @@ from __future__ import annotations
 from playwright.sync_api import Locator, Page, expect
 
 PAGE_TITLES = {"test-data": "Test data", "pulse": "Pulse", "kelvin": "Kelvin model", "maxwell": "Maxwell model",
-               "occupant": "Occupant", "report": "Report", "compare": "Compare tests", "model-lab": "Model lab"}
+               "occupant": "Occupant", "severity": "Severity", "report": "Report", "compare": "Compare tests", "model-lab": "Model lab"}
 """url path → page title (and sidebar link text) of every page the e2e tests visit."""
 
 EXCEPTION = '[data-testid="stException"]'

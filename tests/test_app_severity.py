@@ -1,0 +1,48 @@
+"""The Severity page under AppTest: the synthetic sample (vehicle indices from its one channel) and NHTSA 7292
+uploaded as files (driver HIC and chest 3 ms beside the lab's published values)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("streamlit")
+from streamlit.testing.v1 import AppTest  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+APP = ROOT / "app.py"
+PAGE = "pages/severity_page.py"
+TAURUS = ROOT / "samples" / "nhtsa-7292-taurus"
+
+
+def _run(at: AppTest) -> AppTest:
+    at.run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
+
+
+def test_severity_page_on_the_sample():
+    at = _run(AppTest.from_file(str(APP), default_timeout=180))
+    _run(at.switch_page(PAGE))
+    assert not at.error, [e.value for e in at.error]
+    assert at.title[0].value == "Severity"
+    labels = {m.label for m in at.metric}
+    assert {"ASI 1998", "ASI 2010", "THIV", "OIV", "OLC"} <= labels
+    assert any("no dummy channels" in c.value for c in at.caption)
+
+
+def test_severity_page_on_nhtsa_7292_uploaded():
+    at = _run(AppTest.from_file(str(APP), default_timeout=240))
+    files = [TAURUS / "v07292.EV5", *sorted((TAURUS / "channels").iterdir())]
+    at.file_uploader(key="uploader").set_value([(p.name, p.read_bytes(), "application/octet-stream")
+                                                for p in files])
+    _run(at)
+    assert at.session_state["test"]["label"].startswith("v07292.EV5")
+    _run(at.switch_page(PAGE))
+    assert not at.error, [e.value for e in at.error]
+    metrics = {m.label: m for m in at.metric}
+    assert metrics["HIC36"].value.startswith("111")  # ours 1115; NHTSA published 1114 (EV5 OCCUPANT line)
+    assert "published by the lab: 1114" in metrics["HIC36"].delta
+    assert "published by the lab: 59.3" in metrics["Chest 3 ms clip"].delta
+    assert any("paper's occupant model" in h.value for h in at.subheader)
