@@ -9,6 +9,7 @@ import streamlit as st
 from crashdash import figures
 from crashdash.errors import CrashDataError
 from crashdash.models.occupant import a0_surface, occupant_severity
+from crashdash.severity import figures as severity_figures
 from crashdash.units import G_MPS2, KMH_PER_MPS
 from pages import _cache, _state, _widgets
 
@@ -21,9 +22,27 @@ st.caption("The occupant moves on freely over the restraint slack δ while the v
 
 analysis = _cache.require_analysis()
 pulse, metrics = analysis.pulse, analysis.metrics
+
+
+def against_dummy() -> None:
+    """The occupant model over each dummy's measured chest X (the Severity page has the numbers in full)."""
+    for o in () if analysis.severity is None else analysis.severity.occupant_vs_dummy:
+        st.markdown(f"**Against the measured dummy: {_cache.md_text(o.position)}**")
+        cols = st.columns(4)
+        cols[0].metric("misfit, paper model (NRMSE)", f"{o.paper_model_nrmse * 100:.1f} %",
+                       help=f"δ = {o.default_slack_m:g} m, f = {o.default_restraint_hz:g} Hz")
+        cols[1].metric("misfit, fitted δ and f", f"{o.fitted['nrmse'] * 100:.1f} %",
+                       help=f"δ = {o.fitted['slack_m']:.3g} m, f = {o.fitted['restraint_hz']:.3g} Hz")
+        best = o.steps[-1]
+        cols[2].metric("misfit, best model", f"{best['nrmse'] * 100:.1f} %", help=_cache.md_text(best["model"]))
+        cols[3].metric("a0 fitted / chest 3 ms", f"{o.a0_fitted_g:.1f} g / {_widgets.fmt(o.chest_3ms_g, 'g')}")
+        _widgets.chart(severity_figures.occupant_dummy_figure(o), key=f"occupant_dummy_{o.vehicle}_{o.position}")
+
+
 if metrics.time_of_max_crush_s is None or metrics.max_crush_m is None:
     st.warning("This pulse has no time of maximum crush (the velocity never reaches zero in the record), so the ESW "
                "method has no C and t_m to work from.")
+    against_dummy()
     st.stop()
 
 
@@ -93,3 +112,4 @@ def occupant_view() -> None:
 
 
 occupant_view()
+against_dummy()

@@ -46,3 +46,17 @@ def test_severity_page_on_nhtsa_7292_uploaded():
     assert "published by the lab: 1114" in metrics["HIC36"].delta
     assert "published by the lab: 59.3" in metrics["Chest 3 ms clip"].delta
     assert any("paper's occupant model" in h.value for h in at.subheader)
+
+
+def test_occupant_page_draws_the_dummy_when_the_test_has_one():
+    at = _run(AppTest.from_file(str(APP), default_timeout=240))
+    files = [TAURUS / "v07292.EV5", *sorted((TAURUS / "channels").iterdir())]
+    at.file_uploader(key="uploader").set_value([(p.name, p.read_bytes(), "application/octet-stream")
+                                                for p in files])
+    _run(at)
+    _run(at.switch_page("pages/occupant_model.py"))
+    assert not at.error, [e.value for e in at.error]
+    metrics = {m.label: m.value for m in at.metric}
+    paper = float(metrics["misfit, paper model (NRMSE)"].rstrip(" %"))
+    fitted = float(metrics["misfit, fitted δ and f"].rstrip(" %"))
+    assert fitted < paper  # identifying the restraint from the dummy lowers the misfit
