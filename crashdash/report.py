@@ -81,11 +81,12 @@ ul.warnings li { margin-bottom: 1mm; }
 section.page { break-before: page; page-break-before: always; }
 .cols { display: grid; grid-template-columns: 1fr 1fr; gap: 0 5mm; }
 table.compact th, table.compact td { padding: 0.6mm 1.5mm; }
-table.compact th { width: 32%; }
+table.compact th { width: 1%; white-space: nowrap; }
 table.grid td, table.grid th { padding: 0.7mm 1.5mm; }
 section.summary h3 { margin: 2.5mm 0 1mm; color: var(--accent); }
 section.summary p { margin: 1mm 0; }
 .small { font-size: 8.5pt; }
+p.small .mono { font-size: 7.5pt; }
 strong.bad { color: var(--bad); }
 table.signatures { margin-top: 5mm; }
 table.signatures th { width: 16%; background: none; }
@@ -93,6 +94,8 @@ table.signatures td { height: 9mm; width: 28%; border-bottom: 1px solid var(--in
 details > summary { cursor: pointer; color: var(--accent); }
 @media print {
   body { max-width: none; padding: 0; font-size: 9.5pt; }
+  header h1 { font-size: 15pt; }
+  section.summary { font-size: 9pt; }
   .modebar-container, .no-print { display: none !important; }
   a { color: inherit; text-decoration: none; }
 }
@@ -177,7 +180,7 @@ def _figure_html(fig, div_id: str, caption: str) -> str:
 
 def _identity(analysis, record, title: str) -> str:
     pulse = analysis.pulse
-    rows = [("test", _e(title)), ("source", _e(analysis.source)), ("format", _e(analysis.format)),
+    rows = [("test", _e(title)), ("source", _e(_display_name(analysis.source))), ("format", _e(analysis.format)),
             ("channel", _e(analysis.channel))]
     meta = getattr(record, "metadata", None)
     if meta is not None and meta.title:
@@ -561,14 +564,6 @@ def _lab_section(lab_result: Any, analysis) -> str:
 # Page 1: the summary a test engineer signs
 
 
-_CONTACT_SOURCES: dict[str, str] = {
-    "file": "the file's t = 0 (the format defines it as first contact)",
-    "metadata": "stated in the file's metadata",
-    "detected": "detected from the pulse",
-    "manual": "set by the user",
-}
-"""How the report words each ``contact_source`` of the analysis."""
-
 NOT_COMPUTED = "not computed"
 """What a summary block says when its data do not exist for this test (or this crashdash)."""
 
@@ -594,8 +589,11 @@ def _t0_text(analysis, data: Mapping[str, Any]) -> str:
     """Where t = 0 came from, and when the deceleration set in (the file's time base)."""
     p = analysis.pulse
     source = _contact_source(analysis, data)
-    label = _CONTACT_SOURCES.get(source, source)
-    text = f"{_e(label)}: {_num(p.contact_time_s, '.4f', unit='s')} in the file's time base"
+    at = _num(p.contact_time_s, ".4f", unit="s")
+    text = {"file": "the file's t = 0 (first contact, as the format defines it)",
+            "metadata": f"at {at}, stated in the file's metadata",
+            "detected": f"detected at {at} in the file's time base",
+            "manual": f"set by the user at {at} in the file's time base"}.get(source, f"{_e(source)} at {at}")
     onset = data.get("onset_time_s", getattr(p, "onset_time_s", None))
     if onset is not None:
         text += f"; deceleration onset {_num(onset, '.4f', unit='s')}"
@@ -723,48 +721,6 @@ _SEVERITY_DUMMY: tuple[tuple[str, str, str, str], ...] = (
 )
 
 
-def _severity_summary(sev: Mapping[str, Any] | None) -> str:
-    if not sev:
-        return _nc("no severity criteria in this analysis")
-    vehicle = sev.get("vehicle") or {}
-    cells = [f"{_e(label)} {_num(vehicle.get(key), spec or '.4g', unit=unit) if spec else _num(vehicle.get(key))}"
-             for key, label, spec, unit in _SEVERITY_VEHICLE if vehicle.get(key) is not None]
-    out = (f"<p><strong>vehicle:</strong> {'; '.join(cells)}</p>" if cells
-           else "<p><strong>vehicle:</strong> no criterion computable from this file's channels</p>")
-    dummies = [d for d in sev.get("dummies") or () if isinstance(d, Mapping)]
-    if dummies:
-        out += _grid(["dummy", *[f"{label}{f' [{unit}]' if unit else ''}" for _, label, _, unit in _SEVERITY_DUMMY]],
-                     [[_e(d.get("position") or "dummy"), *[_num(d.get(k), spec) for k, _, spec, _ in _SEVERITY_DUMMY]]
-                      for d in dummies])
-    return out
-
-
-def _summary_metrics(data: Mapping[str, Any]) -> str:
-    rows = [("peak deceleration", f"{_num(data.get('peak_decel_g'), '.4g', unit='g')} at "
-                                  f"{_num(data.get('peak_time_s'), '.4f', unit='s')}"),
-            ("delta-V", f"{_num(data.get('delta_v_mps'), '.4g', unit='m/s')} "
-                        f"({_num(data.get('delta_v_mps'), '.4g', KMH_PER_MPS, 'km/h')})"),
-            ("max dynamic crush C", f"{_num(data.get('max_crush_m'), '.4g', unit='m')} at t_m "
-                                    f"{_num(data.get('time_of_max_crush_s'), '.4f', unit='s')}"),
-            ("separation t_f / COR", f"{_num(data.get('separation_time_s'), '.4f', unit='s')} / "
-                                     f"{_num(data.get('restitution'), '.3f')}"),
-            ("ESW", f"{_num(data.get('esw_mps2'), '.4g', 1.0 / G_MPS2, 'g')}"),
-            ("t_c/t_m", _num(data.get("tc_over_tm"), ".4f"))]
-    if "channel_spread" in data:
-        spread = data.get("channel_spread")
-        rows.append(("spread between sensors", "— (one channel)" if not spread else
-                     f"peak {_num(spread.get('peak_decel_g'), '.3g', unit='g')}, "
-                     f"C {_num(spread.get('max_crush_m'), '.3g', unit='m')}"))
-    if "barrier_energy_ratio" in data or "impulse_ratio" in data:
-        rows.append(("barrier energy / impulse balance",
-                     f"{_num(data.get('barrier_energy_ratio'), '.3f')} / {_num(data.get('impulse_ratio'), '.3f')}"
-                     + ("" if data.get("barrier_energy_ratio") is not None or data.get("impulse_ratio") is not None
-                        else ' <span class="muted">(no barrier force in the file)</span>')))
-    else:
-        rows.append(("barrier energy / impulse balance", _nc()))
-    return _table(rows, css="compact")
-
-
 def _channel_text(analysis, data: Mapping[str, Any]) -> str:
     used = [str(c) for c in data.get("channels_used") or ()]
     if len(used) > 1:
@@ -772,8 +728,86 @@ def _channel_text(analysis, data: Mapping[str, Any]) -> str:
     return f"<code>{_e(used[0] if used else analysis.channel)}</code>"
 
 
+def _is_bad(classification: Any) -> bool:
+    return isinstance(classification, str) and classification.startswith("above")
+
+
+def _flag(text: str, classification: Any) -> str:
+    """A severity value, bold red when its classification is above a limit or class."""
+    return f'<strong class="bad">{text}</strong>' if _is_bad(classification) else text
+
+
+def _severity_vehicle_line(sev: Mapping[str, Any]) -> str:
+    vehicle = sev.get("vehicle") or {}
+    cls = {c.get("key"): c.get("classification") for c in sev.get("vehicle_criteria") or () if isinstance(c, Mapping)}
+    cells = []
+    for key, label, spec, unit in _SEVERITY_VEHICLE:
+        value = vehicle.get(key)
+        if value is None or key in ("asi_1998", "asi_class"):
+            continue
+        text = f"{_e(label)} {_num(value, spec, unit=unit)}"
+        if key == "asi_2010":
+            edition_class = vehicle.get("asi_class")
+            text = (f"ASI {_num(value, spec)} (2010; 1998: {_num(vehicle.get('asi_1998'), spec)}), class "
+                    f"{_e(edition_class if edition_class is not None else '—')}")
+        cells.append(_flag(text, cls.get(key)))
+    return " · ".join(cells) if cells else "no criterion computable from this file's channels"
+
+
+def _severity_dummies(sev: Mapping[str, Any]) -> str:
+    dummies = [d for d in sev.get("dummies") or () if isinstance(d, Mapping)]
+    if not dummies:
+        return ""
+    header = ["dummy", *[f"{label}{f' [{unit}]' if unit else ''}" for _, label, _, unit in _SEVERITY_DUMMY]]
+    rows = []
+    for d in dummies:
+        cls = {c.get("key"): c.get("classification") for c in d.get("criteria") or () if isinstance(c, Mapping)}
+        name = " ".join(str(x) for x in (d.get("position") or "dummy", d.get("dummy_size") or "") if x)
+        rows.append([_e(name), *[_flag(_num(d.get(k), spec), cls.get(k)) for k, _, spec, _ in _SEVERITY_DUMMY]])
+        pub = d.get("published")
+        if isinstance(pub, Mapping):
+            published = {"hic36": pub.get("hic"), "chest_3ms_g": pub.get("chest_3ms_g"),
+                         "femur_left_n": pub.get("femur_left_n"), "femur_right_n": pub.get("femur_right_n")}
+            rows.append([f'<span class="muted">{_e(name)}, published ({_e(pub.get("source") or "file")})</span>',
+                         *[f'<span class="muted">{_num(published.get(k), spec)}</span>' if k in published else ""
+                           for k, _, spec, _ in _SEVERITY_DUMMY]])
+    return _grid(header, rows)
+
+
+def _severity_summary(sev: Mapping[str, Any] | None) -> tuple[str, str]:
+    """(the vehicle line, the dummy table) of page 1."""
+    if not sev:
+        return _nc("no severity criteria in this analysis"), ""
+    return _severity_vehicle_line(sev), _severity_dummies(sev)
+
+
+def _summary_metrics(data: Mapping[str, Any]) -> str:
+    no_stop = data.get("time_of_max_crush_s") is None
+    rows = [("peak deceleration", f"{_num(data.get('peak_decel_g'), '.4g', unit='g')} at "
+                                  f"{_num(data.get('peak_time_s'), '.4f', unit='s')}"),
+            ("delta-V", f"{_num(data.get('delta_v_mps'), '.4g', unit='m/s')} "
+                        f"({_num(data.get('delta_v_mps'), '.4g', KMH_PER_MPS, 'km/h')})"),
+            ("max crush C, t_m", '— <span class="muted">(the velocity never reaches zero)</span>' if no_stop else
+             f"{_num(data.get('max_crush_m'), '.4g', unit='m')} at {_num(data.get('time_of_max_crush_s'), '.4f', unit='s')}"),
+            ("t_f, COR", f"{_num(data.get('separation_time_s'), '.4f', unit='s')}, "
+                         f"{_num(data.get('restitution'), '.3f')}"),
+            ("ESW, t_c/t_m", f"{_num(data.get('esw_mps2'), '.4g', 1.0 / G_MPS2, 'g')}, {_num(data.get('tc_over_tm'), '.4f')}")]
+    if "channel_spread" in data:
+        spread = data.get("channel_spread")
+        rows.append(("sensor spread", "— (one channel)" if not spread else
+                     f"peak {_num(spread.get('peak_decel_g'), '.3g', unit='g')}, "
+                     f"C {_num(spread.get('max_crush_m'), '.3g', unit='m')}"))
+    if "barrier_energy_ratio" in data or "impulse_ratio" in data:
+        energy, impulse = data.get("barrier_energy_ratio"), data.get("impulse_ratio")
+        rows.append(("barrier energy, impulse", '— <span class="muted">(no barrier force in the file)</span>'
+                     if energy is None and impulse is None else f"{_num(energy, '.3f')}, {_num(impulse, '.3f')}"))
+    else:
+        rows.append(("barrier energy, impulse", _nc()))
+    return _table(rows, css="compact")
+
+
 def _summary(analysis, record, data: Mapping[str, Any], heading: str, *, lab: Mapping[str, Any] | None,
-             diagnosis: Mapping[str, Any] | None, file_set: str | None) -> str:
+             diagnosis: Mapping[str, Any] | None, file_set: str | None, n_files: int = 0) -> str:
     """Page 1: what was tested, what was measured, what the models say, the verdict, severity, warnings, signatures."""
     p = analysis.pulse
     s = p.settings
@@ -790,22 +824,24 @@ def _summary(analysis, record, data: Mapping[str, Any], heading: str, *, lab: Ma
         processing += f", {s.n_gaussians}-Gaussian integration"
     rows = [("test", test), ("vehicle", _vehicle_text(meta)), ("test mass", mass), ("impact speed v0", speed),
             ("t = 0 (contact)", _t0_text(analysis, data)),
-            ("channel", f"{_channel_text(analysis, data)} ({_e(processing)})"),
-            ("input", f"<code>{_e(analysis.source)}</code>" + (f'<br><span class="mono muted">{_e(file_set)}'
-                                                                  "</span>" if file_set else ""))]
-    warnings = list(data.get("warnings") or ())
-    n = len(warnings)
-    warn = ("none" if n == 0 else f'<strong class="bad">{n}</strong> — listed under '
-                                  '<a href="#warnings">Warnings</a>')
+            ("channel", f"{_channel_text(analysis, data)} ({_e(processing)})")]
+    others = f" and {n_files - 1} other files" if n_files > 1 else ""
+    source = f'<p class="small">input: <code>{_e(_display_name(analysis.source))}</code>{others}' + (
+        f'<br><span class="mono">{_e(file_set)}</span>' if file_set else "") + "</p>"
+    n = len(data.get("warnings") or ())
+    warn = "none" if n == 0 else f'<strong class="bad">{n}</strong> — listed under <a href="#warnings">Warnings</a>'
+    vehicle_severity, dummy_table = _severity_summary(data.get("severity"))
+    verdicts = [("model lab verdict", _verdict_summary(diagnosis, lab)), ("severity, vehicle", vehicle_severity)]
     out = ['<section id="summary" class="summary">', "<h2>Summary</h2>",
            '<div class="cols"><div>', "<h3>Test</h3>", _table(rows, css="compact"), "</div><div>",
-           "<h3>Pulse</h3>", _summary_metrics(data), "</div></div>",
+           "<h3>Pulse</h3>", _summary_metrics(data), "</div></div>", source,
            "<h3>Models and their errors</h3>", _models_summary(data, lab),
            '<p class="muted small">Errors are (model − measured)/measured; NRMSE = RMS(model − measured)/max|measured| '
            "of the acceleration over contact to separation.</p>",
-           "<h3>Model lab verdict</h3>", _verdict_summary(diagnosis, lab),
-           "<h3>Severity</h3>", _severity_summary(data.get("severity")),
-           f"<h3>Warnings</h3><p>{warn}</p>",
+           "<h3>Verdict, severity, warnings</h3>", _table(verdicts, css="compact"), dummy_table,
+           ('<p class="muted small">Bold red: above the limit or class the criterion is judged against (see '
+            "Severity).</p>" if 'class="bad"' in vehicle_severity + dummy_table else ""),
+           _table([("warnings", warn)], css="compact"),
            '<table class="signatures"><thead><tr><th></th><th>name</th><th>signature</th><th>date</th></tr></thead>'
            "<tbody>" + "".join(f"<tr><th>{role}</th><td></td><td></td><td></td></tr>"
                                for role in ("tested by", "checked by", "approved by")) + "</tbody></table>",
@@ -813,8 +849,32 @@ def _summary(analysis, record, data: Mapping[str, Any], heading: str, *, lab: Ma
     return "".join(out)
 
 
+def _display_name(source: str) -> str:
+    """A source as users see it: its file (or folder) name, never a server path."""
+    return Path(str(source).rstrip("/\\")).name or str(source)
+
+
 # ----------------------------------------------------------------------------------------------------------------------
 # Results sections that draw data other modules add (each shown when its data exist)
+
+
+def _criteria_rows(criteria: Sequence[Mapping[str, Any]]) -> list[list[str]]:
+    rows = []
+    for c in criteria:
+        window = c.get("window_s")
+        limits = "; ".join(f"{_e(lim.get('label'))}: {_num(lim.get('value'), '.4g')}" for lim in c.get("limits") or ()
+                           if isinstance(lim, Mapping))
+        value = _num(c.get("value"), ".4g") if not isinstance(c.get("value"), str) else _e(c["value"])
+        unit = "" if c.get("unit") in (None, "-", "") else f" {_e(c['unit'])}"
+        rows.append([_e(c.get("label") or c.get("key")),
+                     (value + unit) if c.get("value") is not None else f'— <span class="muted">{_e(c.get("reason") or "")}</span>',
+                     _e(", ".join(str(x) for x in c.get("channels") or ())), _num(c.get("cfc"), "d"),
+                     "—" if not window else f"{_num(window[0], '.4f')}–{_num(window[1], '.4f')} s",
+                     limits or "—", _flag(_e(c.get("classification") or "—"), c.get("classification"))])
+    return rows
+
+
+_CRITERIA_HEADER = ["criterion", "value", "channels", "CFC", "window", "limits", "classification"]
 
 
 def _severity_section(analysis, data: Mapping[str, Any]) -> str:
@@ -823,29 +883,38 @@ def _severity_section(analysis, data: Mapping[str, Any]) -> str:
     if not sev:
         return out + f"<p>{NOT_COMPUTED}: this analysis holds no severity criteria.</p>"
     vehicle = sev.get("vehicle") or {}
-    rows = [(f"{label}", _num(vehicle.get(key), spec or ".4g", unit=unit) if spec else _num(vehicle.get(key)))
-            for key, label, spec, unit in _SEVERITY_VEHICLE]
-    out += "<h3>Vehicle</h3>" + _table(rows)
-    dummies = [d for d in sev.get("dummies") or () if isinstance(d, Mapping)]
-    if dummies:
-        cols = [("position", "dummy", "", ""), *_SEVERITY_DUMMY,
-                ("hic15_t1_s", "HIC15 t1 [s]", ".4f", ""), ("hic15_t2_s", "HIC15 t2 [s]", ".4f", ""),
-                ("hic36_t1_s", "HIC36 t1 [s]", ".4f", ""), ("hic36_t2_s", "HIC36 t2 [s]", ".4f", "")]
-        out += "<h3>Dummies</h3>" + _grid(
-            [f"{label}{f' [{unit}]' if unit else ''}" for _, label, _, unit in cols],
-            [[_num(d.get(k), spec) if spec else _e(d.get(k) or "") for k, _, spec, _ in cols] for d in dummies])
+    criteria = [c for c in sev.get("vehicle_criteria") or () if isinstance(c, Mapping)]
+    number = f" {_e(vehicle['vehicle'])}" if vehicle.get("vehicle") else ""
+    out += f"<h3>Vehicle{number}</h3>"
+    if criteria:
+        out += _grid(_CRITERIA_HEADER, _criteria_rows(criteria))
+    else:
+        out += _table([(label, _num(vehicle.get(key), spec, unit=unit) if spec else _num(vehicle.get(key)))
+                       for key, label, spec, unit in _SEVERITY_VEHICLE])
+    for d in [d for d in sev.get("dummies") or () if isinstance(d, Mapping)]:
+        name = " ".join(str(x) for x in (d.get("position") or "dummy", d.get("dummy_size") or "") if x)
+        rows = _criteria_rows([c for c in d.get("criteria") or () if isinstance(c, Mapping)])
+        out += f"<h3>Dummy: {_e(name)}</h3>" + (_grid(_CRITERIA_HEADER, rows) if rows else "<p>No criteria.</p>")
+        pub = d.get("published")
+        if isinstance(pub, Mapping):
+            out += _table([(f"published ({pub.get('source') or 'file'})",
+                            f"HIC {_num(pub.get('hic'), '.4g')} over {_num(pub.get('hic_t1_s'), '.4f')}–"
+                            f"{_num(pub.get('hic_t2_s'), '.4f')} s; chest 3 ms {_num(pub.get('chest_3ms_g'), '.3g', unit='g')}; "
+                            f"femur {_num(pub.get('femur_left_n'), '.4g')} / {_num(pub.get('femur_right_n'), '.4g')} N")],
+                          css="compact")
     ovd = [d for d in sev.get("occupant_vs_dummy") or () if isinstance(d, Mapping)]
     if ovd:
         out += "<h3>The paper's occupant model against the dummy</h3>" + _grid(
             ["dummy", "paper model NRMSE", "fitted δ [m]", "fitted f [Hz]", "fitted NRMSE", "a0 paper [g]",
              "a0 fitted [g]", "chest 3 ms [g]"],
             [[_e(d.get("position") or ""), _num(d.get("paper_model_nrmse"), ".1%"),
-              _num((d.get("fitted") or {}).get("slack_m"), ".3g"), _num((d.get("fitted") or {}).get("restraint_hz"), ".3g"),
+              _num((d.get("fitted") or {}).get("slack_m"), ".3g"),
+              _num((d.get("fitted") or {}).get("restraint_hz"), ".3g"),
               _num((d.get("fitted") or {}).get("nrmse"), ".1%"), _num(d.get("a0_paper_g"), ".3g"),
               _num(d.get("a0_fitted_g"), ".3g"), _num(d.get("chest_3ms_g"), ".3g")] for d in ovd])
     notes = [str(n) for n in sev.get("notes") or ()]
     if notes:
-        out += "<h3>Not computed</h3><ul>" + "".join(f"<li>{_e(n)}</li>" for n in notes) + "</ul>"
+        out += "<h3>Notes</h3><ul>" + "".join(f"<li>{_e(n)}</li>" for n in notes) + "</ul>"
     return out + _severity_figures(analysis)
 
 
@@ -997,25 +1066,35 @@ def write_pdf(html_path: str | os.PathLike[str], pdf_path: str | os.PathLike[str
         raise CrashDataError(reason)
     if not timeout_s > 0:
         raise CrashDataError(f"timeout_s must be > 0 s, got {timeout_s}.")
+    from concurrent.futures import ThreadPoolExecutor
+
     from playwright.sync_api import Error as PlaywrightError
     from playwright.sync_api import sync_playwright
 
     source, target = Path(html_path).resolve(), Path(pdf_path)
+    if not source.is_file():
+        raise CrashDataError(f"No report at {source}; write it first (write_report).")
     args = ["--no-sandbox"] if hasattr(os, "geteuid") and os.geteuid() == 0 else []  # Chromium refuses root otherwise
-    try:
+    ms = timeout_s * 1000.0
+
+    def print_pdf() -> bytes:
         with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=find_chromium(), headless=True, args=args,
-                                         timeout=timeout_s * 1000)
+            browser = pw.chromium.launch(executable_path=find_chromium(), headless=True, args=args, timeout=ms)
             try:
                 context = browser.new_context(offline=True)  # the report carries everything it draws
                 page = context.new_page()
-                page.goto(source.as_uri(), timeout=timeout_s * 1000)
-                page.wait_for_function(
-                    "() => [...document.querySelectorAll('.figure > div[id]')].every("
-                    "d => d.querySelector('.main-svg'))", timeout=timeout_s * 1000)
-                pdf = page.pdf(prefer_css_page_size=True, print_background=True)
+                page.goto(source.as_uri(), timeout=ms)
+                page.wait_for_function("() => [...document.querySelectorAll('.figure > div[id]')].every("
+                                       "d => d.querySelector('.main-svg'))", timeout=ms)
+                return page.pdf(prefer_css_page_size=True, print_background=True)
             finally:
                 browser.close()
+
+    try:
+        # Its own thread: Playwright's sync API refuses a thread that already runs an event loop (or another
+        # Playwright), as a notebook, a server or a test session may.
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            pdf = pool.submit(print_pdf).result()
     except PlaywrightError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise CrashDataError(f"Chromium could not print {source.name} to PDF: {first}") from None
@@ -1076,7 +1155,7 @@ def build_report(
         digest = (f"set SHA-256 {file_set_sha256(files)}" if len(files) > 1
                   else f"SHA-256 {hashlib.sha256(next(iter(files.values()))).hexdigest()}")
     body = "".join([
-        _summary(analysis, record, data, heading, lab=lab, diagnosis=diag, file_set=digest),
+        _summary(analysis, record, data, heading, lab=lab, diagnosis=diag, file_set=digest, n_files=len(files or {})),
         '<section class="page results">',
         _figures_pulse(analysis, data),
         _metrics(data),

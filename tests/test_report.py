@@ -219,7 +219,7 @@ def test_infeasible_method_1_is_stated_plainly(sample: Path):
 
     analysis = analyze_record(read_crash_file(sample))
     # Pawlus et al. section 6: Fiesta pole test m = 873 kg, v0 = 11 m/s, t_m = 0.11 s, C = 0.84 m -> t_c/t_m = 0.694,
-    # above 2/pi: no Kelvin model matches (formulas.md, "Feasibility").
+    # above 2/pi: no Kelvin model matches (t_c/t_m of Pawlus et al. eq. 27 never exceeds 2/pi; docs/theory/models.md).
     fiesta = kelvin_method1(v0_mps=11.0, tm_s=0.11, crush_m=0.84, mass_kg=873.0)
     html = build_report(dataclasses.replace(analysis, kelvin_method1=fiesta), generated_at="t")
     text = " ".join(" ".join(_check(html).text).split())
@@ -368,14 +368,14 @@ def test_page_one_is_the_summary_then_figures_then_the_provenance_appendix(cli_r
     assert order == sorted(order)
     summary = _words(_section(html, '<section id="summary"'))
     for expected in ("test delimited", "test mass 873 kg (from the file)", "impact speed v0 9.722 m/s (35 km/h)",
-                     "t = 0 (contact) detected from the pulse", f"{analyze['peak_decel_g']:.4g} g at",
-                     f"delta-V {analyze['delta_v_mps']:.4g} m/s", f"max dynamic crush C {analyze['max_crush_m']:.4g} m",
+                     "t = 0 (contact) detected at", f"{analyze['peak_decel_g']:.4g} g at",
+                     f"delta-V {analyze['delta_v_mps']:.4g} m/s", f"max crush C, t_m {analyze['max_crush_m']:.4g} m at",
                      "Kelvin, method 1", "Kelvin, least squares", "Maxwell, least squares", "feasible",
                      f"{analyze['maxwell_fit']['nrmse']:.1%}", f"{analyze['maxwell_fit']['crush_error']:+.1%}",
-                     "Model lab verdict not computed", "Warnings none", "tested by", "checked by", "approved by"):
+                     "model lab verdict not computed", "warnings none", "tested by", "checked by", "approved by"):
         assert expected in summary, expected
     if analyze.get("severity") is None:
-        assert "Severity not computed" in summary
+        assert "severity, vehicle not computed" in summary
     # the one hash on page 1 is the input's own; the settings, versions and file table are in the appendix
     assert HEX64.findall(summary) == [hashlib.sha256(Path(analyze["source"]).read_bytes()).hexdigest()]
     assert "Processing settings" not in summary and "NumPy" not in summary
