@@ -21,7 +21,8 @@ Session-state keys (defaults in ``pages/_state.py: STATE_DEFAULTS``). Widgets bi
 ``test``           the active test: ``{"kind": "sample"|"upload"|"folder", "id", "label", "files", "path"}``;
                    ``files`` holds the uploaded bytes (name → bytes), ``id`` is their SHA-256 (the cache key)
 ``load_error``     the last upload/read error (one line), shown on Test data; ``None`` when the last one worked
-``uploader``       the file uploader widget (Test data)
+``uploader``       the file uploader widget (Test data); ``upload_seen`` the identities of the files in it already
+                   read (only files added since are read, so each new upload is a test of its own)
 ``channel``        channel analysed (Test data); reset to the file's default channel on a new test
 ``time_unit``      ``"auto"`` or the time unit to assume when the file does not say (Test data)
 ``accel_unit``     ``"auto"`` or the acceleration unit to assume when the file does not say (Test data)

@@ -6,20 +6,27 @@ Not a page. A test is read once per (test id, units) and analysed once per set o
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import hashlib
+import math
 import os
 import re
-from collections.abc import Iterable, Mapping
+import threading
+import types
+from collections import OrderedDict
+from collections.abc import Callable, Hashable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
+import numpy as np
 import streamlit as st
 
 from crashdash.analysis import Analysis, analyze_record
 from crashdash.errors import CrashDataError
 from crashdash.models.occupant import OccupantResponse, simulate_occupant
-from crashdash.pulse import ProcessedPulse, PulseSettings
+from crashdash.pulse import ProcessedPulse
 from crashdash.readers import read_crash_bytes, read_crash_file
 from crashdash.record import CrashRecord, Signal
 from crashdash.units import KMH_PER_MPS
@@ -29,6 +36,178 @@ ROOT = Path(__file__).resolve().parent.parent
 SAMPLES_DIR = ROOT / "samples"
 DATA_DIR_ENV = "CRASHDASH_DATA_DIR"
 """Environment variable naming a server folder of test files to browse (the Docker image sets /data)."""
+
+
+# ---------------------------------------------------------------------------------------------------- the cache
+
+CACHE_MB_ENV = "CRASHDASH_APP_CACHE_MB"
+"""Environment variable: memory budget of the app's process-wide cache [MiB] (parsed records, signals, analyses)."""
+
+DEFAULT_CACHE_MB = 512.0
+"""Default of :data:`CACHE_MB_ENV` [MiB]."""
+
+
+def cache_budget_bytes() -> int:
+    """The cache's memory budget [bytes]: ``CRASHDASH_APP_CACHE_MB`` (read on every call), default 512 MiB."""
+    text = os.environ.get(CACHE_MB_ENV, "").strip()
+    try:
+        value = float(text) if text else DEFAULT_CACHE_MB
+    except ValueError:
+        value = DEFAULT_CACHE_MB
+    return int((value if math.isfinite(value) and value >= 0 else DEFAULT_CACHE_MB) * 1024 * 1024)
+
+
+def deep_nbytes(obj: object, *, max_objects: int = 200_000) -> int:
+    """Memory held by ``obj`` and everything it references [bytes], counting each object once.
+
+    NumPy arrays count their buffer (a view counts the array that owns it), bytes and strings their length; the walk
+    follows containers, dataclass and instance attributes, and the closures of functions (a record's channel loader
+    keeps the parsed table in its closure), but never classes, modules or a function's globals. A good estimate, not
+    an exact figure: interpreter overhead of small objects is left out.
+    """
+    seen: set[int] = set()
+    stack = [obj]
+    total = 0
+    while stack and len(seen) < max_objects:
+        item = stack.pop()
+        if id(item) in seen or item is None or isinstance(item, (type, types.ModuleType, bool, int, float, complex)):
+            continue
+        seen.add(id(item))
+        if isinstance(item, np.ndarray):
+            owner = item
+            while isinstance(owner.base, np.ndarray):
+                owner = owner.base
+            if owner is not item:
+                stack.append(owner)
+            elif item.dtype.hasobject:
+                stack.extend(item.ravel().tolist())
+                total += item.nbytes
+            else:
+                total += item.nbytes
+        elif isinstance(item, (bytes, bytearray, str)):
+            total += len(item)
+        elif isinstance(item, memoryview):
+            total += item.nbytes
+        elif isinstance(item, Mapping):
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif isinstance(item, (list, tuple, set, frozenset)):
+            stack.extend(item)
+        elif isinstance(item, types.FunctionType):
+            stack.extend(cell.cell_contents for cell in (item.__closure__ or ()) if _cell_filled(cell))
+            stack.extend(item.__defaults__ or ())
+            stack.extend((item.__kwdefaults__ or {}).values())
+        elif isinstance(item, types.MethodType):
+            stack.extend((item.__self__, item.__func__))
+        elif isinstance(item, functools.partial):
+            stack.extend((item.func, item.args, item.keywords))
+        else:
+            if hasattr(item, "__dict__"):
+                stack.extend(vars(item).values())
+            for slot in getattr(type(item), "__slots__", ()):
+                stack.append(getattr(item, slot, None))
+            if dataclasses.is_dataclass(item):
+                stack.extend(getattr(item, f.name, None) for f in dataclasses.fields(item))
+    return total
+
+
+def _cell_filled(cell: types.CellType) -> bool:
+    try:
+        cell.cell_contents  # noqa: B018 - an empty cell raises
+    except ValueError:
+        return False
+    return True
+
+
+class ByteBudgetCache:
+    """A process-wide least-recently-used cache bounded by the memory its values hold, not by their number.
+
+    Shared by every session (values are never mutated, as with ``st.cache_resource``). Each value is sized once with
+    :func:`deep_nbytes` when it is stored; storing a value evicts the least recently used ones until the total is
+    within the budget. The newest value is always kept, even alone over the budget (else a large file would be
+    re-read on every rerun). Two sessions asking for the same missing key compute it once (a lock per key); different
+    keys compute side by side. Exceptions are not cached.
+
+    Parameters
+    ----------
+    budget_bytes : returns the budget [bytes] (read at every store, so a setting can change it)
+    """
+
+    def __init__(self, budget_bytes: Callable[[], int]) -> None:
+        self._budget = budget_bytes
+        self._items: OrderedDict[Hashable, tuple[Any, int]] = OrderedDict()
+        self._lock = threading.Lock()
+        self._key_locks: dict[Hashable, threading.Lock] = {}
+        self._total = 0
+
+    @property
+    def total_bytes(self) -> int:
+        """Memory held by the stored values [bytes]."""
+        return self._total
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __contains__(self, key: Hashable) -> bool:
+        return key in self._items
+
+    def _hit(self, key: Hashable) -> tuple[bool, Any]:
+        with self._lock:
+            if key in self._items:
+                self._items.move_to_end(key)
+                return True, self._items[key][0]
+            return False, None
+
+    def get(self, key: Hashable, compute: Callable[[], Any], *, spinner: str | None = None) -> Any:
+        """The value for ``key``, computed by ``compute()`` (under ``spinner`` text, when given) on a miss."""
+        found, value = self._hit(key)
+        if found:
+            return value
+        with self._lock:
+            key_lock = self._key_locks.setdefault(key, threading.Lock())
+        with key_lock:
+            found, value = self._hit(key)
+            if found:
+                return value
+            try:
+                if spinner:
+                    with st.spinner(spinner):
+                        value = compute()
+                else:
+                    value = compute()
+            finally:
+                with self._lock:
+                    self._key_locks.pop(key, None)
+            self.put(key, value)
+            return value
+
+    def put(self, key: Hashable, value: Any) -> None:
+        """Store ``value`` under ``key`` and evict the least recently used values beyond the budget."""
+        size = deep_nbytes(value)
+        with self._lock:
+            if key in self._items:
+                self._total -= self._items.pop(key)[1]
+            self._items[key] = (value, size)
+            self._total += size
+            budget = self._budget()
+            while self._total > budget and len(self._items) > 1:
+                _, (_, old) = self._items.popitem(last=False)
+                self._total -= old
+
+    def clear(self) -> None:
+        """Forget every value."""
+        with self._lock:
+            self._items.clear()
+            self._total = 0
+
+
+@st.cache_resource
+def app_cache() -> ByteBudgetCache:
+    """The one cache of the server process (parsed records, signals, analyses, occupant responses)."""
+    return ByteBudgetCache(cache_budget_bytes)
+
+
+# ---------------------------------------------------------------------------------------------------- reading
 
 
 def files_digest(files: Mapping[str, bytes]) -> str:
@@ -49,27 +228,60 @@ _CLI_HINTS = (
     (re.compile(r"give it with --v0 M_S or --v0-kmh KMH"), "enter it in the sidebar (Impact speed)"),
 )
 
+_MARKDOWN_ACTIVE = re.compile(r"([\\`*_\[\]<>#|~$:&!{}])")
+_BLOCK_START = re.compile(r"^(\s*)([-+=>]|\d+[.)])")
+
+
+def md_text(text: object) -> str:
+    """Any user- or file-supplied text (a file name, title, channel name, metadata value, message) for a Markdown
+    element, shown literally: no HTML, no link or image, no emphasis, colour or icon directive, no LaTeX.
+
+    Every character Streamlit's Markdown acts on is backslash-escaped and line breaks become spaces (so the text can
+    never start a block of its own). Use it for every such string given to ``st.markdown``, ``st.caption``,
+    ``st.error``/``st.warning``/``st.info``, widget labels and ``st.metric`` values.
+    """
+    flat = re.sub(r"\s+", " ", str(text))
+    return _BLOCK_START.sub(lambda m: m.group(1) + "".join("\\" + ch if not ch.isdigit() else ch
+                                                            for ch in m.group(2)),
+                            _MARKDOWN_ACTIVE.sub(r"\\\1", flat))
+
+
+def shown_name(path: str | os.PathLike[str]) -> str:
+    """What the app shows of a server path: the file (or folder) name only, never where it is on the server."""
+    return Path(path).name or str(path)
+
+
+def _strip_server_paths(message: str) -> str:
+    for root in (data_dir(), SAMPLES_DIR, ROOT):
+        if root is not None:
+            message = message.replace(str(root) + os.sep, "").replace(str(root), "the folder")
+    return message
+
 
 def app_message(message: str) -> str:
-    """A crashdash message with its command-line fix (``pass --accel-unit …``) replaced by the app's widget for it."""
+    """A crashdash message as safe Markdown, its command-line fix (``pass --accel-unit …``) replaced by the app's
+    widget for it. The message text itself (which may quote file and channel names) is escaped with :func:`md_text`,
+    and the server's own folders (data folder, samples, the app) are cut from paths in it: users see file names.
+    """
+    message = _strip_server_paths(message)
+    spans: list[tuple[int, int, str]] = []
     for pattern, replacement in _CLI_HINTS:
-        message = pattern.sub(replacement, message)
-    return message
+        spans += [(m.start(), m.end(), replacement) for m in pattern.finditer(message)]
+    out, at = [], 0
+    for start, end, replacement in sorted(spans):
+        if start < at:
+            continue
+        out += [md_text(message[at:start]), replacement]
+        at = end
+    out.append(md_text(message[at:]))
+    return "".join(out)
 
 
 def _unit(value: str) -> str | None:
     return None if value in (None, "auto") else value
 
 
-@st.cache_resource(max_entries=16, show_spinner="Reading the file…")
-def _read_bytes(digest: str, time_unit: str | None, accel_unit: str | None, *,
-                _files: Mapping[str, bytes]) -> CrashRecord:
-    return read_crash_bytes(dict(_files), time_unit=time_unit, accel_unit=accel_unit)
-
-
-@st.cache_resource(max_entries=16, show_spinner="Reading the file…")
-def _read_path(path: str, mtime: float, time_unit: str | None, accel_unit: str | None) -> CrashRecord:
-    return read_crash_file(path, time_unit=time_unit, accel_unit=accel_unit)
+_READING = "Reading the file…"
 
 
 def _mtime(path: Path) -> float:
@@ -80,9 +292,13 @@ def _mtime(path: Path) -> float:
 
 def _read_test(test: Mapping[str, Any], time_unit: str | None, accel_unit: str | None) -> CrashRecord:
     if test["kind"] == "upload":
-        return _read_bytes(test["id"], time_unit, accel_unit, _files=test["files"])
+        files = test["files"]
+        return app_cache().get(("record", test["id"], time_unit, accel_unit),
+                               lambda: read_crash_bytes(dict(files), time_unit=time_unit, accel_unit=accel_unit),
+                               spinner=_READING)
     path = Path(test["path"])
-    return _read_path(str(path), _mtime(path), time_unit, accel_unit)
+    return app_cache().get(("record", str(path), _mtime(path), time_unit, accel_unit),
+                           lambda: read_crash_file(path, time_unit=time_unit, accel_unit=accel_unit), spinner=_READING)
 
 
 def read_active(test: Mapping[str, Any]) -> CrashRecord:
@@ -162,7 +378,8 @@ def _fail(label: str, exc: Exception) -> str:
     if isinstance(exc, CrashDataError):
         message = app_message(str(exc))
     else:  # a reader bug must not end the session either
-        message = f"{label} could not be read ({type(exc).__name__}: {exc}). This is a crashdash bug; please report it."
+        message = app_message(f"{label} could not be read ({type(exc).__name__}: {exc}). This is a crashdash bug; "
+                              "please report it.")
     st.session_state["load_error"] = message
     return message
 
@@ -204,25 +421,43 @@ class UploadedLike(Protocol):
     def getvalue(self) -> bytes: ...
 
 
+def _upload_id(item: UploadedLike) -> Hashable:
+    """Identity of one file in the uploader: Streamlit's ``file_id`` (each upload gets a new one), else name + hash."""
+    file_id = getattr(item, "file_id", None)
+    return file_id if file_id else (item.name, hashlib.sha256(item.getvalue()).hexdigest())
+
+
 def handle_upload(uploaded: Iterable[UploadedLike] | UploadedLike | None) -> str | None:
-    """What the uploader does with its files: read them together (one file, an EV5 set, or a zip) and activate.
+    """What the uploader does with its files: read the *newly added* ones together and make them the active test.
+
+    The uploader keeps every file the user added until they remove it. Only the files added since the last change
+    are read (one file, an EV5 set or a zip selected together), so a new upload is the active test on its own even
+    after a bad upload or a file that fails later; removing a file (×) changes nothing, and clearing the uploader
+    clears its error. ``st.session_state["upload_seen"]`` holds the identities of the files already handled.
 
     Parameters
     ----------
-    uploaded : the value of ``st.file_uploader(accept_multiple_files=True)`` (objects with ``name``, ``getvalue()``)
+    uploaded : the value of ``st.file_uploader(accept_multiple_files=True)`` (objects with ``name``, ``getvalue()``
+        and, from Streamlit, ``file_id``)
 
     Returns
     -------
-    ``None`` on success or when nothing was uploaded, else the one-line error message.
+    ``None`` on success or when nothing new was uploaded, else the one-line error message.
     """
     if uploaded is None:
         return None
     items = [uploaded] if hasattr(uploaded, "getvalue") else list(uploaded)
+    seen = set(st.session_state.get("upload_seen") or ())
+    ids = [_upload_id(f) for f in items]
+    st.session_state["upload_seen"] = tuple(ids)
     if not items:  # the uploader was cleared: its error no longer applies
         st.session_state["load_error"] = None
         return None
-    files = {f.name: f.getvalue() for f in items}
-    label = items[0].name if len(items) == 1 else f"{items[0].name} + {len(items) - 1} more"
+    new = [f for f, i in zip(items, ids, strict=True) if i not in seen]
+    if not new:  # a file was removed: the active test stays
+        return None
+    files = {f.name: f.getvalue() for f in new}
+    label = new[0].name if len(new) == 1 else f"{new[0].name} + {len(new) - 1} more"
     return activate_files(files, label=label)
 
 
@@ -263,7 +498,8 @@ def active_record() -> Active | None:
 
 def signal_of(test: Mapping[str, Any], record: CrashRecord, channel: str) -> Signal:
     """The samples of ``channel`` of the active ``test`` (cached; raises CrashDataError)."""
-    return _signal(test["id"], st.session_state["time_unit"], st.session_state["accel_unit"], channel, _record=record)
+    key = ("signal", test["id"], st.session_state["time_unit"], st.session_state["accel_unit"], channel)
+    return app_cache().get(key, lambda: record.signal(channel))
 
 
 def active_signal(active: Active) -> Signal | None:
@@ -275,30 +511,22 @@ def active_signal(active: Active) -> Signal | None:
         return None
 
 
-@st.cache_resource(max_entries=32, show_spinner=False)
-def _signal(test_id: str, time_unit: str, accel_unit: str, channel: str, *, _record: CrashRecord) -> Signal:
-    return _record.signal(channel)
-
-
-@st.cache_resource(max_entries=32, show_spinner="Processing the pulse and fitting the models…")
-def _analysis(test_id: str, time_unit: str, accel_unit: str, channel: str, mass_kg: float, v0: float,
-              settings_key: str, slack_m: float, restraint_hz: float, *, _record: CrashRecord,
-              _settings: PulseSettings) -> Analysis:
-    return analyze_record(_record, channel=channel, mass_kg=mass_kg, v0_mps=v0, settings=_settings, slack_m=slack_m,
-                          restraint_hz=restraint_hz)
-
-
 def current_analysis() -> Analysis | None:
     """The full analysis of the active test with the current settings (cached), or ``None`` after an error."""
     active = active_record()
     if active is None:
         return None
     try:
-        settings = _state.pulse_settings()
-        return _analysis(active.test["id"], st.session_state["time_unit"], st.session_state["accel_unit"],
-                         active.channel, float(st.session_state["mass_kg"]), _state.v0_mps(), repr(settings),
-                         float(st.session_state["slack_m"]), float(st.session_state["restraint_hz"]),
-                         _record=active.record, _settings=settings)
+        s = st.session_state
+        settings, mass_kg, v0 = _state.pulse_settings(), float(s["mass_kg"]), _state.v0_mps()
+        slack_m, restraint_hz = float(s["slack_m"]), float(s["restraint_hz"])
+        key = ("analysis", active.test["id"], s["time_unit"], s["accel_unit"], active.channel, mass_kg, v0,
+               repr(settings), slack_m, restraint_hz)
+        record, channel = active.record, active.channel
+        return app_cache().get(key, lambda: analyze_record(record, channel=channel, mass_kg=mass_kg, v0_mps=v0,
+                                                           settings=settings, slack_m=slack_m,
+                                                           restraint_hz=restraint_hz),
+                               spinner="Processing the pulse and fitting the models…")
     except CrashDataError as exc:
         st.error(app_message(str(exc)))
         return None
@@ -312,13 +540,13 @@ def require_analysis() -> Analysis:
     return result
 
 
-@st.cache_resource(max_entries=32, show_spinner="Simulating the occupant…")
-def _occupant_response(key: str, slack_m: float, restraint_hz: float, *, _pulse: ProcessedPulse) -> OccupantResponse:
-    after = _pulse.time_s >= 0.0
-    return simulate_occupant(_pulse.time_s[after], _pulse.accel_mps2[after], v0_mps=_pulse.v0_mps, slack_m=slack_m,
-                             restraint_hz=restraint_hz)
-
-
 def occupant_response(pulse: ProcessedPulse, *, slack_m: float, restraint_hz: float) -> OccupantResponse:
     """Time-domain occupant response to the current pulse from contact on (cached per analysis, δ and f)."""
-    return _occupant_response(_state.analysis_key(), slack_m, restraint_hz, _pulse=pulse)
+
+    def simulate() -> OccupantResponse:
+        after = pulse.time_s >= 0.0
+        return simulate_occupant(pulse.time_s[after], pulse.accel_mps2[after], v0_mps=pulse.v0_mps, slack_m=slack_m,
+                                 restraint_hz=restraint_hz)
+
+    return app_cache().get(("occupant", _state.analysis_key(), slack_m, restraint_hz), simulate,
+                           spinner="Simulating the occupant…")

@@ -30,6 +30,7 @@ STATE_DEFAULTS: dict[str, Any] = {
     "test": None,
     "samples_tried": False,
     "load_error": None,
+    "upload_seen": (),
     "channel": None,
     "time_unit": "auto",
     "accel_unit": "auto",

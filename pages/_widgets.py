@@ -86,7 +86,7 @@ def warn_unstated_inputs(*, key: str) -> None:
     """An ``st.warning`` (and a confirm button, widget key ``key``) when the file does not give the mass or speed."""
     missing = _state.unstated_inputs()
     if missing and st.session_state.get("test") is not None:
-        label = st.session_state["test"]["label"]
+        label = _cache.md_text(st.session_state["test"]["label"])
         rejected = st.session_state.get("rejected_inputs") or ()
         mass_range, v0_range = _state.MASS_RANGE_KG, _state.V0_RANGE_KMH
         if rejected:
@@ -108,13 +108,14 @@ def sidebar() -> None:
         if test is None:
             st.caption("none — load one on **Test data**")
         else:
-            st.markdown(f"**{test['label']}**  \n<small>{test['kind']}</small>", unsafe_allow_html=True)
+            st.markdown(f"**{_cache.md_text(test['label'])}**")  # a file name: text, never HTML or Markdown
+            st.caption(_cache.md_text(test["kind"]))
             try:
                 record = _cache.read_active(test)
                 signal = _cache.signal_of(test, record, st.session_state["channel"] or record.default_channel)
                 duration_ms = (signal.time_s[-1] - signal.time_s[0]) * 1000.0
-                st.caption(f"{record.format} · channel {signal.name} · {signal.sample_rate_hz / 1000:.3g} kHz · "
-                           f"{duration_ms:.0f} ms")
+                st.caption(f"{_cache.md_text(record.format)} · channel {_cache.md_text(signal.name)} · "
+                           f"{signal.sample_rate_hz / 1000:.3g} kHz · {duration_ms:.0f} ms")
             except CrashDataError as exc:
                 st.caption(f"cannot read: {_cache.app_message(str(exc))}")
         mass_range, v0_range = _state.MASS_RANGE_KG, _state.V0_RANGE_KMH

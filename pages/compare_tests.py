@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import html
 from collections.abc import Mapping
 
 import pandas as pd
@@ -22,7 +24,7 @@ from crashdash.compare import (
 from crashdash.errors import CrashDataError
 from crashdash.pulse import PulseSettings
 from crashdash.readers import read_crash_bytes
-from pages import _cache, _state
+from pages import _cache, _state, _widgets
 
 st.title("Compare tests")
 st.caption("Pick several tests — uploaded files, the bundled samples, the active test, or a batch result folder "
@@ -31,15 +33,14 @@ st.caption("Pick several tests — uploaded files, the bundled samples, the acti
            "filter setting; mass and speed come from each file (tests without them take the sidebar values).")
 
 
-@st.cache_resource(max_entries=32, show_spinner="Analysing…")
-def _analyse_files(digest: str, settings_key: str, mass_kg: float, v0_mps: float, *, _files: Mapping[str, bytes],
-                   _settings: PulseSettings) -> tuple[ComparedTest, tuple[str, ...]] | str:
+def _analyse_files(files: Mapping[str, bytes], settings: PulseSettings, mass_kg: float,
+                   v0_mps: float) -> tuple[ComparedTest, tuple[str, ...]] | str:
     """The test and what it took from the sidebar (``"test mass"``, ``"impact speed"``), or the one-line error."""
     try:
-        record = read_crash_bytes(dict(_files))
+        record = read_crash_bytes(dict(files))
         meta = record.metadata
         analysis = analyze_record(record, mass_kg=None if meta.mass_kg else mass_kg,
-                                  v0_mps=None if meta.impact_speed_mps else v0_mps, settings=_settings)
+                                  v0_mps=None if meta.impact_speed_mps else v0_mps, settings=settings)
     except CrashDataError as exc:
         return _cache.app_message(str(exc))
     borrowed = tuple(name for name, given in (("test mass", meta.mass_kg), ("impact speed", meta.impact_speed_mps))
@@ -48,13 +49,14 @@ def _analyse_files(digest: str, settings_key: str, mass_kg: float, v0_mps: float
 
 
 def _analyse(label: str, files: Mapping[str, bytes], settings: PulseSettings) -> ComparedTest | str:
-    result = _analyse_files(_cache.files_digest(files), repr(settings), float(st.session_state["mass_kg"]),
-                            _state.v0_mps(), _files=files, _settings=settings)
+    mass_kg, v0 = float(st.session_state["mass_kg"]), _state.v0_mps()
+    result = _cache.app_cache().get(("compare", _cache.files_digest(files), repr(settings), mass_kg, v0),
+                                    lambda: _analyse_files(files, settings, mass_kg, v0), spinner="Analysing…")
     if isinstance(result, str):
         return result
     test, borrowed = result
     if borrowed:
-        notes.append(f"{label} does not state its {' or '.join(borrowed)}: the sidebar's "
+        notes.append(f"{_cache.md_text(label)} does not state its {' or '.join(borrowed)}: the sidebar's "
                      f"{float(st.session_state['mass_kg']):g} kg / {float(st.session_state['v0_kmh']):g} km/h are "
                      "used for it.")
     return ComparedTest(name=label, metrics=test.metrics, time_s=test.time_s, accel_mps2=test.accel_mps2,
@@ -84,7 +86,7 @@ def _after_uploader(uploader_key: str) -> None:
     earlier = [name for name in _kept(uploader_key) if name not in shown]
     if earlier:
         c1, c2 = st.columns([4, 1])
-        c1.caption("Kept from earlier on this page: " + ", ".join(earlier))
+        c1.caption("Kept from earlier on this page: " + ", ".join(_cache.md_text(n) for n in earlier))
         c2.button("Forget them", key=f"forget:{uploader_key}", on_click=_forget, args=(uploader_key, earlier))
 
 
@@ -125,24 +127,24 @@ with src_tests:
     for name, data in list(_kept("compare_uploads").items()):
         result = _analyse(name, {name: data}, settings)
         (tests.append if isinstance(result, ComparedTest) else problems.append)(
-            result if isinstance(result, ComparedTest) else f"{name}: {result}")
+            result if isinstance(result, ComparedTest) else f"{_cache.md_text(name)}: {result}")
     for path in samples:
         if path.name in chosen_samples:
             result = _analyse(path.name, read_test_files(path), settings)
             (tests.append if isinstance(result, ComparedTest) else problems.append)(
-                result if isinstance(result, ComparedTest) else f"{path.name}: {result}")
+                result if isinstance(result, ComparedTest) else f"{_cache.md_text(path.name)}: {result}")
 with src_batch:
     server = _cache.data_dir()
     if server is not None:
         folders = find_batch_folders(server)
         labels = [str(f.relative_to(server)) if f != server else "(the data folder itself)" for f in folders]
-        picked = st.selectbox(f"Batch result folder on the server ({server})", ["—", *labels],
+        picked = st.selectbox("Batch result folder in the server's data folder", ["—", *labels],
                               key="compare_server_folder")
         if picked != "—":
             try:
                 tests += load_batch_folder(folders[labels.index(picked)])
             except CrashDataError as exc:
-                problems.append(str(exc))
+                problems.append(_cache.app_message(str(exc)))
     st.file_uploader("results CSV and its *.signals.csv files", accept_multiple_files=True, type=["csv"],
                      key="compare_batch", on_change=_on_upload_change, args=("compare_batch",))
     _after_uploader("compare_batch")
@@ -162,7 +164,7 @@ with src_batch:
                               if signals_filename(r.name) in signals}
                 tests += read_results_csv(by_name[results[0]], signals=by_signals)
             except CrashDataError as exc:
-                problems.append(f"{results[0]}: {exc}")
+                problems.append(f"{_cache.md_text(results[0])}: {_cache.app_message(str(exc))}")
 
 for line in problems:
     st.error(line)
@@ -195,14 +197,16 @@ comparison = compare_metrics(tests, reference=reference, threshold=threshold_pct
 drawable = [t for t in tests if t.has_signals]
 if drawable:
     try:
-        st.plotly_chart(overlay_figure(drawable[:10]), width="stretch", key="compare_overlay")
+        # Plotly reads a little HTML in trace names: file names go in as escaped text
+        shown = [dataclasses.replace(t, name=html.escape(t.name)) for t in drawable[:10]]
+        st.plotly_chart(overlay_figure(shown), width="stretch", config=_widgets.PLOTLY_CONFIG, key="compare_overlay")
     except CrashDataError as exc:
-        st.error(str(exc))
+        st.error(_cache.app_message(str(exc)))
     if len(drawable) > 10:
         st.caption("Only the first 10 tests are overlaid.")
 missing = [t.name for t in tests if not t.has_signals]
 if missing:
-    st.caption("No processed signals for: " + ", ".join(missing) + " (metrics only).")
+    st.caption("No processed signals for: " + ", ".join(_cache.md_text(n) for n in missing) + " (metrics only).")
 
 st.subheader("Metrics")
 frame = comparison.to_frame()
@@ -228,5 +232,5 @@ frame[numeric] = frame[numeric].apply(pd.to_numeric, errors="coerce")
 st.dataframe(frame.style.apply(_style, axis=None).format("{:.5g}", subset=numeric, na_rep="—"), width="stretch",
              hide_index=True)
 n_flagged = sum(any(row) for row in comparison.highlight)
-st.caption(f"{n_flagged} metric(s) differ from {reference_name} by more than {threshold_pct:.0f} % "
+st.caption(f"{n_flagged} metric(s) differ from {_cache.md_text(reference_name)} by more than {threshold_pct:.0f} % "
            f"(highlighted). Δ = (test − reference)/|reference|.")

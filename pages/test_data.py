@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import html
+
 import pandas as pd
 import streamlit as st
 
@@ -38,9 +40,8 @@ with tab_widgets[1]:
 
 if len(tab_widgets) > 2:
     with tab_widgets[2]:
-        folder = _cache.data_dir()
         entries = _cache.list_data_dir()
-        st.caption(f"Files in {folder} (set by {_cache.DATA_DIR_ENV}).")
+        st.caption(f"Files in the server's data folder (set by {_cache.DATA_DIR_ENV}).")
         if entries:
             pick = st.selectbox("File or test folder", entries, format_func=lambda p: p.name + ("/" if p.is_dir()
                                                                                                else ""),
@@ -52,7 +53,7 @@ if len(tab_widgets) > 2:
 if st.session_state.get("load_error"):
     st.error(st.session_state["load_error"])
     if st.session_state.get("test") is not None:
-        st.caption(f"The previous test stays active: **{st.session_state['test']['label']}**.")
+        st.caption(f"The previous test stays active: **{_cache.md_text(st.session_state['test']['label'])}**.")
 
 active = _cache.active_record()
 if active is None:
@@ -73,7 +74,7 @@ with right:
     st.dataframe(pd.DataFrame(rows, columns=["field", "value"]), hide_index=True, width="stretch")
     _widgets.show_warnings(record.warnings)
 with left:
-    st.markdown(f"**Channels** in {record.source}")
+    st.markdown(f"**Channels** in {_cache.md_text(_cache.shown_name(record.source))}")
     channels = pd.DataFrame([{"name": c.name, "description": c.description, "unit": c.unit, "status": c.status,
                               "acceleration": c.is_acceleration} for c in record.channels])
     st.dataframe(channels, hide_index=True, width="stretch", height=min(38 + 35 * len(channels), 320))
@@ -99,8 +100,8 @@ c2.metric("Samples", f"{signal.time_s.size:,}")
 c3.metric("Duration", f"{(signal.time_s[-1] - signal.time_s[0]) * 1000:.1f} ms")
 stated_unit = next((c.unit for c in record.channels if c.name == signal.name), "") or ""
 chosen_unit = st.session_state["accel_unit"]
-c4.metric("Unit in file", stated_unit or (f"not stated: {chosen_unit} chosen" if chosen_unit != "auto"
-                                          else "not stated"),
+c4.metric("Unit in file", _cache.md_text(stated_unit)
+          or (f"not stated: {chosen_unit} chosen" if chosen_unit != "auto" else "not stated"),
           help="The acceleration unit the file states for this channel; when it states none, the unit chosen above "
                "is used.")
 _widgets.show_warnings(signal.warnings)
@@ -126,7 +127,8 @@ if analysis is not None:
     d3.metric("Offset removed", _widgets.g(pulse.offset_mps2) if pulse.settings.remove_offset else "off")
     if pulse.steps:
         with st.expander("What the processing did"):
-            st.markdown("\n".join(f"1. {step}" for step in pulse.steps))
+            st.markdown("\n".join(f"1. {_cache.md_text(step)}" for step in pulse.steps))
 
-st.plotly_chart(figures.channel_figure(signal.time_s, signal.accel_mps2, name=signal.name, contact_time_s=contact),
+st.plotly_chart(figures.channel_figure(signal.time_s, signal.accel_mps2, name=html.escape(signal.name),
+                                       contact_time_s=contact),
                 width="stretch", config=_widgets.PLOTLY_CONFIG)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import re
 import zipfile
 from pathlib import Path
 from types import SimpleNamespace
@@ -34,6 +35,11 @@ def _go(at: AppTest, page: str) -> AppTest:
     at.switch_page(page).run()
     assert not at.exception, [e.value for e in at.exception]
     return at
+
+
+def plain(markdown: str) -> str:
+    """The text a Markdown source shows, for the app's escaped file names (``my\\_test.csv`` shows ``my_test.csv``)."""
+    return re.sub(r"\\(.)", r"\1", markdown)
 
 
 def _metrics(at: AppTest) -> dict[str, str]:

@@ -18,7 +18,7 @@ from crashdash.synth import kelvin_test_file
 pytest.importorskip("streamlit")
 from streamlit.testing.v1 import AppTest  # noqa: E402
 
-from tests.test_app import APP, _go, _upload  # noqa: E402
+from tests.test_app import APP, _go, _upload, plain  # noqa: E402
 
 MASS_KG, V0_KMH = 1200.0, 56.0
 
@@ -119,8 +119,9 @@ def test_compare_names_tests_that_borrow_the_sidebar_inputs_and_shows_missing_fi
     at.file_uploader(key="compare_uploads").set_value([
         ("no_meta.csv", _no_metadata_csv().encode(), "text/csv"), ("short.csv", no_sep.encode(), "text/csv")]).run()
     assert not at.exception, [e.value for e in at.exception]
-    assert any(w.value.startswith("no_meta.csv does not state its test mass or impact speed") for w in at.warning)
-    assert not any(w.value.startswith("short.csv") for w in at.warning)
+    assert any(plain(w.value).startswith("no_meta.csv does not state its test mass or impact speed")
+               for w in at.warning)
+    assert not any(plain(w.value).startswith("short.csv") for w in at.warning)
     frame = at.dataframe[0].value
     numeric = [c for c in frame.columns if c not in ("metric", "unit")]
     row = frame.set_index("metric").loc["max dynamic crush C", "short.csv"]
@@ -220,16 +221,18 @@ def test_model_lab_what_if_accepts_every_speed_and_mass_the_sidebar_accepts(v0_k
     assert at.number_input(key="lab_whatif_mass").value == pytest.approx(mass_kg)
 
 
-@pytest.mark.parametrize(("line", "value", "stated"), [("# mass_kg: 873", "# mass_kg: 200000", "test mass 200000 kg"),
+@pytest.mark.parametrize(("line", "value", "stated"), [("# mass_kg: 873", "# mass_kg: 200000", "200000"),
                                                        ("# impact_speed_kmh: 35", "# impact_speed_kmh: 3500",
-                                                        "impact speed 3500 km/h")])
+                                                        "3500")])
 def test_metadata_outside_the_input_limits_is_not_taken_and_is_named(line, value, stated):
     # Seen: "# mass_kg: 200000" put 200 t into the analysis while the sidebar box showed 1 kg.
     text = kelvin_test_file(seed=1).replace(line, value)
     at = _upload(_fresh(), ("unit_slip.csv", text.encode(), "text/csv"))
     assert at.session_state["mass_kg"] <= 100_000.0 and at.session_state["v0_kmh"] <= 400.0
     assert at.number_input(key="w:mass_kg").value == at.session_state["mass_kg"]
-    assert any(f"unit_slip.csv states {stated}, outside" in w.value for w in at.warning), [w.value for w in at.warning]
+    # named in a warning, by the reader (which refuses metadata outside crashdash.limits) or by the app
+    named = [plain(w.value) for w in at.warning if "unit_slip.csv" in plain(w.value) and stated in plain(w.value)]
+    assert any("outside" in w for w in named), [w.value for w in at.warning]
 
 
 def test_kelvin_fig10_names_its_mark_method_1_not_the_slider():
