@@ -38,7 +38,7 @@ def test_page_renders_the_diagnosis_of_kelvin(lab):
     # every library effect is offered as a candidate with its Add button
     assert {b.key for b in lab.button if b.key and b.key.startswith("lab_add_") and b.key != "lab_add_suggested"} == {
         "lab_add_sensor_offset", "lab_add_nonlinear_stiffness", "lab_add_plastic_unloading",
-        "lab_add_series_damping", "lab_add_second_mass"}
+        "lab_add_series_damping", "lab_add_second_mass", "lab_add_staged_stiffness"}
 
 
 def test_add_then_remove_an_effect_refits_and_records_the_history(lab):

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from crashdash.lab.fitting import fit_composite
 from crashdash.lab.measured import effective_bandwidth_hz, prepare, pretrigger_noise
 from crashdash.lab.diagnose import RESOLUTION_NRMSE, _runs, delta_bic, evidence, noise_floor
-from crashdash.lab.effects import EFFECTS, model_name, parse_model
+from crashdash.lab.effects import EFFECTS, compatible, model_name, parse_model
 from crashdash.pulse import PulseSettings, process_pulse
 from crashdash.readers import read_crash_bytes
 from crashdash.synth import kelvin_test_file
@@ -68,6 +68,7 @@ def test_out_of_band_runs_merge_close_samples():
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.sampled_from(sorted(EFFECTS)), unique=True))
 def test_model_strings_round_trip(effects):
+    effects = [e for i, e in enumerate(effects) if compatible(e, effects[:i])]  # drop one of two exclusive ones
     name = model_name(effects)
     assert parse_model(name) == tuple(e for e in EFFECTS if e in effects)
     assert model_name(list(parse_model(name))) == name

@@ -36,13 +36,19 @@ def _sim(effects, dt=5e-5, t_end=0.2, **kw):
 
 
 def test_library_lists_the_issue_effects_with_sane_bounds():
-    assert {"sensor_offset", "nonlinear_stiffness", "plastic_unloading", "series_damping", "second_mass"} <= set(EFFECTS)
-    for p in model_parameters(list(EFFECTS)):
+    assert {"sensor_offset", "nonlinear_stiffness", "plastic_unloading", "series_damping", "second_mass",
+            "staged_stiffness"} <= set(EFFECTS)
+    for p in [*KELVIN_PARAMETERS, *(q for e in EFFECTS.values() for q in e.parameters)]:
         assert p.lower < p.upper and p.lower <= p.default <= p.upper, p.name
         assert p.scale != "log" or p.lower > 0, p.name
         assert p.neutral is None or p.lower <= p.neutral <= p.upper, p.name
     for e in EFFECTS.values():
         assert e.in_the_car and e.in_the_data and e.parameters
+        # its near-neutral values are inside the bounds and name only its own parameters
+        own = {p.name: p for p in e.parameters}
+        assert set(e.near_neutral) <= set(own), e.name
+        for name, value in e.near_neutral.items():
+            assert own[name].lower <= value <= own[name].upper, name
 
 
 def test_model_strings_are_canonical_and_bad_ones_refused():
@@ -241,3 +247,47 @@ def test_a_modelled_measurement_does_not_depend_on_what_ran_before():
                           mass_kg=M, cfc=60)
     warm = model_measurement((), params, dt_s=1e-3, n_out=150, v0_mps=V0, mass_kg=M, cfc=60).measured_model_mps2
     assert np.array_equal(cold, warm)
+
+
+def test_staged_stiffness_matches_an_independent_ode_solution_and_is_monotone():
+    # g(x) = k x + k r1 (x - d1)+ + k r2 (x - d2)+, integrated by scipy's DOP853 with the kinks as events
+    d1, r1, travel, r2 = 0.08, 1.5, 0.06, 3.0
+    d2 = d1 + travel
+
+    def g(x):
+        return K * x + K * r1 * max(x - d1, 0.0) + K * r2 * max(x - d2, 0.0)
+
+    def rhs(_t, y):
+        return [y[1], -(g(y[0]) + C * y[1]) / M]
+
+    def contact_lost(_t, y):
+        return g(y[0]) + C * y[1]
+
+    contact_lost.terminal, contact_lost.direction = True, -1
+    t, x, v, a, touch = _sim(("staged_stiffness",), stage1_crush_m=d1, stage1_ratio=r1, stage2_travel_m=travel,
+                             stage2_ratio=r2)
+    ref = solve_ivp(rhs, (0.0, 0.2), [0.0, V0], t_eval=t[t < 0.2], rtol=1e-10, atol=1e-12, events=contact_lost,
+                    method="DOP853", max_step=1e-4)
+    t_sep = float(ref.t_events[0][0])
+    inside = ref.t < t_sep - 1e-3
+    assert np.max(np.abs(np.interp(ref.t[inside], t, x) - ref.y[0][inside])) < 1e-5
+    assert np.max(x) > d2  # all three stages engaged
+    # the characteristic is continuous and its slope rises at each stage: k, (1 + r1) k, (1 + r1 + r2) k
+    from crashdash.lab.simulate import mechanics
+
+    mech = mechanics(("staged_stiffness",), _p(stage1_crush_m=d1, stage1_ratio=r1, stage2_travel_m=travel,
+                                               stage2_ratio=r2), v0_mps=V0, mass_kg=M)
+    s = np.linspace(0.0, 0.3, 3001)
+    force = np.array([mech.spring(np.array([si]))[0] for si in s])
+    assert np.all(np.diff(force) > 0)
+    slopes = [mech.spring_slope(np.array([si]))[0] / K for si in (0.5 * d1, 0.5 * (d1 + d2), d2 + 0.01)]
+    assert slopes == pytest.approx([1.0, 1.0 + r1, 1.0 + r1 + r2])
+
+
+def test_staged_stiffness_at_zero_ratios_is_kelvin_and_excludes_a_progressive_law():
+    t, x, v, a, _ = _sim(("staged_stiffness",), stage1_crush_m=0.05, stage1_ratio=0.0, stage2_travel_m=0.05,
+                         stage2_ratio=0.0)
+    r = kelvin_response(t, v0_mps=V0, k_n_per_m=K, c_ns_per_m=C, mass_kg=M)
+    assert np.max(np.abs(x - r.crush_m)) < 1e-5
+    with pytest.raises(CrashDataError, match="same thing"):
+        parse_model("kelvin+nonlinear_stiffness+staged_stiffness")

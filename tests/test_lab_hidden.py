@@ -121,6 +121,21 @@ def test_explanations_cite_the_evidence(runs):
     assert "after maximum crush" in text["plastic_unloading"]
     assert "peaks early" in text["series_damping"]
     assert "second peak" in text["second_mass"]
+    assert "load paths" in text["staged_stiffness"] and "stiffens at fixed crushes" in text["staged_stiffness"]
     d = runs["plastic_unloading"].first
     assert d.evidence.out_of_band_s, "a clear misfit leaves the noise band somewhere"
     assert runs["control_a"].first.rating.grade == "excellent"
+
+
+def test_staged_stiffness_is_found_with_its_stages_where_the_truth_has_them(runs):
+    # the truth (crashdash.lab.hidden): rails engage at 0.10 m (+1.5 k), engine and firewall 0.08 m later (+3 k)
+    run = runs["staged_stiffness"]
+    best = run.first.candidates[0]
+    assert best.effect == "staged_stiffness" and best.pays
+    p = best.fit.parameters
+    assert p["stage1_crush_m"] == pytest.approx(0.10, abs=0.01)
+    assert p["stage1_crush_m"] + p["stage2_travel_m"] == pytest.approx(0.18, abs=0.015)
+    assert p["stage1_ratio"] == pytest.approx(1.5, rel=0.15) and p["stage2_ratio"] == pytest.approx(3.0, rel=0.15)
+    # a progressive power law bends from the start: it explains much, but pays less than the stages
+    smooth = next(c for c in run.first.candidates if c.effect == "nonlinear_stiffness")
+    assert smooth.delta_bic > best.delta_bic + 5.0

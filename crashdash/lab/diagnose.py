@@ -31,7 +31,7 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import chi2
+from scipy.special import gammaincinv  # chi2.ppf's own formula; scipy.stats costs ~2 s of CLI start-up
 
 from crashdash.errors import CrashDataError
 from crashdash.lab.effects import EFFECTS, compatible, parse_model
@@ -162,7 +162,7 @@ def noise_floor(data: LabData) -> tuple[float, float]:
     """(floor, adequacy threshold) in nrmse units for a measured pulse [-]; see the module notes."""
     floor = math.sqrt(data.noise_floor_nrmse**2 + RESOLUTION_NRMSE**2)
     n_eff = data.effective_samples
-    q = float(chi2.ppf(CONFIDENCE, n_eff) / n_eff)
+    q = float(2.0 * gammaincinv(n_eff / 2.0, CONFIDENCE) / n_eff)  # chi-square quantile, as scipy.stats.chi2.ppf
     return floor, floor * math.sqrt(q)
 
 

@@ -158,6 +158,8 @@ def standard_cases() -> tuple[HiddenCase, ...]:
               accel_unit="mps2", seed=6),
         _base("second_mass", ("second_mass",), {"mass_fraction": 0.25, "gap_m": 0.25, "mount_hz": 15.0}, **g1,
               fs_hz=20_000.0, contact_delay_s=0.003, seed=7),
+        _base("staged_stiffness", ("staged_stiffness",), {"stage1_crush_m": 0.10, "stage1_ratio": 1.5,
+              "stage2_travel_m": 0.08, "stage2_ratio": 3.0}, **g1, fs_hz=20_000.0, contact_delay_s=0.001, seed=10),
         _base("nonlinear+plastic", ("nonlinear_stiffness", "plastic_unloading"),
               {"beta_per_m_n": 12.0, "exponent_n": 2.0, "unloading_ratio": 6.0}, **g1, fs_hz=20_000.0, seed=8),
         _base("series+offset", ("sensor_offset", "series_damping"), {"relaxation_time_s": 0.1, "bias_mps2": 5.0},

@@ -16,12 +16,14 @@ from crashdash.lab.effects import (
     second_mass,
     sensor_offset,
     series_damping,
+    staged_stiffness,
 )
 from crashdash.lab.effects.base import KELVIN_PARAMETERS, Effect, Mechanics, Parameter
 
 REGISTRY: tuple[Effect, ...] = (
     sensor_offset.EFFECT,
     nonlinear_stiffness.EFFECT,
+    staged_stiffness.EFFECT,
     plastic_unloading.EFFECT,
     series_damping.EFFECT,
     second_mass.EFFECT,

@@ -232,6 +232,29 @@ def crush_scale_m(data: LabData) -> float:
     return c if c and c > 0 else data.v0_mps * float(data.t_s[-1]) / 3
 
 
+def harder_onset_crush_m(data: LabData, current: LabFit | None) -> float | None:
+    """The current model's crush where the test begins to decelerate harder than the model [m].
+
+    The deepest point of (measured − modelled) while the model still loads, traced back to where that difference
+    was last above 30 % of its depth; ``None`` without a current fit or when the test never decelerates harder.
+
+    Parameters
+    ----------
+    data : the measured pulse on the lab grid
+    current : the current model's fit
+    """
+    if current is None:
+        return None
+    hist = current.history
+    harder = data.accel_mps2 - hist.measured_model_mps2  # < 0 where the test decelerates harder
+    loading = hist.velocity_mps > 0.0
+    if not loading.any() or float(np.min(harder[loading])) >= 0.0:
+        return None
+    j = int(np.argmin(np.where(loading, harder, 0.0)))
+    onset = np.flatnonzero(harder[: j + 1] > 0.3 * harder[j])
+    return float(hist.crush_m[int(onset[-1]) if onset.size else 0])
+
+
 def pct(x: float) -> str:
     """A fraction as per cent with one decimal."""
     return f"{100.0 * x:.1f} %"

@@ -7,7 +7,16 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from crashdash.lab.effects.base import Array, Effect, Mechanics, Parameter, Params, crush_scale_m, pct
+from crashdash.lab.effects.base import (
+    Array,
+    Effect,
+    Mechanics,
+    Parameter,
+    Params,
+    crush_scale_m,
+    harder_onset_crush_m,
+    pct,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from crashdash.lab.diagnose import Evidence
@@ -80,19 +89,10 @@ class SecondMass(Effect):
     def starts(self, data: LabData, current: LabFit | None) -> list[dict[str, float]]:
         crush = crush_scale_m(data)
         generic = [{"mass_fraction": 0.2, "gap_m": g * crush, "mount_hz": 12.0} for g in (0.35, 0.65)]
-        if current is None:
+        onset = harder_onset_crush_m(data, current)  # the engine engages where the test decelerates harder
+        if onset is None:
             return generic
-        # the engine engages where the test starts to decelerate harder than the model: the gap is the crush there
-        hist = current.history
-        harder = data.accel_mps2 - hist.measured_model_mps2  # < 0 where the test decelerates harder
-        loading = hist.velocity_mps > 0.0
-        if not loading.any() or float(np.min(harder[loading])) >= 0.0:
-            return generic
-        j = int(np.argmin(np.where(loading, harder, 0.0)))
-        onset = np.flatnonzero(harder[: j + 1] > 0.3 * harder[j])
-        i = int(onset[-1]) if onset.size else 0
-        gap = float(np.clip(hist.crush_m[i], 0.1 * crush, 0.9 * crush))
-        return [{"mass_fraction": 0.2, "gap_m": gap, "mount_hz": 12.0}]
+        return [{"mass_fraction": 0.2, "gap_m": float(np.clip(onset, 0.1 * crush, 0.9 * crush)), "mount_hz": 12.0}]
 
     def explain(self, data: LabData, current: LabFit, candidate: LabFit, evidence: Evidence, gain: str) -> str:
         p = candidate.parameters
