@@ -12,9 +12,12 @@ from crashdash.report import analysis_csv, analysis_json, build_report, model_la
 from pages import _cache, _state, _widgets
 
 st.title("Report")
-st.caption("One self-contained HTML file per test: every setting, figure, metric, model and warning, the input files' "
-           "SHA-256 and the crashdash version. It opens offline (Plotly is embedded) and prints to A4 PDF from the "
-           "browser (File → Print). The same file and settings give the same report apart from its time stamp.")
+st.caption("One self-contained HTML file per test, as a lab files it: page 1 is the Summary an engineer signs (test, "
+           "vehicle, mass, speed, t = 0, key metrics, the models and their errors, the model lab's verdict, severity, "
+           "warnings); the figures and results follow; the settings, versions and input files' SHA-256 are in the "
+           "appendix. It opens offline (Plotly is embedded) and prints to A4 from the browser (File → Print: every "
+           "page carries the test title and its number). The same file and settings give the same report apart from "
+           "its time stamp.")
 
 analysis = _cache.require_analysis()
 active = _cache.active_record()
@@ -30,10 +33,15 @@ label = str(test.get("label") or analysis.source)
 stem = "".join(ch if ch.isalnum() or ch in "._-" else "_" for ch in label).strip("._") or "test"
 
 
-# The model lab's current model for this test and these settings (Model lab page state), when there is one.
+# The model lab's current model for this test and these settings (Model lab page state), when there is one, and its
+# diagnosis (the verdict on page 1) once the Model lab page has made it.
 lab_model = None
-if st.session_state.get("lab_for") == _state.analysis_key() and st.session_state.get("lab_effects"):
-    lab_model = model_name(st.session_state["lab_effects"])
+lab_diagnosis = None
+if st.session_state.get("lab_for") == _state.analysis_key():
+    if st.session_state.get("lab_effects"):
+        lab_model = model_name(st.session_state["lab_effects"])
+    lab_diagnosis = (st.session_state.get("lab_diagnoses") or {}).get(
+        model_name(st.session_state.get("lab_effects") or []))
 if lab_model is not None:
     st.checkbox(f"Include the model lab's current model, `{lab_model}` (final model, parameters, error history)",
                 value=True, key="report_include_lab")
@@ -41,12 +49,15 @@ if lab_model is not None:
 else:
     include_lab = False
     st.caption("Add an effect on **Model lab** to include the lab's model in the report.")
+if lab_diagnosis is None:
+    st.caption("The Summary's model-lab verdict reads *not computed* until **Model lab** has diagnosed this test.")
 
 
 def make_report() -> str:
     """The report HTML (runs when a download or the preview asks for it)."""
     lab = model_lab_result(analysis.pulse, lab_model) if include_lab and lab_model else None
-    return build_report(analysis, record=record, files=files, title=label, lab_result=lab)
+    diagnosis = lab_diagnosis if include_lab or lab_model is None else None
+    return build_report(analysis, record=record, files=files, title=label, lab_result=lab, diagnosis=diagnosis)
 
 
 st.download_button("Download the HTML report", data=make_report, file_name=f"{stem}.report.html",
@@ -69,7 +80,8 @@ c4.download_button("Processed signals (JSON)", data=lambda: signals_json(analysi
                    on_click="ignore")
 
 st.subheader("Preview")
-key = _state.analysis_key() + f"|{analysis.slack_m}|{analysis.restraint_hz}|{lab_model if include_lab else ''}"
+key = (_state.analysis_key() + f"|{analysis.slack_m}|{analysis.restraint_hz}|{lab_model if include_lab else ''}"
+       f"|{lab_diagnosis is not None}")
 if st.button("Show the report here", icon=":material/visibility:", key="report_preview_button"):
     try:
         st.session_state["report_preview"] = (key, make_report())

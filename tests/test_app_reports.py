@@ -153,3 +153,36 @@ def test_compare_page_picks_a_batch_folder_on_the_server(tmp_path: Path, monkeyp
     assert not at.exception and not at.error, [e.value for e in at.error]
     assert at.selectbox(key="compare_reference").options == [r["file"] for r in result.rows]
     assert len(at.get("plotly_chart")) == 1
+
+
+def test_report_summary_carries_the_model_lab_verdict_once_diagnosed():
+    at = _page("pages/html_report.py")
+    at.button(key="report_preview_button").click().run()
+    html = _iframe_html(at)
+    summary = html[html.index('<section id="summary"'):html.index("</section>", html.index('<section id="summary"'))]
+    assert "model lab verdict</th>" in summary and "not computed" in summary.split("model lab verdict</th>")[1][:200]
+    at.switch_page("pages/model_lab.py").run()  # the lab diagnoses the current model (Kelvin) of this test
+    assert not at.exception, [e.value for e in at.exception]
+    diagnosis = at.session_state["lab_diagnoses"]["kelvin"]
+    at.switch_page("pages/html_report.py").run()
+    assert any("settings changed" in i.value for i in at.info)  # the old preview had no verdict
+    at.button(key="report_preview_button").click().run()
+    html = _iframe_html(at)
+    summary = html[html.index('<section id="summary"'):html.index("</section>", html.index('<section id="summary"'))]
+    # The bundled sample is a Kelvin test with noise (samples/make_samples.py): the lab finds Kelvin adequate.
+    assert diagnosis.verdict == "adequate" and "<strong>kelvin is adequate</strong>" in summary
+    start = html.index('<script type="application/json" id="crashdash-analysis">') + len(
+        '<script type="application/json" id="crashdash-analysis">')
+    assert json.loads(html[start:html.index("</script>", start)])["diagnosis"]["verdict"] == "adequate"
+
+
+def test_report_escapes_a_file_name_that_is_markup(tmp_path: Path):
+    """An upload named like an element reaches the report only as text (title, summary, appendix)."""
+    name = "<iframe src=javascript:alert(1)>.csv"
+    at = _page("pages/test_data.py")
+    _upload(at, "uploader", (name, SAMPLE.read_bytes(), "text/csv"))
+    assert at.session_state["test"]["label"] == name
+    at.switch_page("pages/html_report.py").run()
+    at.button(key="report_preview_button").click().run()
+    html = _iframe_html(at)
+    assert "<iframe" not in html and "&lt;iframe src=javascript:alert(1)&gt;" in html

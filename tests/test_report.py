@@ -374,8 +374,7 @@ def test_page_one_is_the_summary_then_figures_then_the_provenance_appendix(cli_r
                      f"{analyze['maxwell_fit']['nrmse']:.1%}", f"{analyze['maxwell_fit']['crush_error']:+.1%}",
                      "model lab verdict not computed", "warnings none", "tested by", "checked by", "approved by"):
         assert expected in summary, expected
-    if analyze.get("severity") is None:
-        assert "severity, vehicle not computed" in summary
+    assert "severity, vehicle ASI" in summary  # the synthetic file's vehicle X gives the vehicle criteria
     # the one hash on page 1 is the input's own; the settings, versions and file table are in the appendix
     assert HEX64.findall(summary) == [hashlib.sha256(Path(analyze["source"]).read_bytes()).hexdigest()]
     assert "Processing settings" not in summary and "NumPy" not in summary
@@ -415,6 +414,27 @@ def test_real_nhtsa_report_opens_with_its_summary_and_folds_its_files(nhtsa_repo
     assert "channels/</code> 28 files" in next(r for r in rows if "channels/" in r)
     embedded = _embedded(_check(html))
     assert len(embedded["files"]) == 30 and embedded["file_set_sha256"] in summary
+    # Severity: the driver's criteria beside what NHTSA published for them (SOURCE.md: HIC 1114, chest 3 ms
+    # 59.3 g, femur -1789 / -5790 N); HIC15 and HIC36 above the FMVSS 208 limits 700 and 1000 are flagged.
+    driver = next(d for d in data["severity"]["dummies"] if d["position"] == "driver")
+    assert f"driver 50M {driver['hic15']:.4g} {driver['hic36']:.4g} {driver['chest_3ms_g']:.3g}" in summary
+    assert "driver 50M, published (NHTSA EV5 OCCUPANT line) 1114 59.3 -1789 -5790" in summary
+    part = _section(html, '<section id="summary"')
+    assert f'<strong class="bad">{driver["hic15"]:.4g}</strong>' in part
+    assert f'<strong class="bad">{driver["hic36"]:.4g}</strong>' in part
+    assert f'<strong class="bad">{driver["chest_3ms_g"]:.3g}</strong>' not in part  # 59.2 g is below 60 g
+
+
+def test_summary_says_not_computed_where_the_analysis_has_no_data(sample: Path):
+    from crashdash.analysis import analyze_record
+    from crashdash.readers import read_crash_file
+
+    analysis = analyze_record(read_crash_file(sample), fit_models=False)
+    html = build_report(dataclasses.replace(analysis, severity=None), generated_at="t")
+    summary = _words(_section(html, '<section id="summary"'))
+    assert "severity, vehicle not computed" in summary and "model lab verdict not computed" in summary
+    assert "Kelvin, least squares — — — — — — not fitted" in summary
+    assert "Severity not computed" in _words(html)
 
 
 def test_file_set_digest_is_what_sha256sum_prints(tmp_path: Path):
