@@ -57,6 +57,22 @@ COMPARED_METRICS: tuple[tuple[str, str, str], ...] = (
     ("kelvin_fit.nrmse", "Kelvin fit NRMSE", "-"),
     ("maxwell_fit.nrmse", "Maxwell fit NRMSE", "-"),
     ("occupant.a0_g", "occupant a0", "g"),
+    # severity (crashdash.severity: SeverityReport.to_dict, flattened); a row shows only where a test has it
+    ("severity.vehicle.asi_1998", "ASI (EN 1317-1:1998)", "-"),
+    ("severity.vehicle.asi_2010", "ASI (EN 1317-1:2010)", "-"),
+    ("severity.vehicle.thiv_kmh", "THIV", "km/h"),
+    ("severity.vehicle.phd_g", "PHD", "g"),
+    ("severity.vehicle.oiv_mps", "OIV", "m/s"),
+    ("severity.vehicle.ora_g", "ORA", "g"),
+    ("severity.vehicle.olc_g", "OLC", "g"),
+    ("severity.vehicle.clip3ms_g", "vehicle 3 ms clip", "g"),
+    *((f"severity.by_dummy.{seat}.{key}", f"{seat.replace('_', ' ')} {label}", unit)
+      for seat in ("driver", "front_passenger")
+      for key, label, unit in (("hic15", "HIC15", "-"), ("hic36", "HIC36", "-"), ("chest_3ms_g", "chest 3 ms", "g"),
+                               ("chest_deflection_mm", "chest deflection", "mm"),
+                               ("femur_left_n", "femur left", "N"), ("femur_right_n", "femur right", "N"),
+                               ("nij", "Nij", "-"), ("paper_model_nrmse", "occupant model NRMSE (paper)", "-"),
+                               ("fitted_nrmse", "occupant model NRMSE (fitted)", "-"))),
 )
 """The figures a comparison shows, in order."""
 

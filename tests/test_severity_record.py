@@ -169,3 +169,21 @@ def test_neck_femur_deflection_channels_feed_their_criteria():
     assert d.get("hic15").value is None and "head X, Y and Z" in d.get("hic15").reason
     assert rep.to_dict()["occupant_vs_dummy"] == []
     assert any("dummy size is not given" in n for n in rep.notes)
+
+
+def test_batch_and_compare_get_the_severity_columns(tmp_path):
+    from crashdash.batch import run_batch
+    from crashdash.compare import ComparedTest, compare_metrics
+
+    result = run_batch([str(EV5)], jobs=1)
+    row = result.rows[0]
+    assert row["error"] is None, row["error"]
+    assert row["severity.by_dummy.driver.hic36"] == pytest.approx(PUBLISHED_HIC, rel=0.02)
+    assert row["severity.by_dummy.driver.published_hic"] == PUBLISHED_HIC
+    assert row["severity.vehicle.asi_1998"] is not None
+    other = dict(row, **{"severity.by_dummy.driver.hic36": 2 * row["severity.by_dummy.driver.hic36"]})
+    cmp = compare_metrics([ComparedTest("a", row), ComparedTest("b", other)])
+    i = cmp.keys.index("severity.by_dummy.driver.hic36")
+    assert cmp.labels[i] == "driver HIC36"
+    assert cmp.relative[i][1] == pytest.approx(1.0)
+    assert "severity.vehicle.olc_g" in cmp.keys

@@ -55,20 +55,16 @@ def time_above(t: NDArray[np.float64], a: NDArray[np.float64], level: float) -> 
 
 
 def _intervals(t: NDArray[np.float64], a: NDArray[np.float64], level: float) -> tuple[tuple[float, float], ...]:
-    above = a >= level
+    """The (start, end) intervals where the piecewise-linear signal is at or above ``level``."""
+    above = np.concatenate(([False], a >= level, [False]))
+    edges = np.flatnonzero(np.diff(above.astype(np.int8)))
+    n = a.size
     out: list[tuple[float, float]] = []
-    i, n = 0, a.size
-    while i < n:
-        if not above[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and above[j + 1]:
-            j += 1
+    for i, j_end in zip(edges[::2].tolist(), edges[1::2].tolist()):
+        j = j_end - 1
         start = t[i] if i == 0 else t[i - 1] + (level - a[i - 1]) / (a[i] - a[i - 1]) * (t[i] - t[i - 1])
         end = t[j] if j == n - 1 else t[j] + (a[j] - level) / (a[j] - a[j + 1]) * (t[j + 1] - t[j])
         out.append((float(start), float(end)))
-        i = j + 1
     return tuple(out)
 
 
@@ -91,19 +87,20 @@ def clip(t_s: ArrayLike, accel: ArrayLike, *, duration_s: float = CLIP_DURATION_
         raise CrashDataError(f"duration_s must be > 0 s, got {duration_s!r}.")
     if t[-1] - t[0] <= duration_s:
         raise CrashDataError(f"The record ({t[-1] - t[0]:.4g} s) is not longer than the {duration_s:g} s clip.")
-    lo, hi = float(a.min()), float(a.max())
-    if time_above(t, a, hi) >= duration_s:
-        return ClipResult(hi, duration_s, _intervals(t, a, hi))
-    tol = 1e-10 * max(abs(hi), abs(lo), 1e-300)
-    for _ in range(200):  # τ(lo) ≥ duration > τ(hi)
-        if hi - lo <= tol:
-            break
-        mid = 0.5 * (lo + hi)
-        if time_above(t, a, mid) >= duration_s:
-            lo = mid
+    levels = np.unique(a)  # τ(L) is linear between consecutive sample values: bracket the answer among them
+    if time_above(t, a, float(levels[-1])) >= duration_s:
+        return ClipResult(float(levels[-1]), duration_s, _intervals(t, a, float(levels[-1])))
+    lo_i, hi_i = 0, levels.size - 1  # τ(levels[lo_i]) ≥ duration > τ(levels[hi_i])
+    while hi_i - lo_i > 1:
+        mid = (lo_i + hi_i) // 2
+        if time_above(t, a, float(levels[mid])) >= duration_s:
+            lo_i = mid
         else:
-            hi = mid
-    return ClipResult(lo, duration_s, _intervals(t, a, lo))
+            hi_i = mid
+    l0, l1 = float(levels[lo_i]), float(levels[hi_i])
+    tau0, tau1 = time_above(t, a, l0), time_above(t, a, l1)
+    level = l0 + (tau0 - duration_s) / (tau0 - tau1) * (l1 - l0)
+    return ClipResult(level, duration_s, _intervals(t, a, level))
 
 
 def chest_resultant(channels: dict) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[str, ...]] | None:

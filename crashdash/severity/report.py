@@ -141,24 +141,37 @@ class SeverityReport:
             "occupant_vs_dummy": [o.to_dict() for o in self.occupant_vs_dummy],
             "notes": list(self.notes),
             "vehicle_criteria": [c.to_dict() for c in self.vehicle_criteria],
+            "by_dummy": self.by_dummy(),
         }
 
-    def summary_row(self) -> dict[str, Any]:
-        """One flat row of scalars for tables (batch, compare): ``vehicle.<key>`` and ``<position>.<key>``."""
-        row: dict[str, Any] = {f"vehicle.{k}": v for k, v in self.vehicle_dict().items()}
+    def by_dummy(self) -> dict[str, dict[str, Any]]:
+        """Each dummy's values as a mapping keyed by seat (``driver``, ``front_passenger``; ``driver_v2`` in vehicle
+        2), so that a table built by :func:`crashdash.serialize.flatten` gets one column per value (batch, compare)."""
+        out: dict[str, dict[str, Any]] = {}
         for d in self.dummies:
             values = d.to_dict()
-            prefix = d.position.replace(" ", "_") + ("" if d.vehicle in ("", "1") else f"_v{d.vehicle}")
-            for key in DUMMY_KEYS:
-                row[f"{prefix}.{key}"] = values[key]
+            row = {key: values[key] for key in DUMMY_KEYS}
             for key in ("hic", "chest_3ms_g"):
-                row[f"{prefix}.published_{key}"] = None if d.published is None else getattr(d.published, key)
+                row[f"published_{key}"] = None if d.published is None else getattr(d.published, key)
+            out[_seat_key(d.position, d.vehicle)] = row
         for o in self.occupant_vs_dummy:
-            prefix = o.position.replace(" ", "_") + ("" if o.vehicle in ("", "1") else f"_v{o.vehicle}")
-            row[f"{prefix}.paper_model_nrmse"] = o.paper_model_nrmse
-            row[f"{prefix}.fitted_nrmse"] = o.fitted["nrmse"]
-            row[f"{prefix}.best_effect"] = o.candidates[0].effect if o.candidates else None
+            row = out.setdefault(_seat_key(o.position, o.vehicle), {})
+            row["paper_model_nrmse"] = o.paper_model_nrmse
+            row["fitted_nrmse"] = o.fitted["nrmse"]
+            row["best_model"] = o.steps[-1]["model"]
+            row["best_nrmse"] = o.steps[-1]["nrmse"]
+        return out
+
+    def summary_row(self) -> dict[str, Any]:
+        """One flat row of scalars: ``vehicle.<key>`` and ``<seat>.<key>`` (see :meth:`by_dummy`)."""
+        row: dict[str, Any] = {f"vehicle.{k}": v for k, v in self.vehicle_dict().items()}
+        for seat, values in self.by_dummy().items():
+            row.update({f"{seat}.{k}": v for k, v in values.items()})
         return row
+
+
+def _seat_key(position: str, vehicle: str) -> str:
+    return position.replace(" ", "_") + ("" if vehicle in ("", "1") else f"_v{vehicle}")
 
 
 def _time_zero(record: CrashRecord, pulse: ProcessedPulse | None, notes: list[str]) -> float:
