@@ -919,8 +919,35 @@ def _severity_section(analysis, data: Mapping[str, Any]) -> str:
 
 
 def _severity_figures(analysis) -> str:
-    """The severity module's figures for this test, when it offers them (``crashdash.severity.figures``)."""
-    return ""
+    """The severity figures (:mod:`crashdash.severity.figures`) for what the test's channels allow: ASI(t), and per
+    dummy the HIC windows on the head curve, the 3 ms clip on the chest curve and the occupant model over the chest."""
+    report = getattr(analysis, "severity", None)
+    if report is None:
+        return ""
+    from crashdash.severity import figures as sfig
+
+    def has(item, key: str) -> bool:
+        c = item.get(key)
+        return c is not None and c.value is not None
+
+    out = ""
+    if getattr(report, "vehicle_inputs", None) is not None and (has(report, "asi_2010") or has(report, "asi_1998")):
+        out += _figure_html(sfig.asi_figure(report, height=330, title=None), "fig-asi",
+                            "ASI(t) of both EN 1317-1 editions against the EN 1317-2 class limits A, B, C.")
+    for i, dummy in enumerate(report.dummies, start=1):
+        name = " ".join(x for x in (dummy.position, dummy.size) if x) or f"dummy {i}"
+        if has(dummy, "hic15") or has(dummy, "hic36"):
+            out += _figure_html(sfig.hic_figure(dummy, height=330), f"fig-hic-{i}",
+                                f"{name}: resultant head acceleration (CFC 1000) with the HIC15 and HIC36 windows "
+                                "(and the published window where the file states one).")
+        if has(dummy, "chest_3ms_g"):
+            out += _figure_html(sfig.chest_figure(dummy, height=330), f"fig-chest-{i}",
+                                f"{name}: resultant chest acceleration (CFC 180) with the 3 ms clip level.")
+    for i, comparison in enumerate(report.occupant_vs_dummy, start=1):
+        out += _figure_html(sfig.occupant_dummy_figure(comparison, height=360), f"fig-occupant-dummy-{i}",
+                            f"{comparison.position or f'dummy {i}'}: measured chest X against the paper's occupant "
+                            "model at its defaults, the fitted restraint and the best candidate.")
+    return out
 
 
 def _diagnosis_section(diagnosis: Mapping[str, Any] | None) -> str:
@@ -1223,7 +1250,7 @@ def analysis_csv(analysis: Analysis, *, name: str | None = None) -> str:
     analysis : :class:`crashdash.analysis.Analysis`
     name : the ``file`` cell (default: the analysis source)
     """
-    row = {"file": name or analysis.source, "error": None}
+    row: dict[str, Any] = {"file": name or analysis.source, "error": None}
     row.update(flatten(analysis.to_dict()))
     return csv_table(tuple(row), (row,))
 

@@ -14,7 +14,8 @@ import pytest
 from crashdash.cli import main
 from crashdash.report import FIGURE_WIDTH_PX, TIMESTAMP_ID, build_report
 
-FIGURE_IDS = ("fig-pulse", "fig-force-deflection", "fig-centroid", "fig-models", "fig-occupant", "fig-a0-surface")
+FIGURE_IDS = ("fig-pulse", "fig-force-deflection", "fig-centroid", "fig-models", "fig-occupant", "fig-a0-surface",
+              "fig-asi")  # the synthetic file has a vehicle X channel only: ASI(t) is its one severity figure
 VOID = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source", "track", "wbr"}
 URL_ATTRS = {"src", "href", "action", "formaction", "srcset", "poster", "data", "background", "xlink:href"}
 
@@ -597,3 +598,19 @@ def test_pdf_is_refused_in_one_line_without_chromium(sample: Path, tmp_path: Pat
     assert main(["report", str(sample), "--pdf", "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "playwright" in err and not out.exists()
+
+
+def test_real_test_report_draws_the_severity_figures(nhtsa_report):
+    _, html, _ = nhtsa_report
+    checker = _check(html)
+    # NHTSA 7292 carries vehicle CG and sill X/Y and the driver's head and chest X/Y/Z (SOURCE.md): ASI(t), the HIC
+    # windows, the 3 ms clip and the occupant model against the driver's chest.
+    for div_id in ("fig-asi", "fig-hic-1", "fig-chest-1", "fig-occupant-dummy-1"):
+        assert div_id in checker.ids
+    scripts = [t for _, t in checker.scripts if "Plotly.newPlot" in t]
+    for script in scripts:
+        data, layout = _plot_arguments(script)
+        assert all(trace.get("type", "scatter") != "scattergl" for trace in data)
+        assert layout["width"] == FIGURE_WIDTH_PX
+    results = html.index('<section class="page results"')
+    assert results < html.index('id="fig-asi"') < html.index('<section class="page appendix"')

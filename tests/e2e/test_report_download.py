@@ -17,7 +17,7 @@ expect = playwright_sync.expect
 from tests.e2e.browser_helpers import assert_no_exception, open_app, wait_idle  # noqa: E402
 
 SAMPLE = Path(__file__).resolve().parents[2] / "samples" / "synthetic_kelvin_pole_35kmh.csv"
-FIGURES = 6  # pulse, force-deflection, Fig. 10, models, occupant, Fig. 8
+FIGURES = 7  # pulse, force-deflection, Fig. 10, models, occupant, Fig. 8, ASI(t)
 
 
 def test_download_button_delivers_a_report_that_opens_offline(app_url, page, browser, tmp_path, artifacts):
