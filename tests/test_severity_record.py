@@ -106,7 +106,7 @@ def test_cli_severity_json_has_exactly_the_issue_keys(capsys):
     assert {c["effect"] for c in occ["candidates"]} >= {"force_limiter", "restraint_damping"}
     assert all({"effect", "nrmse"} <= set(c) for c in occ["candidates"])
     assert occ["fitted"]["nrmse"] <= occ["paper_model_nrmse"]
-    assert min(c["nrmse"] for c in occ["candidates"]) <= occ["fitted"]["nrmse"] + 1e-12
+    assert all(c["nrmse"] <= occ["fitted"]["nrmse"] + 1e-9 for c in occ["candidates"])  # never fitted worse
     bics = [c["delta_bic"] for c in occ["candidates"]]
     assert bics == sorted(bics)  # best first
     assert all(isinstance(n, str) and "\n" not in n for n in data["notes"])

@@ -133,7 +133,7 @@ def occupant_dummy_figure(comparison: OccupantVsDummy, *, height: int = 420) -> 
     fig.add_trace(_gl(o.t_s, o.measured_mps2 / G_MPS2, name=f"dummy chest X ({o.chest_channel}, CFC 180)",
                       color=MEASURED_COLOR, max_points=DEFAULT_MAX_POINTS))
     best = o.steps[-1]
-    curves = [(o.paper_mps2, f"paper model δ = {o.default_slack_m:g} m, f = {o.default_restraint_hz:g} Hz "
+    curves: list[tuple[Any, str, str | None]] = [(o.paper_mps2, f"paper model δ = {o.default_slack_m:g} m, f = {o.default_restraint_hz:g} Hz "
                              f"(nrmse {o.paper_model_nrmse:.1%})", "dot"),
               (o.fitted_mps2, f"fitted δ = {o.fitted['slack_m']:.3g} m, f = {o.fitted['restraint_hz']:.3g} Hz "
                               f"(nrmse {o.fitted['nrmse']:.1%})", "dash")]

@@ -36,12 +36,13 @@ RESOLUTION_NRMSE: float = 0.004
 """Resolution r of the ranking, as the vehicle lab's (:data:`crashdash.lab.diagnose.RESOLUTION_NRMSE`) [-]."""
 
 EFFECTS: dict[str, dict[str, Any]] = {
-    "restraint_damping": {"parameter": "damping_ratio", "bounds": (0.0, 3.0), "start": 0.3,
+    "restraint_damping": {"parameter": "damping_ratio", "bounds": (0.0, 3.0), "start": 0.3, "neutral": 0.0,
                           "what": "restraint damping (belt hysteresis, airbag venting): R = ω²e + 2ζωė"},
-    "force_limiter": {"parameter": "limit_g", "bounds": (3.0, 200.0), "start": None,
+    "force_limiter": {"parameter": "limit_g", "bounds": (3.0, 200.0), "start": None, "neutral": 200.0,
                       "what": "belt force limiter: the restraint force plateaus at R_max and the belt pays out"},
 }
-"""Candidate occupant effects, registered in one place: the parameter each adds, its bounds and start."""
+"""Candidate occupant effects, registered in one place: the parameter each adds, its bounds, its start (None: just
+below the current model's peak) and its neutral value (the effect switched off)."""
 BASE_BOUNDS: dict[str, tuple[float, float]] = {"slack_m": (0.005, 1.0), "restraint_hz": (1.0, 60.0)}
 """Bounds of the paper model's parameters in a fit."""
 
@@ -305,8 +306,10 @@ def occupant_vs_dummy(t_s: NDArray[np.float64], vehicle_accel_mps2: NDArray[np.f
             start = 0.8 * float(-problem.response(current)[problem.window].min()) / G_MPS2
         ext_names = list(current) if pname in current else list(current) + [pname]
         ext_bounds = [BASE_BOUNDS.get(n) or EFFECTS[_effect_of(n)]["bounds"] for n in ext_names]
-        x0 = [current.get(n, start) for n in ext_names]
-        return _fit(problem, ext_names, ext_bounds, [x0])
+        # two starts: the effect's own, and its neutral value (the current model itself), so an extended model is
+        # never fitted worse than the model it extends
+        return _fit(problem, ext_names, ext_bounds, [[current.get(n, start) for n in ext_names],
+                                                     [current.get(n, spec["neutral"]) for n in ext_names]])
 
     current, rss_cur = dict(fitted), rss_fit
     steps: list[dict[str, Any]] = [{"model": "paper (fitted δ, f)", "nrmse": fitted_nrmse, "parameters": dict(fitted)}]

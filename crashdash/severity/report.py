@@ -240,20 +240,48 @@ def _drive(loader: ChannelLoader, record: CrashRecord, vehicle: str, pulse: Proc
         return (pulse.time_s + pulse.contact_time_s, pulse.accel_mps2,
                 "+".join(getattr(pulse, "channels_used", ()) or ()) or "analysed pulse", pulse.v0_mps,
                 m.max_crush_m, m.time_of_max_crush_s)
-    inp = vehicle_inputs(loader, vehicle, parts=DRIVE_PARTS, cfc=OCCUPANT_DRIVE_CFC)
-    if inp.x is None:
-        return None
+    drive = _tested_vehicle_pulse(loader, record, vehicle)
+    if drive is None:
+        inp = vehicle_inputs(loader, vehicle, parts=DRIVE_PARTS, cfc=OCCUPANT_DRIVE_CFC)
+        if inp.x is None:
+            return None
+        drive = (inp.x.t_s, inp.x.values, inp.x.name)
+    t_all, a_all, name = drive
     v0 = record.metadata.impact_speed_mps if vehicle in ("1", "") else None
     crush = tm = None
     if v0:
-        keep = inp.x.t_s >= loader.time_zero_s
-        t = inp.x.t_s[keep]
-        v, x = integrate(t, inp.x.values[keep], v0)
+        keep = t_all >= loader.time_zero_s
+        t = t_all[keep]
+        v, x = integrate(t, a_all[keep], v0)
         stop = np.flatnonzero(v <= 0)
         if stop.size and stop[0] > 0:
             tm = float(t[stop[0]] - t[0])
             crush = float(x[stop[0]])
-    return inp.x.t_s, inp.x.values, inp.x.name, v0, crush, tm
+    return t_all, a_all, name, v0, crush, tm
+
+
+def _tested_vehicle_pulse(loader: ChannelLoader, record: CrashRecord, vehicle: str
+                          ) -> tuple[np.ndarray, np.ndarray, str] | None:
+    """The pulse ``analyze`` would use (:func:`crashdash.channels.choose_vehicle_channels`: the left/right rear-seat
+    or sill mean) when it belongs to ``vehicle``: offset removed, CFC 60; None otherwise."""
+    from crashdash.channels import choose_vehicle_channels, mean_signal
+    from crashdash.filters import cfc_filter
+
+    try:
+        choice = choose_vehicle_channels(record)
+        if any(record.info(n).vehicle not in (vehicle, "") or record.info(n).body not in ("vehicle", "")
+               for n in choice.channels):
+            return None
+        sig = mean_signal(record, choice.channels)
+    except CrashDataError:
+        return None
+    a = sig.accel_mps2
+    pre = sig.time_s < loader.time_zero_s
+    if int(pre.sum()) >= 10:
+        a = a - float(a[pre].mean())
+    if sig.sample_rate_hz >= 9.9 * OCCUPANT_DRIVE_CFC:
+        a = cfc_filter(a, fs_hz=sig.sample_rate_hz, cfc=OCCUPANT_DRIVE_CFC)
+    return sig.time_s, a, "+".join(choice.channels)
 
 
 def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = None, slack_m: float | None = None,
@@ -326,8 +354,8 @@ def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = N
         if c.reason:
             notes.append(c.reason)
         notes.extend(c.warnings)
-    for d in dummies:
-        for c in d.criteria:
+    for dummy in dummies:
+        for c in dummy.criteria:
             if c.reason:
                 notes.append(c.reason)
             notes.extend(c.warnings)
