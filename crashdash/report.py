@@ -389,13 +389,27 @@ def _figures_pulse(analysis, data: Mapping[str, Any]) -> str:
                                separation_time_s=data.get("separation_time_s"), filter_label=label, height=560)
     out += _figure_html(fig, "fig-pulse", "Acceleration (raw and processed, g), velocity and crush against time "
                                          "since contact; t_m, t_f and C marked.")
-    if p.mass_kg is not None:
-        import numpy as np
+    import numpy as np
 
-        after = np.asarray(p.time_s) >= 0.0
+    after = np.asarray(p.time_s) >= 0.0
+    barrier = getattr(p, "barrier_force_n", None)
+    if p.mass_kg is not None and barrier is not None:
+        fig = figures.barrier_force_deflection_figure(
+            np.asarray(p.crush_m)[after], np.asarray(p.accel_mps2)[after], np.asarray(barrier)[after],
+            mass_kg=p.mass_kg, max_crush_m=data.get("max_crush_m"), max_points=2000, height=340)
+        out += _figure_html(fig, "fig-force-deflection", "Two independent force–deflection curves from contact on: "
+                                                         "the barrier's summed load cells and −m·a, against crush.")
+    elif p.mass_kg is not None:
         fig = figures.force_deflection_figure(np.asarray(p.crush_m)[after], np.asarray(p.accel_mps2)[after],
                                               mass_kg=p.mass_kg, max_crush_m=data.get("max_crush_m"), height=320)
         out += _figure_html(fig, "fig-force-deflection", "Barrier force −m·a against crush, from contact on.")
+    engine = getattr(p, "engine_accel_mps2", None)
+    if engine is not None:
+        name = str(getattr(p, "engine_channel", None) or "engine X")
+        fig = figures.engine_figure(p.time_s, p.accel_mps2, engine, engine_label=f"engine X ({name})",
+                                    max_points=2000, height=320)
+        out += _figure_html(fig, "fig-engine", "The engine X acceleration beside the vehicle pulse (same grid, "
+                                               "filter and sign): a second measurement of the engine strike.")
     return out
 
 
@@ -724,8 +738,12 @@ _SEVERITY_DUMMY: tuple[tuple[str, str, str, str], ...] = (
 def _channel_text(analysis, data: Mapping[str, Any]) -> str:
     used = [str(c) for c in data.get("channels_used") or ()]
     if len(used) > 1:
-        return f"mean of {len(used)}: " + ", ".join(f"<code>{_e(c)}</code>" for c in used)
-    return f"<code>{_e(used[0] if used else analysis.channel)}</code>"
+        text = f"mean of {len(used)}: " + ", ".join(f"<code>{_e(c)}</code>" for c in used)
+    else:
+        text = f"<code>{_e(used[0] if used else analysis.channel)}</code>"
+    if data.get("engine_channel"):
+        text += f"; engine X <code>{_e(data['engine_channel'])}</code>"
+    return text
 
 
 def _is_bad(classification: Any) -> bool:

@@ -614,3 +614,30 @@ def test_real_test_report_draws_the_severity_figures(nhtsa_report):
         assert layout["width"] == FIGURE_WIDTH_PX
     results = html.index('<section class="page results"')
     assert results < html.index('id="fig-asi"') < html.index('<section class="page appendix"')
+
+
+def test_barrier_and_engine_data_reach_the_summary_and_the_figures(tmp_path: Path):
+    from crashdash.analysis import analyze_record
+    from crashdash.batch import read_test_files
+    from crashdash.readers import read_crash_file
+    from crashdash.synth_sets import ev5_set, write_set
+
+    # A synthetic EV5 set (crashdash.synth_sets): left/right rear-seat X whose mean is the truth, an engine X channel,
+    # barrier load cells summing to F = -m·a, so the energy and impulse balances are 1 by construction.
+    folder = write_set(ev5_set(), tmp_path / "set")
+    record = read_crash_file(folder)
+    analysis = analyze_record(record)
+    data = analysis.to_dict()
+    assert data["barrier_energy_ratio"] == pytest.approx(1.0, abs=0.02)
+    assert data["impulse_ratio"] == pytest.approx(1.0, abs=0.02)
+    html = build_report(analysis, record=record, files=read_test_files(folder), generated_at="t")
+    summary = _words(_section(html, '<section id="summary"'))
+    used = data["channels_used"]
+    assert len(used) == 2 and f"mean of 2: {used[0]} , {used[1]} ; engine X {data['engine_channel']}" in summary
+    assert f"barrier energy, impulse {data['barrier_energy_ratio']:.3f}, {data['impulse_ratio']:.3f}" in summary
+    assert f"sensor spread peak {data['channel_spread']['peak_decel_g']:.3g} g" in summary
+    checker = _check(html)
+    assert {"fig-force-deflection", "fig-engine"} <= set(checker.ids)
+    [script] = [t for _, t in checker.scripts if '"fig-force-deflection"' in t]
+    traces, _ = _plot_arguments(script)
+    assert [t["name"] for t in traces] == ["barrier load cells", "−m·a"]  # both force–deflection curves
