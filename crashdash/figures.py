@@ -17,6 +17,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 import plotly.graph_objects as go
+import plotly.io as pio
 from numpy.typing import ArrayLike
 
 from crashdash.downsample import DEFAULT_MAX_POINTS, minmax_downsample, minmax_indices
@@ -78,6 +79,25 @@ def _base_layout(*, height: int, title: str | None = None) -> dict:
         hovermode="x unified",
         uirevision="keep",
     )
+
+
+def _fast_fig(*, layout: dict) -> go.Figure:
+    """A figure with ``layout``, its template set without re-validating it.
+
+    Plotly deep-copies and re-validates a template given by name in every new figure (~0.1 s for ``plotly_white``,
+    more than the rest of a live-slider redraw together, ``benchmarks/bench_app.py``); it is already valid, so it is
+    set with validation off, exactly as Plotly sets its own default template (the figure JSON is identical).
+    """
+    layout = dict(layout)
+    template = layout.pop("template", None)
+    fig = go.Figure(layout=layout)
+    if template is not None:
+        fig.layout._validate = False
+        try:
+            fig.layout.template = pio.templates[template] if isinstance(template, str) else template
+        finally:
+            fig.layout._validate = True
+    return fig
 
 
 def _stacked_layout(y_titles: Sequence[str], *, x_title: str, height: int, title: str | None = None,
@@ -159,7 +179,7 @@ def pulse_figure(
         shown = (t >= time_range_s[0]) & (t <= time_range_s[1])
         if np.count_nonzero(shown) >= 2:
             t, raw, acc, vel, crush = t[shown], raw[shown], acc[shown], vel[shown], crush[shown]
-    fig = go.Figure(layout=_stacked_layout(["a [g]", "v [m/s]", "x [m]"], x_title="time since contact [s]",
+    fig = _fast_fig(layout=_stacked_layout(["a [g]", "v [m/s]", "x [m]"], x_title="time since contact [s]",
                                            height=height))
     fig.add_trace(_gl(t, raw / G_MPS2, name="raw", color=RAW_COLOR, width=1.0, max_points=max_points))
     fig.add_trace(_gl(t, acc / G_MPS2, name=filter_label, color=MEASURED_COLOR, max_points=max_points))
@@ -203,7 +223,7 @@ def force_deflection_figure(
     layout = _base_layout(height=height)
     layout.update(xaxis=dict(title=dict(text="crush x [m]")), yaxis=dict(title=dict(text="force −m·a [kN]")),
                   hovermode="closest")
-    fig = go.Figure(layout=layout)
+    fig = _fast_fig(layout=layout)
     # Keep the path order (loading then unloading): decimate along the sample index, not along x.
     keep = minmax_indices(force_kn, max_points=max_points)
     # SVG: the Pulse page's four WebGL traces are in pulse_figure (at most four WebGL traces per page).
@@ -254,7 +274,7 @@ def model_comparison_figure(
     _same_length(time_s=t, accel_mps2=acc, velocity_mps=vel, crush_m=crush)
     if len(models) > len(MODEL_COLORS):
         raise CrashDataError(f"At most {len(MODEL_COLORS)} models fit in one comparison figure, got {len(models)}.")
-    fig = go.Figure(layout=_stacked_layout(["a [g]", "v [m/s]", "x [m]"], x_title="time since contact [s]",
+    fig = _fast_fig(layout=_stacked_layout(["a [g]", "v [m/s]", "x [m]"], x_title="time since contact [s]",
                                            height=height))
     trace = _gl if webgl else _svg
     for i, (values, scale) in enumerate(((acc, 1.0 / G_MPS2), (vel, 1.0), (crush, 1.0))):
@@ -309,7 +329,7 @@ def centroid_chart_figure(
     """
     z, r = _arr(zeta, "zeta"), _arr(tc_over_tm, "tc_over_tm")
     _same_length(zeta=z, tc_over_tm=r)
-    fig = go.Figure(layout=_chart_layout(x_title="relative centroid location t_c/t_m [-]",
+    fig = _fast_fig(layout=_chart_layout(x_title="relative centroid location t_c/t_m [-]",
                                          y_title="damping ratio ζ [-]", height=height,
                                          title="Fig. 10 — ζ against t_c/t_m"))
     fig.add_trace(go.Scatter(x=r, y=z, mode="lines", name="Kelvin", line=dict(color=MODEL_COLORS[0], width=2),
@@ -343,7 +363,7 @@ def frequency_chart_figure(
     """
     z, ft = _arr(zeta, "zeta"), _arr(f_tm, "f_tm")
     _same_length(zeta=z, f_tm=ft)
-    fig = go.Figure(layout=_chart_layout(x_title="damping ratio ζ [-]", y_title="f·t_m [Hz·s]", height=height,
+    fig = _fast_fig(layout=_chart_layout(x_title="damping ratio ζ [-]", y_title="f·t_m [Hz·s]", height=height,
                                          title="Fig. 11 — f·t_m against ζ"))
     fig.add_trace(go.Scatter(x=z, y=ft, mode="lines", name="Kelvin", line=dict(color=MODEL_COLORS[0], width=2),
                              hovertemplate="ζ = %{x:.3f}<br>f·t_m = %{y:.4f}<extra></extra>"))
@@ -372,7 +392,7 @@ def restitution_chart_figure(
     """
     z, e = _arr(zeta, "zeta"), _arr(restitution, "restitution")
     _same_length(zeta=z, restitution=e)
-    fig = go.Figure(layout=_chart_layout(x_title="damping ratio ζ [-]", y_title="coefficient of restitution [-]",
+    fig = _fast_fig(layout=_chart_layout(x_title="damping ratio ζ [-]", y_title="coefficient of restitution [-]",
                                          height=height, title="Fig. 4 — COR against ζ"))
     fig.add_trace(go.Scatter(x=z, y=e, mode="lines", name="Kelvin COR", line=dict(color=MODEL_COLORS[0], width=2),
                              hovertemplate="ζ = %{x:.3f}<br>COR = %{y:.3f}<extra></extra>"))
@@ -413,7 +433,7 @@ def kelvin_principle_figure(
     t = _arr(tau, "tau")
     a, v, x = _arr(accel_norm, "accel_norm"), _arr(velocity_norm, "velocity_norm"), _arr(crush_norm, "crush_norm")
     _same_length(tau=t, accel_norm=a, velocity_norm=v, crush_norm=x)
-    fig = go.Figure(layout=_chart_layout(x_title="normalised time ω·t [-]", y_title="normalised [-]", height=height,
+    fig = _fast_fig(layout=_chart_layout(x_title="normalised time ω·t [-]", y_title="normalised [-]", height=height,
                                          title=f"Fig. 2 — t_m, t_f and the Kelvin response (ζ = {zeta:.3g})"))
     for values, name, color in ((a, "acceleration / peak", MODEL_COLORS[0]), (v, "velocity / v0", MEASURED_COLOR),
                                 (x, "displacement / max", MODEL_COLORS[1])):
@@ -475,7 +495,7 @@ def a0_surface_figure(
     if kind == "contour":
         layout = _chart_layout(x_title="ESW [g]", y_title="occupant contact velocity v* [km/h]", height=height,
                                title=title)
-        fig = go.Figure(layout=layout)
+        fig = _fast_fig(layout=layout)
         fig.add_trace(go.Contour(x=x_g, y=y_kmh, z=z_g, colorscale="YlOrRd", name="a0",
                                  colorbar=dict(title=dict(text="a0 [g]")), contours=dict(showlabels=True),
                                  hovertemplate="ESW = %{x:.1f} g<br>v* = %{y:.1f} km/h<br>a0 = %{z:.1f} g"
@@ -491,7 +511,7 @@ def a0_surface_figure(
     layout = _base_layout(height=height, title=title)
     layout.update(scene=dict(xaxis=dict(title=dict(text="ESW [g]")), yaxis=dict(title=dict(text="v* [km/h]")),
                              zaxis=dict(title=dict(text="a0 [g]"))), hovermode="closest")
-    fig = go.Figure(layout=layout)
+    fig = _fast_fig(layout=layout)
     fig.add_trace(go.Surface(x=x_g, y=y_kmh, z=z_g, colorscale="YlOrRd", name="a0",
                              colorbar=dict(title=dict(text="a0 [g]"))))
     if contour is not None and allowable_a0_mps2 is not None:
@@ -533,7 +553,7 @@ def occupant_response_figure(
     _same_length(time_s=t, vehicle_accel_mps2=veh, occupant_accel_mps2=occ)
     layout = _chart_layout(x_title="time since contact [s]", y_title="acceleration [g]", height=height)
     layout["hovermode"] = "x unified"
-    fig = go.Figure(layout=layout)
+    fig = _fast_fig(layout=layout)
     fig.add_trace(_gl(t, veh / G_MPS2, name="vehicle (measured)", color=MEASURED_COLOR, max_points=max_points))
     fig.add_trace(_gl(t, occ / G_MPS2, name="occupant (simulated)", color=MODEL_COLORS[0], max_points=max_points,
                       width=2.0))
@@ -574,7 +594,7 @@ def transition_damping_figure(
     layout = _chart_layout(x_title="damping c [N·s/m] (log scale)", y_title="t_m [s]", height=height,
                            title="Maxwell: t_m against damping (transition damping marked)")
     layout["xaxis"]["type"] = "log"
-    fig = go.Figure(layout=layout)
+    fig = _fast_fig(layout=layout)
     fig.add_trace(go.Scatter(x=c, y=tm, mode="lines", name="Maxwell t_m", line=dict(color=MODEL_COLORS[1], width=2),
                              hovertemplate="c = %{x:.4g} N·s/m<br>t_m = %{y:.4f} s<extra></extra>"))
     fig.add_shape(type="line", xref="x", yref="paper", x0=transition_c_ns_per_m, x1=transition_c_ns_per_m, y0=0,
@@ -616,7 +636,7 @@ def channel_figure(
     _same_length(time_s=t, accel_mps2=a)
     layout = _chart_layout(x_title="time in the file [s]", y_title="a [g] (sign as in the file)", height=height)
     layout["hovermode"] = "x unified"
-    fig = go.Figure(layout=layout)
+    fig = _fast_fig(layout=layout)
     fig.add_trace(_gl(t, a / G_MPS2, name=name, color=MEASURED_COLOR, max_points=max_points, width=1.2))
     if contact_time_s is not None:
         _vline(fig, contact_time_s, label=f"contact {contact_time_s * 1000:.2f} ms")
