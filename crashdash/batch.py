@@ -675,6 +675,10 @@ def run_batch(
     CrashDataError
         For an invalid manifest, ``jobs < 1``, no tests, or an unreachable scheduler. A failing test does not raise:
         its row carries the error.
+
+    Notes
+    -----
+    A little over 80 lines: its many keyword options are each checked in one line or two before the run.
     """
     if not isinstance(jobs, int) or jobs < 1:
         raise CrashDataError(f"jobs must be a whole number >= 1, got {jobs!r}.")

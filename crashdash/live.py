@@ -179,32 +179,15 @@ def model_trial(model: Literal["kelvin", "maxwell"] | ClosedFormModel, pulse: Pr
 
 def kelvin_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float,
                  contact_shift_s: float = 0.0) -> ModelTrial:
-    """A Kelvin model with damping ratio ζ and natural frequency f against the pulse.
-
-    Parameters
-    ----------
-    pulse : the processed pulse, with ``mass_kg`` [SI]
-    metrics : its metrics [SI]
-    zeta : damping ratio ζ = c/(2mω) [-], ≥ 0
-    f_hz : undamped natural frequency [Hz], > 0
-    contact_shift_s : the model's contact instant relative to the detected one [s], as a fit's ``contact_shift_s``
-    """
+    """:func:`model_trial` with the Kelvin model (ζ = c/(2mω); same parameters)."""
     return model_trial("kelvin", pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=contact_shift_s)
 
 
 def maxwell_trial(pulse: ProcessedPulse, metrics: PulseMetrics, *, zeta: float, f_hz: float,
                   contact_shift_s: float = 0.0) -> ModelTrial:
-    """A Maxwell model with damping ratio ζ = k/(2cω) and natural frequency f against the pulse.
-
-    Parameters
-    ----------
-    pulse : the processed pulse, with ``mass_kg`` [SI]
-    metrics : its metrics [SI]
-    zeta : Maxwell damping ratio [-], ≥ 0 (ζ ≥ 1: beyond the transition damping, the crush never peaks)
-    f_hz : undamped natural frequency [Hz], > 0
-    contact_shift_s : the model's contact instant relative to the detected one [s]; the Maxwell fit fits one (its
-        ramp onset is detected late), so snapping to the fit needs it to reproduce the fit's NRMSE
-    """
+    """:func:`model_trial` with the Maxwell model (ζ = k/(2cω); ζ ≥ 1: beyond the transition damping, the crush never
+    peaks; same parameters). The Maxwell fit fits a contact shift (its ramp onset is detected late), so snapping to
+    the fit needs that shift to reproduce the fit's NRMSE."""
     return model_trial("maxwell", pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=contact_shift_s)
 
 

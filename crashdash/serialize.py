@@ -80,6 +80,26 @@ def to_jsonable(obj: Any) -> Any:
     raise TypeError(f"to_jsonable: a {type(obj).__name__} has no JSON form; give the result type a to_dict().")
 
 
+def field_values(obj: Any, *, exclude: Iterable[str] = (), **extra: Any) -> dict[str, Any]:
+    """The scalar fields of a result dataclass as a dict, in field order: the body of a typical ``to_dict()``.
+
+    Fields holding NumPy arrays (time histories) are left out, as are the names in ``exclude``; ``extra`` entries
+    (derived properties) are added at the end. Values are returned as they are: :func:`to_jsonable` makes them JSON
+    (NaN/inf → None) when the result is written.
+
+    Parameters
+    ----------
+    obj : a dataclass instance
+    exclude : field names to leave out
+    extra : further entries, name → value
+    """
+    skip = set(exclude)
+    out = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj) if f.name not in skip}
+    out = {k: v for k, v in out.items() if not isinstance(v, np.ndarray)}
+    out.update(extra)
+    return out
+
+
 def flatten(mapping: Mapping[str, Any], prefix: str = "") -> dict[str, Scalar]:
     """A nested mapping as one flat row: ``{"a": {"b": 1}}`` → ``{"a.b": 1}``.
 
@@ -194,5 +214,6 @@ def safe_filename(text: str, *, default: str = "test") -> str:
     return name
 
 
-__all__ = ["CSV_ESCAPE", "FORMULA_PREFIXES", "MAX_FILENAME_CHARS", "Scalar", "csv_cell", "csv_table", "flatten",
+__all__ = ["CSV_ESCAPE", "FORMULA_PREFIXES", "MAX_FILENAME_CHARS", "Scalar", "csv_cell", "csv_table", "field_values",
+           "flatten",
            "read_csv_text", "safe_filename", "to_jsonable"]

@@ -70,6 +70,12 @@ def canonical_accel_unit(text: str) -> str | None:
     return _ACCEL_ALIASES.get(_normalise(text))
 
 
+def _factor(text: str, canon: str | None, table: dict[str, float], quantity: str, accepted: str) -> float:
+    if canon is None:
+        raise CrashDataError(f"Unknown {quantity} unit {text!r}; use {accepted}.")
+    return table[canon]
+
+
 def parse_time_unit(text: str) -> float:
     """Factor that converts a time in the given unit to seconds.
 
@@ -87,10 +93,7 @@ def parse_time_unit(text: str) -> float:
     CrashDataError
         For an unknown unit; the message names the accepted ones.
     """
-    canon = canonical_time_unit(text)
-    if canon is None:
-        raise CrashDataError(f"Unknown time unit {text!r}; use s, ms or us (µs).")
-    return TIME_UNITS[canon]
+    return _factor(text, canonical_time_unit(text), TIME_UNITS, "time", "s, ms or us (µs)")
 
 
 def parse_accel_unit(text: str) -> float:
@@ -110,7 +113,5 @@ def parse_accel_unit(text: str) -> float:
     CrashDataError
         For an unknown unit; the message names the accepted ones.
     """
-    canon = canonical_accel_unit(text)
-    if canon is None:
-        raise CrashDataError(f"Unknown acceleration unit {text!r}; use g, m/s^2 (m/s2, mps2) or ft/s^2 (ft/s2).")
-    return ACCEL_UNITS[canon]
+    return _factor(text, canonical_accel_unit(text), ACCEL_UNITS, "acceleration",
+                   "g, m/s^2 (m/s2, mps2) or ft/s^2 (ft/s2)")

@@ -17,6 +17,7 @@ from crashdash.serialize import (
     FORMULA_PREFIXES,
     csv_cell,
     csv_table,
+    field_values,
     flatten,
     read_csv_text,
     safe_filename,
@@ -54,6 +55,18 @@ def test_to_jsonable_converts_numpy_dataclasses_paths_and_non_finite():
 def test_to_jsonable_refuses_objects_without_a_json_form():
     with pytest.raises(TypeError, match="to_dict"):
         to_jsonable({"x": object()})
+
+
+def test_field_values_keeps_scalar_fields_in_order_and_adds_extras():
+    @dataclass(frozen=True)
+    class _Result:
+        t_s: np.ndarray
+        peak_m: float
+        note: str
+
+    r = _Result(t_s=np.arange(3.0), peak_m=float("inf"), note="x")
+    assert field_values(r) == {"peak_m": float("inf"), "note": "x"}  # histories left out, values as they are
+    assert list(field_values(r, exclude=["note"], derived=True)) == ["peak_m", "derived"]
 
 
 def test_flatten_nests_with_dots_joins_scalar_lists_and_drops_tables():

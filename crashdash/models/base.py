@@ -21,36 +21,66 @@ from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from crashdash.models.response import Response
 
 
-class ModelProperties(Protocol):
-    """The characteristic numbers every closed-form model gives (:attr:`ClosedFormModel.properties`)."""
+@dataclass(frozen=True)
+class ModelProperties:
+    """The characteristic numbers of a closed-form impact (:attr:`ClosedFormModel.properties`), all closed forms.
 
-    zeta: float                 # damping ratio in the model's own definition [-]
-    omega_rad_s: float          # √(k/m) [rad/s]
-    f_hz: float                 # ω/(2π) [Hz]
-    time_of_max_crush_s: float  # t_m [s]; inf when the crush never peaks
-    max_crush_m: float          # C [m]
-    separation_time_s: float    # t_f [s]; inf when the model never separates
-    restitution: float          # COR [-]
-    tc_over_tm: float           # relative centroid location [-]
+    Attributes
+    ----------
+    zeta : damping ratio in the model's own definition [-]
+    omega_rad_s : undamped natural circular frequency ω = √(k/m) [rad/s]
+    f_hz : undamped natural frequency ω/(2π) [Hz]
+    time_of_max_crush_s : t_m [s]; ``inf`` when the crush never peaks
+    max_crush_m : C [m] (the crush asymptote when it never peaks)
+    separation_time_s : t_f [s]; ``inf`` when the model never separates
+    restitution : COR = rebound speed / v0 [-]
+    tc_over_tm : relative centroid location t_c/t_m [-]
+    """
+
+    zeta: float
+    omega_rad_s: float
+    f_hz: float
+    time_of_max_crush_s: float
+    max_crush_m: float
+    separation_time_s: float
+    restitution: float
+    tc_over_tm: float
 
 
 class Method1Result(Protocol):
-    """What every model's method 1 returns (:attr:`ClosedFormModel.method1`)."""
+    """What every model's method 1 returns (:attr:`ClosedFormModel.method1`); read-only, as the frozen results are."""
 
-    ratio: float                # measured t_c/t_m = C/(v0 t_m) [-]
-    feasible: bool              # whether the model reproduces t_m and C exactly
-    zeta: float                 # [-]
-    f_hz: float                 # [Hz]
-    k_n_per_m: float            # [N/m]
-    c_ns_per_m: float           # [N·s/m]
-    model_crush_m: float        # C of the resulting model [m]
-    crush_error: float          # (model C − measured C)/measured C [-]
-    message: str
+    @property
+    def ratio(self) -> float: ...  # measured t_c/t_m = C/(v0 t_m) [-]
+
+    @property
+    def feasible(self) -> bool: ...  # whether the model reproduces t_m and C exactly
+
+    @property
+    def zeta(self) -> float: ...  # [-]
+
+    @property
+    def f_hz(self) -> float: ...  # [Hz]
+
+    @property
+    def k_n_per_m(self) -> float: ...  # [N/m]
+
+    @property
+    def c_ns_per_m(self) -> float: ...  # [N·s/m]
+
+    @property
+    def model_crush_m(self) -> float: ...  # C of the resulting model [m]
+
+    @property
+    def crush_error(self) -> float: ...  # (model C − measured C)/measured C [-]
+
+    @property
+    def message(self) -> str: ...
 
 
 ModelFn = Callable[[NDArray[np.float64]], Response]
@@ -70,7 +100,7 @@ class ClosedFormModel:
     response : ``(t_s, *, v0_mps, k_n_per_m, c_ns_per_m, mass_kg) -> Response`` [s, m/s, N/m, N·s/m, kg → SI]:
         pre-contact motion at v0 for t < 0, the closed form during contact, free flight after separation
     properties : ``(*, v0_mps, k_n_per_m, c_ns_per_m, mass_kg) -> ModelProperties``
-    tau_m : ``zeta -> ω t_m`` [-] for a scalar or an array (``inf`` where the crush never peaks)
+    tau_m : ``zeta -> ω t_m`` [-] (``inf`` where the crush never peaks); the model functions also take arrays
     method1 : ``(*, v0_mps, tm_s, crush_m, mass_kg) -> Method1Result``: the analytical inversion of t_c/t_m
     fit_zeta_range : (lowest, highest) ζ of the grid of starting points a fit tries [-]
     onset_is_ramp : True when the model acceleration starts from zero at contact (Maxwell: the series spring is
@@ -85,7 +115,7 @@ class ClosedFormModel:
     parameters: Callable[..., tuple[float, float]]
     response: Callable[..., Response]
     properties: Callable[..., ModelProperties]
-    tau_m: Callable[[ArrayLike], ArrayLike]
+    tau_m: Callable[[float], float]
     method1: Callable[..., Method1Result]
     fit_zeta_range: tuple[float, float]
     onset_is_ramp: bool
@@ -122,7 +152,7 @@ class ClosedFormModel:
         zeta : damping ratio [-], ≥ 0
         tm_s : measured time of maximum crush [s], > 0
         """
-        tau = float(self.tau_m(zeta))  # type: ignore[arg-type]
+        tau = float(self.tau_m(zeta))
         return tau / (2.0 * math.pi * tm_s) if math.isfinite(tau) else None
 
 

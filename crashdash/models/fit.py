@@ -154,6 +154,34 @@ def _starts(spec: ClosedFormModel, v0: float, m: float, tm: float | None, crush:
     return [(lab, min(max(f, lo_f * 1.01), hi_f / 1.01), z) for lab, f, z in out]
 
 
+def _measured(t_s: ArrayLike, accel_mps2: ArrayLike, sample_rate_hz: float | None
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    """The measured arrays, checked, and the sample rate (default 1/median spacing) [s, m/s², Hz]."""
+    t = np.asarray(t_s, dtype=np.float64)
+    a = np.asarray(accel_mps2, dtype=np.float64)
+    if t.ndim != 1 or t.shape != a.shape or t.size < 10:
+        raise CrashDataError("t_s and accel_mps2 must be 1-D arrays of the same length (at least 10 samples).")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(a))) or np.any(np.diff(t) <= 0):
+        raise CrashDataError("t_s must be finite and strictly increasing and accel_mps2 finite.")
+    fs = float(sample_rate_hz) if sample_rate_hz is not None else 1.0 / float(np.median(np.diff(t)))
+    require_positive(sample_rate_hz=fs)
+    return t, a, fs
+
+
+def _fit_message(spec: ClosedFormModel, *, label: str, evaluations: int, cfc: int | None, zeta: float, f_hz: float,
+                 shift_s: float | None, nrmse_value: float, at_bound: bool) -> str:
+    """One line on a fit: its start, cost, filter, result and whether it hit a bound (``shift_s`` None: not fitted)."""
+    return (f"{spec.label} fit from the {label} start ({evaluations} evaluations"
+            + (f", model filtered with CFC {cfc}" if cfc is not None else ", model not filtered")
+            + f"): ζ = {zeta:.4g}, f = {f_hz:.4g} Hz"
+            + (f", contact shift {shift_s * 1e3:+.2f} ms" if shift_s is not None else "")
+            + (" (at its bound: the pulse onset does not suit this model)"
+               if shift_s is not None and abs(abs(shift_s) - SHIFT_BOUND_S) < 1e-6 else "")
+            + f", NRMSE {nrmse_value:.2%}"
+            + ("; the optimum is at a search bound, so the model family may not suit this pulse." if at_bound
+               else "."))
+
+
 def fit_model_to_pulse(
     t_s: ArrayLike,
     accel_mps2: ArrayLike,
@@ -191,20 +219,19 @@ def fit_model_to_pulse(
     Returns
     -------
     ModelFit
+
+    Notes
+    -----
+    Longer than 80 lines on purpose: the residual closures share the window, the filter segment and the residual
+    stride set up just before them, and the result needs the optimiser's bounds; split apart, eight arrays would travel
+    between the pieces.
     """
     require_positive(v0_mps=v0_mps, mass_kg=mass_kg)
     for name, val in (("separation_s", separation_s), ("tm_s", tm_s), ("crush_m", crush_m)):
         if val is not None:
             require_positive(**{name: val})
     spec = closed_form_model(model)
-    t = np.asarray(t_s, dtype=np.float64)
-    a = np.asarray(accel_mps2, dtype=np.float64)
-    if t.ndim != 1 or t.shape != a.shape or t.size < 10:
-        raise CrashDataError("t_s and accel_mps2 must be 1-D arrays of the same length (at least 10 samples).")
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(a))) or np.any(np.diff(t) <= 0):
-        raise CrashDataError("t_s must be finite and strictly increasing and accel_mps2 finite.")
-    fs = float(sample_rate_hz) if sample_rate_hz is not None else 1.0 / float(np.median(np.diff(t)))
-    require_positive(sample_rate_hz=fs)
+    t, a, fs = _measured(t_s, accel_mps2, sample_rate_hz)
     end = window_end_s(t, separation_s)
     win = contact_window(t, end_s=end)
     if np.count_nonzero(win) < 10:
@@ -259,14 +286,8 @@ def fit_model_to_pulse(
     tm_model = props.time_of_max_crush_s + shift_s
     tm_err = None if tm_s is None else (tm_model - tm_s) / tm_s
     at_bound = bool(np.any(np.isclose(sol.x[:2], lo[:2], atol=1e-6)) or np.any(np.isclose(sol.x[:2], hi[:2], atol=1e-6)))
-    msg = (f"{spec.label} fit from the {label} start ({sol.nfev + len(starts)} evaluations"
-           + (f", model filtered with CFC {cfc}" if cfc is not None else ", model not filtered")
-           + f"): ζ = {zeta:.4g}, f = {f_hz:.4g} Hz"
-           + (f", contact shift {shift_s * 1e3:+.2f} ms" if fit_shift else "")
-           + (" (at its bound: the pulse onset does not suit this model)"
-              if fit_shift and abs(abs(shift_s) - SHIFT_BOUND_S) < 1e-6 else "")
-           + f", NRMSE {err:.2%}"
-           + ("; the optimum is at a search bound, so the model family may not suit this pulse." if at_bound else "."))
+    msg = _fit_message(spec, label=label, evaluations=sol.nfev + len(starts), cfc=cfc, zeta=zeta, f_hz=f_hz,
+                       shift_s=shift_s if fit_shift else None, nrmse_value=err, at_bound=at_bound)
     return ModelFit(
         model=spec.name, k_n_per_m=k, c_ns_per_m=c, zeta=zeta, f_hz=f_hz, nrmse=err, max_crush_m=props.max_crush_m,
         time_of_max_crush_s=tm_model, restitution=props.restitution,
@@ -305,30 +326,16 @@ def fit_pulse(pulse: ProcessedPulse, model: ModelName | ClosedFormModel, *, filt
 
 
 def fit_kelvin(pulse: ProcessedPulse, *, filter_model: bool = True, fit_shift: bool = False) -> ModelFit:
-    """Fit a Kelvin model (k, c) to a processed pulse (window: contact to the measured separation).
-
-    Parameters
-    ----------
-    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg`` [SI]
-    filter_model : pass the model through the pulse's CFC filter before comparing [-] (CFC route only)
-    fit_shift : also fit a contact-time shift [-] (see :func:`fit_model_to_pulse`). Off by default: a damped Kelvin
-        pulse starts with a step, which contact detection finds to within a sample, and a free shift trades off
-        against k for heavily damped pulses.
-    """
+    """:func:`fit_pulse` with the Kelvin model (same parameters). No contact shift by default: a damped Kelvin pulse
+    starts with a step, which contact detection finds to within a sample, and a free shift trades off against k for
+    heavily damped pulses."""
     return fit_pulse(pulse, "kelvin", filter_model=filter_model, fit_shift=fit_shift)
 
 
 def fit_maxwell(pulse: ProcessedPulse, *, filter_model: bool = True, fit_shift: bool = True) -> ModelFit:
-    """Fit a Maxwell model (k, c) to a processed pulse (window: contact to the measured separation).
-
-    Parameters
-    ----------
-    pulse : :class:`crashdash.pulse.ProcessedPulse` with ``mass_kg`` [SI]
-    filter_model : pass the model through the pulse's CFC filter before comparing [-] (CFC route only)
-    fit_shift : also fit a contact-time shift [-] (see :func:`fit_model_to_pulse`). On by default: a Maxwell pulse
-        starts from zero acceleration (a ramp), so a threshold detector finds its contact systematically late
-        (≈ 0.3–0.5 ms in the tests), which otherwise biases k by 1–2 %.
-    """
+    """:func:`fit_pulse` with the Maxwell model (same parameters). With a contact shift by default: a Maxwell pulse
+    starts from zero acceleration (a ramp), so a threshold detector finds its contact late (≈ 0.3–0.5 ms in the
+    tests), which otherwise biases k by 1–2 %."""
     return fit_pulse(pulse, "maxwell", filter_model=filter_model, fit_shift=fit_shift)
 
 

@@ -13,8 +13,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_nonnegative, require_positive
-from crashdash.models.base import ClosedFormModel
+from crashdash.models.base import ClosedFormModel, ModelProperties
 from crashdash.models.response import Response, ZetaLike, contact_response, same_kind, zeta_array
+from crashdash.serialize import field_values
 
 
 def kelvin_natural_frequency(*, k_n_per_m: float, mass_kg: float) -> float:
@@ -231,30 +232,9 @@ def kelvin_restitution(zeta: ZetaLike) -> ZetaLike:
     return same_kind(cor.reshape(np.shape(zeta)), zeta)
 
 
-@dataclass(frozen=True)
-class KelvinProperties:
-    """Characteristic numbers of a Kelvin impact (closed forms).
-
-    Attributes
-    ----------
-    zeta : damping ratio ζ = c/(2mω) [-]
-    omega_rad_s : undamped natural circular frequency ω = √(k/m) [rad/s]
-    f_hz : undamped natural frequency [Hz]
-    time_of_max_crush_s : t_m [s]
-    max_crush_m : C [m]
-    separation_time_s : t_f = 2 t_m [s]
-    restitution : COR = rebound speed / v0 [-]
-    tc_over_tm : relative centroid location [-]
-    """
-
-    zeta: float
-    omega_rad_s: float
-    f_hz: float
-    time_of_max_crush_s: float
-    max_crush_m: float
-    separation_time_s: float
-    restitution: float
-    tc_over_tm: float
+class KelvinProperties(ModelProperties):
+    """Characteristic numbers of a Kelvin impact (:class:`~crashdash.models.base.ModelProperties`; ζ = c/(2mω),
+    t_f = 2 t_m)."""
 
 
 def kelvin_properties(*, v0_mps: float, k_n_per_m: float, c_ns_per_m: float, mass_kg: float) -> KelvinProperties:
@@ -451,23 +431,8 @@ class KelvinMethod1:
         return self.zeta_source == "nearest_feasible"
 
     def to_dict(self) -> dict:
-        """JSON-able dict (the ``crashdash kelvin --json`` object)."""
-        return {
-            "ratio": self.ratio,
-            "feasible": self.feasible,
-            "zeta": self.zeta,
-            "zeta_source": self.zeta_source,
-            "nearest_feasible": self.nearest_feasible,
-            "regime": self.regime,
-            "f_hz": self.f_hz,
-            "k_n_per_m": self.k_n_per_m,
-            "c_ns_per_m": self.c_ns_per_m,
-            "model_tm_s": self.model_tm_s,
-            "model_crush_m": self.model_crush_m,
-            "crush_error": self.crush_error,
-            "centroid_time_s": self.centroid_time_s,
-            "message": self.message,
-        }
+        """JSON-able dict (the ``crashdash kelvin --json`` object): every field and ``nearest_feasible``."""
+        return field_values(self, nearest_feasible=self.nearest_feasible)
 
 
 def kelvin_zeta_from_ratio(tc_over_tm: float) -> float:
@@ -508,6 +473,40 @@ def _regime(zeta: float) -> str:
     if zeta < 1.0:
         return "underdamped"
     return "critical" if zeta == 1.0 else "overdamped"
+
+
+def _method1_message(*, ratio: float, tc: float, tm_s: float, r_min: float, feasible: bool, source: str, z: float,
+                     f_hz: float, f_hz_given: bool, crush_error: float, model_tm: float, model_crush: float,
+                     model_ratio: float) -> str:
+    """The plain-language message of :func:`kelvin_method1`: where the ratio lies, and what was used."""
+    head = f"t_c/t_m = {ratio:.3f} (t_c = C/v0 = {tc * 1e3:.1f} ms, t_m = {tm_s * 1e3:.1f} ms)"
+    if ratio > TC_OVER_TM_MAX * (1.0 + 1e-12):
+        why = (f"{head} is above 2/π = {TC_OVER_TM_MAX:.3f}, the most any single spring-damper (Kelvin) model can "
+               "give (an undamped spring): the pulse is more back-loaded than a Kelvin model can produce, or v0, C and "
+               "t_m are inconsistent with each other. No Kelvin model matches both t_m and C.")
+    elif not feasible:
+        why = (f"{head} is below {r_min:.3f}: the pulse is more front-loaded than even a very heavily overdamped "
+               "Kelvin model, or v0, C and t_m are inconsistent. No Kelvin model matches both t_m and C.")
+    elif ratio < TC_OVER_TM_CRITICAL:
+        why = (f"{head} is below 1/e = {TC_OVER_TM_CRITICAL:.3f} (critical damping): the pulse is more front-loaded "
+               "than a critically damped Kelvin model, so the solution is overdamped (ζ > 1), outside the paper's "
+               "eqs. 27-28 (ζ < 1).")
+    else:
+        why = f"{head} lies in the Kelvin range (1/e, 2/π] = ({TC_OVER_TM_CRITICAL:.3f}, {TC_OVER_TM_MAX:.3f}]."
+    if source == "solved":
+        use = f"Solved ζ = {z:.4g}, f = {f_hz:.3f} Hz"
+    elif source == "forced":
+        use = f"Using the given ζ = {z:.4g} (a chart reading, not solved), f = {f_hz:.3f} Hz"
+    else:
+        use = f"Nearest feasible model: ζ = {z:.4g}, f = {f_hz:.3f} Hz"
+    use += " (f given)" if f_hz_given else ""
+    if abs(crush_error) < 1e-9 and abs(model_tm - tm_s) <= 1e-9 * tm_s:
+        use += ": the model matches t_m and C exactly."
+    else:
+        use += (f": model t_m = {model_tm * 1e3:.1f} ms, C = {model_crush:.3f} m ({crush_error * 100:+.1f} %, model "
+                f"t_c/t_m = {model_ratio:.3f})")
+        use += "; pass zeta to use a chart reading instead." if source == "nearest_feasible" else "."
+    return f"{why} {use}"
 
 
 def kelvin_method1(
@@ -570,33 +569,9 @@ def kelvin_method1(
     crush_error = (model_crush - crush_m) / crush_m
     model_ratio = tau_c / tau_m
 
-    head = f"t_c/t_m = {ratio:.3f} (t_c = C/v0 = {tc * 1e3:.1f} ms, t_m = {tm_s * 1e3:.1f} ms)"
-    if ratio > TC_OVER_TM_MAX * (1.0 + 1e-12):
-        why = (f"{head} is above 2/π = {TC_OVER_TM_MAX:.3f}, the most any single spring-damper (Kelvin) model can "
-               "give (an undamped spring): the pulse is more back-loaded than a Kelvin model can produce, or v0, C and "
-               "t_m are inconsistent with each other. No Kelvin model matches both t_m and C.")
-    elif not feasible:
-        why = (f"{head} is below {r_min:.3f}: the pulse is more front-loaded than even a very heavily overdamped "
-               "Kelvin model, or v0, C and t_m are inconsistent. No Kelvin model matches both t_m and C.")
-    elif ratio < TC_OVER_TM_CRITICAL:
-        why = (f"{head} is below 1/e = {TC_OVER_TM_CRITICAL:.3f} (critical damping): the pulse is more front-loaded "
-               "than a critically damped Kelvin model, so the solution is overdamped (ζ > 1), outside the paper's "
-               "eqs. 27-28 (ζ < 1).")
-    else:
-        why = f"{head} lies in the Kelvin range (1/e, 2/π] = ({TC_OVER_TM_CRITICAL:.3f}, {TC_OVER_TM_MAX:.3f}]."
-    if source == "solved":
-        use = f"Solved ζ = {z:.4g}, f = {f_hz:.3f} Hz"
-    elif source == "forced":
-        use = f"Using the given ζ = {z:.4g} (a chart reading, not solved), f = {f_hz:.3f} Hz"
-    else:
-        use = f"Nearest feasible model: ζ = {z:.4g}, f = {f_hz:.3f} Hz"
-    use += " (f given)" if f_hz_given else ""
-    if abs(crush_error) < 1e-9 and abs(model_tm - tm_s) <= 1e-9 * tm_s:
-        use += ": the model matches t_m and C exactly."
-    else:
-        use += (f": model t_m = {model_tm * 1e3:.1f} ms, C = {model_crush:.3f} m ({crush_error * 100:+.1f} %, model "
-                f"t_c/t_m = {model_ratio:.3f})")
-        use += "; pass zeta to use a chart reading instead." if source == "nearest_feasible" else "."
+    message = _method1_message(ratio=ratio, tc=tc, tm_s=tm_s, r_min=r_min, feasible=feasible, source=source, z=z,
+                               f_hz=f_hz, f_hz_given=f_hz_given, crush_error=crush_error, model_tm=model_tm,
+                               model_crush=model_crush, model_ratio=model_ratio)
     return KelvinMethod1(
         ratio=ratio,
         feasible=bool(feasible),
@@ -610,7 +585,7 @@ def kelvin_method1(
         model_crush_m=model_crush,
         crush_error=crush_error,
         centroid_time_s=tc,
-        message=f"{why} {use}",
+        message=message,
     )
 
 

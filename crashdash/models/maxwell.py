@@ -28,8 +28,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_nonnegative, require_positive
-from crashdash.models.base import ClosedFormModel
+from crashdash.models.base import ClosedFormModel, ModelProperties
 from crashdash.models.response import Response, ZetaLike, contact_response, same_kind, zeta_array
+from crashdash.serialize import field_values
 
 MAXWELL_TC_OVER_TM_MAX: float = 2.0 / math.pi
 """Largest t_c/t_m of a Maxwell response (ζ → 0: an undamped spring, like Kelvin at ζ = 0) [-]."""
@@ -203,33 +204,18 @@ def maxwell_response(
 
 
 @dataclass(frozen=True)
-class MaxwellProperties:
-    """Characteristic numbers of a Maxwell impact (closed forms).
+class MaxwellProperties(ModelProperties):
+    """Characteristic numbers of a Maxwell impact (:class:`~crashdash.models.base.ModelProperties`, ζ = k/(2cω);
+    for ζ ≥ 1: t_m = t_f = ``inf``, C = the asymptote m v0/c, COR = 0, t_c/t_m = 0), and two of its own.
 
     Attributes
     ----------
-    zeta : ζ = k/(2cω) [-]
-    omega_rad_s : ω = √(k/m) [rad/s]
-    f_hz : ω/(2π) [Hz]
-    transition_damping_ns_per_m : √(km)/2 [N·s/m]
-    time_of_max_crush_s : t_m [s]; ``inf`` for ζ ≥ 1
-    max_crush_m : C = x(t_m) [m]; for ζ ≥ 1 the asymptote m v0/c (approached, never reached)
+    transition_damping_ns_per_m : √(km)/2 [N·s/m], where ζ = 1
     crush_asymptote_m : m v0/c [m], the crush limit of eq. 14 without separation
-    separation_time_s : t_f [s]; ``inf`` for ζ ≥ 1
-    restitution : COR [-]; 0 for ζ ≥ 1
-    tc_over_tm : relative centroid location [-]; 0 for ζ ≥ 1
     """
 
-    zeta: float
-    omega_rad_s: float
-    f_hz: float
     transition_damping_ns_per_m: float
-    time_of_max_crush_s: float
-    max_crush_m: float
     crush_asymptote_m: float
-    separation_time_s: float
-    restitution: float
-    tc_over_tm: float
 
 
 def maxwell_properties(*, v0_mps: float, k_n_per_m: float, c_ns_per_m: float, mass_kg: float) -> MaxwellProperties:
@@ -290,10 +276,8 @@ class MaxwellMethod1:
     message: str
 
     def to_dict(self) -> dict:
-        """JSON-able dict (``inf`` damping becomes null in CLI JSON)."""
-        return {"ratio": self.ratio, "feasible": self.feasible, "zeta": self.zeta, "f_hz": self.f_hz,
-                "k_n_per_m": self.k_n_per_m, "c_ns_per_m": self.c_ns_per_m, "model_crush_m": self.model_crush_m,
-                "crush_error": self.crush_error, "message": self.message}
+        """JSON-able dict of every field (``inf`` damping becomes null in CLI JSON)."""
+        return field_values(self)
 
 
 def maxwell_method1(*, v0_mps: float, tm_s: float, crush_m: float, mass_kg: float) -> MaxwellMethod1:

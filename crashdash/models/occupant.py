@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_positive
+from crashdash.serialize import field_values
 from crashdash.units import G_MPS2
 
 TStarMethod = Literal["ridedown", "square_wave"]
@@ -86,20 +87,8 @@ class OccupantSeverity:
     restraint_hz: float
 
     def to_dict(self) -> dict:
-        """JSON-able dict (the ``crashdash occupant --json`` object)."""
-        return {
-            "esw_mps2": self.esw_mps2,
-            "t_star_s": self.t_star_s,
-            "t_star_method": self.t_star_method,
-            "t_star_formula": self.t_star_formula,
-            "v_star_mps": self.v_star_mps,
-            "ridedown": self.ridedown,
-            "daf": self.daf,
-            "a0_mps2": self.a0_mps2,
-            "a0_g": self.a0_g,
-            "slack_m": self.slack_m,
-            "restraint_hz": self.restraint_hz,
-        }
+        """JSON-able dict of every field (the ``crashdash occupant --json`` object)."""
+        return field_values(self)
 
 
 def occupant_severity(
@@ -232,9 +221,8 @@ class OccupantResponse:
     contact_velocity_mps: float | None
 
     def to_dict(self) -> dict:
-        """Scalar results as a JSON-able dict."""
-        return {"a0_mps2": self.a0_mps2, "a0_g": self.a0_g, "peak_time_s": self.peak_time_s,
-                "engagement_time_s": self.engagement_time_s, "contact_velocity_mps": self.contact_velocity_mps}
+        """Scalar results as a JSON-able dict (the histories are left out)."""
+        return field_values(self)
 
 
 def _free(e: float, w: float, al: float, be: float, tau: float) -> tuple[float, float]:
@@ -274,6 +262,7 @@ def simulate_occupant(
     Exact for the vehicle pulse taken as linear between samples: in each sample interval the free phase is a cubic
     and the restrained phase the closed-form solution of e'' + ω²e = −(α + βτ); the instant of engagement (or of
     release) inside an interval is found with brentq on that closed form, and the step continues in the other phase.
+    A little over 80 lines: the interval loop carries the phase, the state and the first engagement together.
     """
     from scipy.optimize import brentq
 
