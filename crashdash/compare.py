@@ -323,7 +323,7 @@ class MetricsComparison:
     def to_frame(self) -> pd.DataFrame:
         """A :class:`pandas.DataFrame`: one row per metric, one column per test and one ``Δ name [%]`` per other
         test."""
-        import pandas as pd
+        import pandas as pd  # pandas costs ~0.4 s to import; only the app's table needs it
 
         data: dict[str, list[Any]] = {"metric": list(self.labels), "unit": list(self.units)}
         for j, name in enumerate(self.names):

@@ -93,6 +93,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 # ----------------------------------------------------------------------------------------------------------------------
 # Shared input flags: every command that reads a crash-test file uses these, so they behave identically everywhere.
+# The helpers import the library inside their bodies on purpose: this package is loaded by every command and by
+# `crashdash --help`, which must not pay for NumPy, SciPy and the readers it does not use.
 
 
 def _positive_float(text: str) -> float:

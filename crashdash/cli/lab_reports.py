@@ -1,4 +1,8 @@
-"""``crashdash report`` (one self-contained HTML report) and ``crashdash batch`` (many tests → one CSV)."""
+"""``crashdash report`` (one self-contained HTML report) and ``crashdash batch`` (many tests → one CSV).
+
+The handlers import the library when they run (reports, batch, the model lab), so registering these commands for
+``crashdash --help`` or another command costs nothing.
+"""
 
 from __future__ import annotations
 
@@ -17,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Analyse one test like `crashdash analyze` and write an HTML report with every "
                        "setting, figure, metric, model and warning. It opens offline and prints to A4 PDF.")
     add_analysis_arguments(r)
-    from crashdash.lab.effects import EFFECTS
+    from crashdash.lab.effects import EFFECTS  # the effect names only; the lab's solvers load when a fit runs
 
     r.add_argument("--model", metavar="kelvin+EFFECT", default=None,
                    help="also fit this model-lab model and show it with its error history, e.g. "

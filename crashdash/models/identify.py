@@ -84,7 +84,7 @@ def second_order_response(t_s: ArrayLike, u: ArrayLike, *, gain: float, time_con
     time_constant_s : T [s], > 0
     zeta : ζ [-], ≥ 0
     """
-    from scipy.signal import lsim
+    from scipy.signal import lsim  # scipy.signal costs more to import than an analysis: only method 2 needs it
 
     require_positive(time_constant_s=time_constant_s)
     t = np.asarray(t_s, dtype=np.float64)
@@ -122,7 +122,7 @@ def identify_second_order(
     A little over 80 lines: the two steps share the integrated signals, and the physical parameters depend on the
     input kind; each piece is a few lines.
     """
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # with lsim: loaded by method 2 only
 
     t = np.asarray(t_s, dtype=np.float64)
     uu = np.asarray(u, dtype=np.float64)

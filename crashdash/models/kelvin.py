@@ -447,7 +447,7 @@ def kelvin_zeta_from_ratio(tc_over_tm: float) -> float:
     CrashDataError
         When no Kelvin model has this ratio.
     """
-    from scipy.optimize import brentq
+    from scipy.optimize import brentq  # SciPy's optimiser loads when a ratio is inverted, not with the closed forms
 
     r = float(tc_over_tm)
     r_min = float(kelvin_centroid_ratio(METHOD1_ZETA_MAX))

@@ -295,7 +295,7 @@ def maxwell_method1(*, v0_mps: float, tm_s: float, crush_m: float, mass_kg: floa
     Feasible range 0 < t_c/t_m ≤ 2/π (t_c/t_m falls strictly from 2/π at ζ = 0 to 0 as ζ → 1, the transition
     damping). Outside it the nearest feasible model (ζ = 0, a pure spring) is returned with ``feasible=False``.
     """
-    from scipy.optimize import brentq
+    from scipy.optimize import brentq  # SciPy's optimiser loads when a ratio is inverted, not with the closed forms
 
     require_positive(v0_mps=v0_mps, tm_s=tm_s, crush_m=crush_m, mass_kg=mass_kg)
     ratio = crush_m / v0_mps / tm_s

@@ -264,7 +264,7 @@ def simulate_occupant(
     release) inside an interval is found with brentq on that closed form, and the step continues in the other phase.
     A little over 80 lines: the interval loop carries the phase, the state and the first engagement together.
     """
-    from scipy.optimize import brentq
+    from scipy.optimize import brentq  # loads with the time-domain occupant only (`crashdash occupant` needs none)
 
     require_positive(v0_mps=v0_mps, slack_m=slack_m, restraint_hz=restraint_hz)
     t = np.asarray(t_s, dtype=np.float64)
