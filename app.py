@@ -23,14 +23,17 @@ Session-state keys (defaults in ``pages/_state.py: STATE_DEFAULTS``). Widgets bi
 ``load_error``     the last upload/read error (one line), shown on Test data; ``None`` when the last one worked
 ``uploader``       the file uploader widget (Test data); ``upload_seen`` the identities of the files in it already
                    read (only files added since are read, so each new upload is a test of its own)
-``channel``        channel analysed (Test data); reset to the file's default channel on a new test
+``channel``        channel shown as in the file (Test data); reset to the file's default channel on a new test
 ``time_unit``      ``"auto"`` or the time unit to assume when the file does not say (Test data)
 ``accel_unit``     ``"auto"`` or the acceleration unit to assume when the file does not say (Test data)
 ``mass_kg``        test mass [kg] (sidebar; prefilled from the file's metadata)
 ``v0_kmh``         impact speed [km/h] (sidebar; prefilled from the file); crashdash gets v0 in m/s
 ``cfc``            CFC class ``"60" | "180" | "600" | "1000" | "none"`` (sidebar)
 ``remove_offset``  subtract the pre-contact mean (Pulse)
-``detect_contact`` find the contact instant in the data (Test data)
+``time_zero``      where contact (t = 0) comes from: ``"auto"`` (the file's definition, else detected), ``"file"``,
+                   ``"detect"`` (Test data)
+``pulse_channels`` the channels whose mean is the vehicle pulse (Test data); ``None``: crashdash's choice (the
+                   left/right rear-seat or sill mean, else the default channel); reset on a new test
 ``manual_contact`` use ``contact_time_ms`` instead (Test data); ``contact_time_ms`` [ms] in the file's time base
 ``sign``           ``"auto" | "sae" | "decel_positive"`` (Test data)
 ``route``          ``"cfc" | "gaussian"`` (Pulse); ``n_gaussians`` for the Gaussian route

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -71,6 +71,7 @@ class ChannelSpread:
     peak_spread_g : largest minus smallest peak [g]
     crush_spread_m : largest minus smallest C [m] (``None`` when a channel has no C)
     warnings : a line when the channels disagree beyond :data:`SPREAD_WARNING_CRUSH` / :data:`SPREAD_WARNING_PEAK`
+    traces : each channel's processed pulse as (time since contact [s], acceleration [m/s²]), for the overlay
     """
 
     channels: tuple[str, ...]
@@ -79,6 +80,8 @@ class ChannelSpread:
     peak_spread_g: float
     crush_spread_m: float | None
     warnings: tuple[str, ...] = ()
+    traces: tuple[tuple[NDArray[np.float64], NDArray[np.float64]], ...] = field(default=(), repr=False,
+                                                                                compare=False)
 
     def to_dict(self) -> dict[str, float | None]:
         """The ``channel_spread`` object of ``analyze --json``: ``{"peak_decel_g": …, "max_crush_m": …}``."""
@@ -421,8 +424,10 @@ def channel_spread(record: CrashRecord, pulse: ProcessedPulse) -> ChannelSpread 
     mean = pulse_metrics(pulse)
     peaks: list[float] = []
     crushes: list[float | None] = []
+    traces = []
     for name in names:
         one = process_pulse(record.signal(name), v0_mps=pulse.v0_mps, mass_kg=pulse.mass_kg, settings=settings)
+        traces.append((one.time_s, one.accel_mps2))
         m = pulse_metrics(one)
         peaks.append(m.peak_decel_g)
         crushes.append(m.max_crush_m)
@@ -440,4 +445,4 @@ def channel_spread(record: CrashRecord, pulse: ProcessedPulse) -> ChannelSpread 
                      "the mean is the rigid-body estimate, check the channels one by one.")
     return ChannelSpread(names, tuple(peaks), tuple(crushes), float(peak_spread),
                          None if crush_spread is None or not math.isfinite(crush_spread) else float(crush_spread),
-                         tuple(notes))
+                         tuple(notes), tuple(traces))

@@ -641,3 +641,140 @@ def channel_figure(
     if contact_time_s is not None:
         _vline(fig, contact_time_s, label=f"contact {contact_time_s * 1000:.2f} ms")
     return fig
+
+
+OVERLAY_COLORS = ("#e377c2", "#17becf", "#bcbd22", "#8c564b", "#7f7f7f", "#ff7f0e")
+"""Colours of the single channels drawn under their mean."""
+
+
+def _in_range(t: np.ndarray, time_range_s: tuple[float, float] | None) -> np.ndarray:
+    if time_range_s is None:
+        return np.ones(t.size, dtype=bool)
+    shown = (t >= time_range_s[0]) & (t <= time_range_s[1])
+    return shown if np.count_nonzero(shown) >= 2 else np.ones(t.size, dtype=bool)
+
+
+def channel_overlay_figure(
+    channels: Mapping[str, tuple[ArrayLike, ArrayLike]],
+    mean_time_s: ArrayLike,
+    mean_accel_mps2: ArrayLike,
+    *,
+    mean_label: str = "mean",
+    time_range_s: tuple[float, float] | None = None,
+    max_points: int = LIVE_MAX_POINTS,
+    height: int = 360,
+) -> go.Figure:
+    """The vehicle channels that are averaged, each processed alone, under their mean (the pulse used).
+
+    Parameters
+    ----------
+    channels : channel name → (time since contact [s], processed acceleration, SAE sign [m/s²])
+    mean_time_s : time since contact of the mean pulse [s]
+    mean_accel_mps2 : the processed mean pulse [m/s²]
+    mean_label : legend name of the mean
+    time_range_s : (start, end) shown [s]; all when ``None``
+    max_points : points per trace [-] (SVG traces: the Pulse page's WebGL budget is spent on its main figure)
+    height : figure height [px]
+    """
+    tm, am = _arr(mean_time_s, "mean_time_s"), _arr(mean_accel_mps2, "mean_accel_mps2")
+    _same_length(mean_time_s=tm, mean_accel_mps2=am)
+    fig = _fast_fig(layout=_chart_layout(x_title="time since contact [s]", y_title="a [g]", height=height))
+    fig.update_layout(hovermode="x unified")
+    for i, (name, (t_raw, a_raw)) in enumerate(channels.items()):
+        t, a = _arr(t_raw, f"{name} time"), _arr(a_raw, f"{name} acceleration")
+        _same_length(time=t, acceleration=a)
+        shown = _in_range(t, time_range_s)
+        fig.add_trace(_svg(t[shown], a[shown] / G_MPS2, name=name, color=OVERLAY_COLORS[i % len(OVERLAY_COLORS)],
+                           width=1.2, max_points=max_points))
+    shown = _in_range(tm, time_range_s)
+    fig.add_trace(_svg(tm[shown], am[shown] / G_MPS2, name=mean_label, color=MEASURED_COLOR, width=2.4,
+                       max_points=max_points))
+    return fig
+
+
+def barrier_force_deflection_figure(
+    crush_m: ArrayLike,
+    accel_mps2: ArrayLike,
+    barrier_force_n: ArrayLike,
+    *,
+    mass_kg: float,
+    max_crush_m: float | None = None,
+    max_points: int = LIVE_MAX_POINTS,
+    height: int = 420,
+) -> go.Figure:
+    """Two independent force–deflection curves side by side: the barrier's load cells and −m·a, against crush.
+
+    Parameters
+    ----------
+    crush_m : crush from contact on [m]
+    accel_mps2 : vehicle acceleration at the same samples, SAE sign [m/s²]
+    barrier_force_n : total barrier force at the same samples, positive in compression [N]
+    mass_kg : test mass [kg], > 0
+    max_crush_m : C [m], marked in both panels when given
+    max_points : points per curve [-]
+    height : figure height [px]
+    """
+    require_positive(mass_kg=mass_kg)
+    x, a, f = _arr(crush_m, "crush_m"), _arr(accel_mps2, "accel_mps2"), _arr(barrier_force_n, "barrier_force_n")
+    _same_length(crush_m=x, accel_mps2=a, barrier_force_n=f)
+    barrier_kn, inertia_kn = f / 1000.0, -mass_kg * a / 1000.0
+    top = float(max(np.max(barrier_kn, initial=0.0), np.max(inertia_kn, initial=0.0))) * 1.05 or 1.0
+    bottom = float(min(np.min(barrier_kn, initial=0.0), np.min(inertia_kn, initial=0.0)))
+    layout = _base_layout(height=height)
+    layout.update(
+        xaxis=dict(title=dict(text="crush x [m]"), domain=[0.0, 0.47]),
+        xaxis2=dict(title=dict(text="crush x [m]"), domain=[0.53, 1.0], anchor="y2"),
+        yaxis=dict(title=dict(text="barrier force (load cells) [kN]"), range=[bottom, top]),
+        yaxis2=dict(title=dict(text="−m·a (accelerometer) [kN]"), range=[bottom, top], anchor="x2"),
+        hovermode="closest",
+    )
+    fig = _fast_fig(layout=layout)
+    for y, name, color, axes in ((barrier_kn, "barrier load cells", MODEL_COLORS[0], ("x", "y")),
+                                 (inertia_kn, "−m·a", MEASURED_COLOR, ("x2", "y2"))):
+        keep = minmax_indices(y, max_points=max_points)  # path order kept: loading, then unloading
+        fig.add_trace(go.Scatter(x=x[keep], y=y[keep], mode="lines", name=name, xaxis=axes[0], yaxis=axes[1],
+                                 line=dict(color=color, width=1.6),
+                                 hovertemplate=f"{name}: x = %{{x:.3f}} m, F = %{{y:.1f}} kN<extra></extra>"))
+        if max_crush_m is not None:
+            fig.add_shape(type="line", xref=axes[0], yref=f"{axes[1]} domain", x0=max_crush_m, x1=max_crush_m, y0=0,
+                          y1=1, line=dict(color=MARK_COLOR, width=1.2, dash="dash"))
+            fig.add_annotation(x=max_crush_m, y=1.0, xref=axes[0], yref=f"{axes[1]} domain",
+                               text=f"C = {max_crush_m:.3f} m", showarrow=False, yanchor="bottom",
+                               font=dict(color=MARK_COLOR, size=12))
+    return fig
+
+
+def engine_figure(
+    time_s: ArrayLike,
+    body_accel_mps2: ArrayLike,
+    engine_accel_mps2: ArrayLike,
+    *,
+    engine_label: str = "engine X",
+    body_label: str = "vehicle pulse",
+    time_range_s: tuple[float, float] | None = None,
+    max_points: int = LIVE_MAX_POINTS,
+    height: int = 340,
+) -> go.Figure:
+    """The engine X acceleration beside the body pulse (same grid, filter and sign), in g.
+
+    Parameters
+    ----------
+    time_s : time since contact [s]
+    body_accel_mps2 : processed vehicle pulse, SAE sign [m/s²]
+    engine_accel_mps2 : processed engine X acceleration, SAE sign [m/s²]
+    engine_label, body_label : legend names
+    time_range_s : (start, end) shown [s]; all when ``None``
+    max_points : points per trace [-]
+    height : figure height [px]
+    """
+    t, body, engine = (_arr(time_s, "time_s"), _arr(body_accel_mps2, "body_accel_mps2"),
+                       _arr(engine_accel_mps2, "engine_accel_mps2"))
+    _same_length(time_s=t, body_accel_mps2=body, engine_accel_mps2=engine)
+    shown = _in_range(t, time_range_s)
+    fig = _fast_fig(layout=_chart_layout(x_title="time since contact [s]", y_title="a [g]", height=height))
+    fig.update_layout(hovermode="x unified")
+    fig.add_trace(_svg(t[shown], body[shown] / G_MPS2, name=body_label, color=MEASURED_COLOR, width=1.8,
+                       max_points=max_points))
+    fig.add_trace(_svg(t[shown], engine[shown] / G_MPS2, name=engine_label, color=MODEL_COLORS[3], width=1.4,
+                       max_points=max_points))
+    return fig

@@ -594,3 +594,35 @@ def consistency_warnings(pulse: ProcessedPulse, metrics: PulseMetrics) -> tuple[
             f"{UNIT_SANITY_MAX_G:g} g of a vehicle pulse: check the acceleration unit (g versus m/s²) and the sign."
         )
     return tuple(out)
+
+
+CONTACT_SOURCE_LABELS: dict[str, str] = {
+    "file": "the file's t = 0",
+    "metadata": "the file's t = 0 (its metadata say time_zero: contact)",
+    "detected": "detected from the pulse",
+    "manual": "set by hand",
+}
+"""Human names of :attr:`ProcessedPulse.contact_source`."""
+
+
+def time_zero_note(pulse: ProcessedPulse) -> str:
+    """One line: where contact came from, the detected onset beside it, their difference and the crush it makes.
+
+    Parameters
+    ----------
+    pulse : a processed pulse [SI]
+    """
+    why = ""
+    if pulse.contact_source == "file":
+        why = " (detection switched off)" if pulse.settings.detect_contact is False else \
+            " (the format defines t = 0 as first contact)"
+    text = (f"Contact (t = 0): {CONTACT_SOURCE_LABELS[pulse.contact_source]}{why}, at "
+            f"{pulse.contact_time_s * 1e3:.2f} ms file time.")
+    if pulse.onset_time_s is None:
+        return text + " No onset of deceleration was detected."
+    lag = pulse.onset_time_s - pulse.contact_time_s
+    if pulse.contact_source == "detected":
+        return text
+    return text + (f" Onset of deceleration detected at {pulse.onset_time_s * 1e3:.2f} ms: {lag * 1e3:+.2f} ms "
+                   f"after contact, ≈ {pulse.v0_mps * lag * 1e3:+.0f} mm of crush (v0·Δt) that detecting contact "
+                   "from the pulse would lose.")

@@ -348,6 +348,7 @@ def _make_active(test: dict[str, Any], record: CrashRecord) -> None:
     st.session_state["test"] = test
     st.session_state["load_error"] = None
     st.session_state["channel"] = record.default_channel
+    st.session_state["pulse_channels"] = None  # a new test starts with crashdash's choice of pulse channels
     meta = record.metadata
     # A file without them keeps the sidebar's values, which then belong to the previous test: say so (not silently).
     # A value outside the sidebar's limits (a unit slip in the metadata, most likely) is not taken either.
@@ -520,9 +521,10 @@ def current_analysis() -> Analysis | None:
         s = st.session_state
         settings, mass_kg, v0 = _state.pulse_settings(), float(s["mass_kg"]), _state.v0_mps()
         slack_m, restraint_hz = float(s["slack_m"]), float(s["restraint_hz"])
-        key = ("analysis", active.test["id"], s["time_unit"], s["accel_unit"], active.channel, mass_kg, v0,
+        chosen = tuple(s.get("pulse_channels") or ()) or None  # None: crashdash.channels chooses (mean L/R)
+        key = ("analysis", active.test["id"], s["time_unit"], s["accel_unit"], chosen, mass_kg, v0,
                repr(settings), slack_m, restraint_hz)
-        record, channel = active.record, active.channel
+        record, channel = active.record, chosen
         return app_cache().get(key, lambda: analyze_record(record, channel=channel, mass_kg=mass_kg, v0_mps=v0,
                                                            settings=settings, slack_m=slack_m,
                                                            restraint_hz=restraint_hz),

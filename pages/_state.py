@@ -20,6 +20,11 @@ CFC_OPTIONS = ("60", "180", "600", "1000", "none")
 SIGN_OPTIONS = ("auto", "sae", "decel_positive")
 SIGN_LABELS = {"auto": "detect", "sae": "as in file (SAE: deceleration negative)",
                "decel_positive": "flip (file has deceleration positive)"}
+TIME_ZERO_OPTIONS = ("auto", "file", "detect")
+TIME_ZERO_LABELS = {"auto": "as the file defines it (EV5, ISO-MME, time_zero: contact), else detected",
+                    "file": "t = 0 of the file", "detect": "detect from the pulse"}
+TIME_ZERO_DETECT = {"auto": None, "file": False, "detect": True}
+"""``time_zero`` choice → :attr:`crashdash.pulse.PulseSettings.detect_contact`."""
 MASS_RANGE_KG = (1.0, 100_000.0)
 """Bounds of every test-mass input [kg] (sidebar, Model lab what-if)."""
 V0_RANGE_KMH = (0.1, 400.0)
@@ -32,6 +37,7 @@ STATE_DEFAULTS: dict[str, Any] = {
     "load_error": None,
     "upload_seen": (),
     "channel": None,
+    "pulse_channels": None,
     "time_unit": "auto",
     "accel_unit": "auto",
     "mass_kg": 1000.0,
@@ -41,7 +47,7 @@ STATE_DEFAULTS: dict[str, Any] = {
     "rejected_inputs": (),
     "cfc": "60",
     "remove_offset": True,
-    "detect_contact": True,
+    "time_zero": "auto",
     "manual_contact": False,
     "contact_time_ms": 0.0,
     "sign": "auto",
@@ -106,7 +112,7 @@ def pulse_settings() -> PulseSettings:
     return PulseSettings(
         cfc=None if cfc == "none" else int(cfc),
         remove_offset=bool(st.session_state["remove_offset"]),
-        detect_contact=bool(st.session_state["detect_contact"]),
+        detect_contact=TIME_ZERO_DETECT[st.session_state["time_zero"]],
         contact_time_s=(float(st.session_state["contact_time_ms"]) / 1000.0
                         if st.session_state["manual_contact"] else None),
         sign=st.session_state["sign"],
@@ -124,7 +130,8 @@ def analysis_key() -> str:
     """Identity of the current analysis inputs (pages use it to re-seed their sliders when it changes)."""
     s = st.session_state
     test_id = s["test"]["id"] if s["test"] else ""
-    parts = [test_id] + [str(s[k]) for k in ("time_unit", "accel_unit", "channel", "mass_kg", "v0_kmh")]
+    parts = [test_id] + [str(s[k]) for k in ("time_unit", "accel_unit", "channel", "pulse_channels", "mass_kg",
+                                             "v0_kmh")]
     return "|".join(parts) + "|" + repr(pulse_settings())
 
 

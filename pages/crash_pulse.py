@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import html
+
 import numpy as np
 import pandas as pd
 import streamlit as st
 
 from crashdash import figures
+from crashdash.pulse import time_zero_note
 from pages import _cache, _state, _widgets
 
 st.title("Pulse")
@@ -56,21 +59,59 @@ with right:
         ("peak deceleration", "a_peak", f"{m.peak_decel_g:.4g} g at {m.peak_time_s * 1e3:.1f} ms"),
         ("velocity change", "ΔV", f"{m.delta_v_mps:.4g} m/s ({_widgets.kmh(m.delta_v_mps)})"),
         ("impact speed", "v0", f"{pulse.v0_mps:.4g} m/s ({_widgets.kmh(pulse.v0_mps)})"),
+        ("time zero source", "t = 0", pulse.contact_source),
+        ("onset of deceleration", "t_onset", "—" if pulse.onset_time_s is None
+         else f"{pulse.onset_time_s * 1e3:.2f} ms file time"),
+        ("vehicle channels", "", ", ".join(pulse.channels_used)),
     ]
+    spread = analysis.channel_spread
+    if spread is not None:
+        rows.append(("spread between the channels", "Δa_peak, ΔC",
+                     f"{spread.peak_spread_g:.3g} g, {_widgets.fmt(spread.crush_spread_m, 'mm', scale=1e3)}"))
+    if m.barrier_peak_force_n is not None:
+        rows += [("barrier peak force", "F_max", f"{m.barrier_peak_force_n / 1e3:.4g} kN"),
+                 ("energy balance ∫F dx to C / ½·m·v0²", "", _widgets.fmt(m.barrier_energy_ratio, digits=3)),
+                 ("impulse balance ∫F dt / m·ΔV", "", _widgets.fmt(m.impulse_ratio, digits=3))]
+    if pulse.engine_channel is not None:
+        rows.append(("engine channel", "", pulse.engine_channel))
     st.markdown("**Pulse metrics** (times from the contact instant)")
     st.dataframe(pd.DataFrame(rows, columns=["quantity", "symbol", "value"]), hide_index=True, width="stretch",
                  height=36 + 35 * len(rows))
     st.caption(f"{pulse.sample_rate_hz / 1000:.4g} kHz · contact at {pulse.contact_time_s * 1000:.2f} ms file time"
                f"{' · sign flipped' if pulse.sign_flipped else ''}")
+st.markdown(_cache.md_text(time_zero_note(pulse)))
+
+view = _widgets.pulse_view_range(pulse, m)
+if spread is not None:
+    st.subheader("Vehicle channels and their mean")
+    st.caption("Each channel processed alone (same filter, offset rule and contact instant) under their mean, the "
+               "pulse used. A large spread means pitch, yaw or local deformation at a sensor.")
+    st.plotly_chart(figures.channel_overlay_figure(
+        {html.escape(n): tr for n, tr in zip(spread.channels, spread.traces)}, pulse.time_s, pulse.accel_mps2,
+        mean_label=html.escape(analysis.channel), time_range_s=view), width="stretch", config=_widgets.PLOTLY_CONFIG)
 
 st.subheader("Force–deflection")
-st.caption("Barrier force F = −m·a against crush, from contact to separation (or the end of the record).")
 t_end = m.separation_time_s if m.separation_time_s is not None else float(pulse.time_s[-1])
 window = (pulse.time_s >= 0.0) & (pulse.time_s <= t_end)
-if np.count_nonzero(window) >= 2 and pulse.mass_kg:
+if np.count_nonzero(window) >= 2 and pulse.mass_kg and pulse.barrier_force_n is not None:
+    st.caption("Two independent force–deflection curves, from contact to separation (or the end of the record): "
+               "the barrier's load cells summed (same CFC as the pulse) and F = −m·a from the accelerometers.")
+    st.plotly_chart(figures.barrier_force_deflection_figure(
+        pulse.crush_m[window], pulse.accel_mps2[window], pulse.barrier_force_n[window], mass_kg=pulse.mass_kg,
+        max_crush_m=m.max_crush_m), width="stretch", config=_widgets.PLOTLY_CONFIG)
+elif np.count_nonzero(window) >= 2 and pulse.mass_kg:
+    st.caption("Barrier force F = −m·a against crush, from contact to separation (or the end of the record).")
     st.plotly_chart(figures.force_deflection_figure(pulse.crush_m[window], pulse.accel_mps2[window],
                                                     mass_kg=pulse.mass_kg, max_crush_m=m.max_crush_m),
                     width="stretch", config=_widgets.PLOTLY_CONFIG)
+
+if pulse.engine_accel_mps2 is not None and pulse.engine_channel is not None:
+    st.subheader("Engine")
+    st.caption("The engine X accelerometer beside the vehicle pulse (same filter, offset rule and sign): a second "
+               "measurement of the front structure, where the engine strikes the barrier.")
+    st.plotly_chart(figures.engine_figure(pulse.time_s, pulse.accel_mps2, pulse.engine_accel_mps2,
+                                          engine_label=html.escape(f"engine X ({pulse.engine_channel})"),
+                                          time_range_s=view), width="stretch", config=_widgets.PLOTLY_CONFIG)
 
 if analysis.warnings:
     st.subheader("Warnings")

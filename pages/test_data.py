@@ -8,6 +8,8 @@ import pandas as pd
 import streamlit as st
 
 from crashdash import figures
+from crashdash.channels import choose_vehicle_channels
+from crashdash.pulse import time_zero_note
 from crashdash.readers import describe_formats
 from pages import _cache, _state, _widgets
 
@@ -76,15 +78,35 @@ with right:
 with left:
     st.markdown(f"**Channels** in {_cache.md_text(_cache.shown_name(record.source))}")
     channels = pd.DataFrame([{"name": c.name, "description": c.description, "unit": c.unit, "status": c.status,
-                              "acceleration": c.is_acceleration} for c in record.channels])
+                              "body": c.body, "vehicle": c.vehicle, "position": c.position, "part": c.part,
+                              "axis": c.axis, "primary": c.primary} for c in record.channels])
     st.dataframe(channels, hide_index=True, width="stretch", height=min(38 + 35 * len(channels), 320))
     names = [c.name for c in record.channels if c.is_acceleration] or record.channel_names()
     if st.session_state["channel"] not in names:
         st.session_state["channel"] = record.default_channel if record.default_channel in names else names[0]
     described = {c.name: c.description for c in record.channels}
-    st.selectbox("Channel to analyse", names, **_state.bind("channel"),
-                 format_func=lambda n: f"{n} — {described[n]}" if described.get(n) and described[n] != n else n,
-                 help="Default: the longitudinal vehicle acceleration the reader picked.")
+
+    def label(n: str) -> str:
+        return f"{n} — {described[n]}" if described.get(n) and described[n] != n else n
+
+    auto = choose_vehicle_channels(record)
+    chosen = [n for n in (st.session_state.get("pulse_channels") or auto.channels) if n in names]
+
+    def store_pulse_channels() -> None:
+        picked = list(st.session_state["w:pulse_channels"])
+        st.session_state["pulse_channels"] = picked or None
+        if picked:
+            st.session_state["channel"] = picked[0]
+
+    st.session_state["w:pulse_channels"] = chosen
+    st.multiselect("Vehicle pulse: channel(s), their mean", names, key="w:pulse_channels",
+                   on_change=store_pulse_channels, format_func=label,
+                   help="One channel, or several whose sample-by-sample mean is the pulse (the rigid-body estimate). "
+                        "Empty: crashdash's choice.")
+    st.caption(_cache.md_text(auto.reason if not st.session_state.get("pulse_channels")
+                              else "Your choice of channels (clear it for crashdash's choice)."))
+    st.selectbox("Channel shown below (as in the file)", names, **_state.bind("channel"), format_func=label,
+                 help="Any channel, drawn as recorded; the analysis uses the pulse channels above.")
     u1, u2 = st.columns(2)
     u1.selectbox("Time unit if the file does not say", _state.TIME_UNITS, **_state.bind("time_unit"))
     u2.selectbox("Acceleration unit if the file does not say", _state.ACCEL_UNITS, **_state.bind("accel_unit"))
@@ -111,7 +133,10 @@ with s1:
     st.radio("Sign", _state.SIGN_OPTIONS, **_state.bind("sign"), format_func=_state.SIGN_LABELS.get, horizontal=True,
              help="SAE J211: a frontal impact reads negative. Some labs export deceleration positive.")
 with s2:
-    st.checkbox("Detect the contact instant", **_state.bind("detect_contact"))
+    st.radio("Time zero (contact)", _state.TIME_ZERO_OPTIONS, **_state.bind("time_zero"),
+             format_func=_state.TIME_ZERO_LABELS.get,
+             help="NHTSA EV5 and ISO-MME define t = 0 as first contact; a generic text file does not (unless it "
+                  "says '# time_zero: contact'), so its contact is detected from the pulse.")
     st.checkbox("Set the contact instant by hand", **_state.bind("manual_contact"))
     if st.session_state["manual_contact"]:
         st.number_input("Contact instant [ms, file time]", step=0.1, format="%.2f", **_state.bind("contact_time_ms"))
@@ -122,9 +147,11 @@ if analysis is not None:
     pulse = analysis.pulse
     contact = pulse.contact_time_s
     d1, d2, d3 = st.columns(3)
-    d1.metric("Contact instant", f"{pulse.contact_time_s * 1000:.2f} ms")
+    d1.metric("Contact instant", f"{pulse.contact_time_s * 1000:.2f} ms",
+              help="Where t = 0 came from is shown below.")
     d2.metric("Sign", "flipped (deceleration was positive)" if pulse.sign_flipped else "as in file")
     d3.metric("Offset removed", _widgets.g(pulse.offset_mps2) if pulse.settings.remove_offset else "off")
+    st.markdown(f"**t = 0 source: {pulse.contact_source}.** " + _cache.md_text(time_zero_note(pulse)))
     if pulse.steps:
         with st.expander("What the processing did"):
             st.markdown("\n".join(f"1. {_cache.md_text(step)}" for step in pulse.steps))
