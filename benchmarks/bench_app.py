@@ -4,9 +4,11 @@ Starts ``streamlit run app.py`` on a free port, uploads a synthetic 20 kHz recor
 opens the Kelvin page in headless Debian Chromium, moves the ζ slider ``--moves`` times (one arrow key each, alternating
 direction) and, for each move, measures in the page's clock from just before the key press until the live figure's
 legend shows the new ζ (checked every animation frame, so the figure has been re-rendered by Plotly). Prints the
-median and the spread. Goal: median ≤ 150 ms.
+median and the spread. Goal: median ≤ 100 ms.
 
-Also prints the server-side cost of one redraw (trial + figure + JSON) measured in-process.
+Also prints the server-side cost of one redraw of the whole live fragment (the Kelvin trial and the fragment's three
+figures, each through ``st.plotly_chart``'s own conversion and JSON) measured in-process, and the load average (the
+machine is shared: compare runs at a similar load).
 
     .venv/bin/python benchmarks/bench_app.py [--moves 25] [--duration-s 1.0]
 """
@@ -14,6 +16,7 @@ Also prints the server-side cost of one redraw (trial + figure + JSON) measured 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import tempfile
@@ -30,24 +33,37 @@ LEGEND = ".st-key-kelvin_live_figure .legendtext"
 
 
 def server_side_cost(csv: Path, repeats: int = 30) -> float:
-    """Median seconds of one slider redraw's Python work: Kelvin trial, figure, Plotly JSON."""
+    """Median seconds of one slider redraw's Python work: the Kelvin trial and the live fragment's three figures,
+    each converted and serialised as ``st.plotly_chart`` does (``return_figure_from_figure_or_data`` + JSON)."""
     import plotly.io as pio
+    import plotly.tools
 
     from crashdash import figures, live
     from crashdash.analysis import analyze_record
+    from crashdash.models.kelvin import kelvin_design_chart, kelvin_timing_chart
     from crashdash.readers import read_crash_file
 
     analysis = analyze_record(read_crash_file(csv))
     pulse, metrics = analysis.pulse, analysis.metrics
     sel = live.contact_window(pulse, metrics)
+    chart = kelvin_design_chart()
+
+    def shipped(fig) -> None:
+        pio.to_json(plotly.tools.return_figure_from_figure_or_data(fig, validate_figure=True), validate=False)
+
     times = []
     for i in range(repeats):
+        zeta = 0.2 + 0.001 * i
         t0 = time.perf_counter()
-        trial = live.kelvin_trial(pulse, metrics, zeta=0.2 + 0.001 * i, f_hz=5.0)
-        fig = figures.model_comparison_figure(pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel],
-                                              pulse.crush_m[sel], models={"Kelvin": trial.response},
-                                              time_of_max_crush_s=metrics.time_of_max_crush_s)
-        pio.to_json(fig, validate=False)
+        trial = live.kelvin_trial(pulse, metrics, zeta=zeta, f_hz=5.0)
+        shipped(figures.model_comparison_figure(pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel],
+                                                pulse.crush_m[sel], models={"Kelvin": trial.response},
+                                                time_of_max_crush_s=metrics.time_of_max_crush_s, webgl=False))
+        timing = kelvin_timing_chart(zeta)
+        shipped(figures.kelvin_principle_figure(timing.tau, timing.accel, timing.velocity, timing.crush,
+                                                tau_m=timing.tau_m, tau_f=timing.tau_f, zeta=zeta))
+        shipped(figures.restitution_chart_figure(chart.zeta, chart.cor, zeta_marked=zeta,
+                                                 measured_restitution=metrics.restitution))
         times.append(time.perf_counter() - t0)
     return statistics.median(times)
 
@@ -67,7 +83,8 @@ def main(argv: list[str] | None = None) -> int:
     csv.write_text(kelvin_test_file(fs_hz=20_000.0, duration_s=args.duration_s, seed=5))
     n_samples = sum(1 for line in csv.read_text().splitlines() if line and line[0] in "-0123456789")
     print(f"record: {csv.name}, 20 kHz, {n_samples} samples per channel")
-    print(f"server-side redraw (trial + figure + JSON): {server_side_cost(csv) * 1000:.1f} ms median")
+    print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(f"server-side redraw (trial + 3 figures + JSON): {server_side_cost(csv) * 1000:.1f} ms median")
 
     port = free_port()
     log = work / "server.log"
@@ -116,7 +133,8 @@ def main(argv: list[str] | None = None) -> int:
     latencies.sort()
     p90 = latencies[int(0.9 * (len(latencies) - 1))]
     print(f"slider → redrawn figure over {len(latencies)} moves: median {statistics.median(latencies):.0f} ms, "
-          f"p90 {p90:.0f} ms, min {latencies[0]:.0f} ms, max {latencies[-1]:.0f} ms (goal: median ≤ 150 ms)")
+          f"p90 {p90:.0f} ms, min {latencies[0]:.0f} ms, max {latencies[-1]:.0f} ms (goal: median ≤ 100 ms)")
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
     return 0
 
 
