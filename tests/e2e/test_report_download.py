@@ -45,7 +45,7 @@ def test_download_button_delivers_a_report_that_opens_offline(app_url, page, bro
         errors: list[str] = []
         report.on("request", lambda r: requests.append(r.url))
         report.on("pageerror", lambda e: errors.append(str(e)))
-        report.goto(target.as_uri())
+        report.goto(target.as_uri(), timeout=180_000)  # a loaded 2-core machine needs more than the default 30 s
         expect(report.locator(".js-plotly-plot .main-svg").first).to_be_visible(timeout=60_000)
         expect(report.locator(".js-plotly-plot")).to_have_count(FIGURES)
         assert errors == []

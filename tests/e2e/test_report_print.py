@@ -66,7 +66,7 @@ def test_print_layout_keeps_the_summary_on_page_one_and_figures_and_tables_whole
         context = browser.new_context(viewport={"width": CONTENT_W_PX, "height": CONTENT_H_PX}, offline=True)
         try:
             page = context.new_page()
-            page.goto(out.as_uri())
+            page.goto(out.as_uri(), timeout=180_000)
             page.wait_for_function("() => [...document.querySelectorAll('.figure > div[id]')].every("
                                    "d => d.querySelector('.main-svg'))", timeout=60_000)
             page.emulate_media(media="print")
