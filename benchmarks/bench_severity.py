@@ -84,13 +84,20 @@ def synthetic_record(seed: int = 1) -> CrashRecord:
 
 
 def median_s(fn, repeat: int) -> float:
+    """Median wall time of ``fn`` [s]; its median CPU time of this process is appended to :data:`CPU` (on a loaded
+    machine the CPU time is what the code costs, the wall time what a user waits)."""
     fn()  # warm-up (imports, first calls)
-    times = []
+    times, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    CPU.append(statistics.median(cpu))
     return statistics.median(times)
+
+
+CPU: list[float] = []
 
 
 def main() -> None:
@@ -100,8 +107,8 @@ def main() -> None:
     record = synthetic_record()
     print(f"load average before: {os.getloadavg()[0]:.2f}")
     criteria = median_s(lambda: severity_for_record(record, occupant=False), args.repeat)
-    print(f"all criteria, 10 kHz x 30 channels (no occupant model): median {criteria * 1000:.1f} ms "
-          f"over {args.repeat} runs (target <= 200 ms)")
+    print(f"all criteria, 10 kHz x 30 channels (no occupant model): median {criteria * 1000:.1f} ms wall, "
+          f"{CPU[-1] * 1000:.1f} ms CPU over {args.repeat} runs (target <= 200 ms)")
 
     def prepare() -> None:  # the channels alone: offset and the SAE J211 CFC filter of each (31 filter runs)
         loader = ChannelLoader(record, 0.0)
@@ -110,10 +117,12 @@ def main() -> None:
 
     prepared = median_s(prepare, args.repeat)
     one = median_s(lambda: cfc_filter(record.series("cg_x").values, fs_hz=FS_HZ, cfc=180), args.repeat * 4)
-    print(f"  of which preparing the channels (offset + CFC filter): median {prepared * 1000:.1f} ms; one "
-          f"cfc_filter call on 4,001 samples: {one * 1000:.2f} ms")
+    print(f"  of which preparing the channels (offset + CFC filter): median {prepared * 1000:.1f} ms wall, "
+          f"{CPU[-2] * 1000:.1f} ms CPU; one cfc_filter call on 4,001 samples: {one * 1000:.2f} ms wall, "
+          f"{CPU[-1] * 1000:.2f} ms CPU")
     with_occ = median_s(lambda: severity_for_record(record, occupant=True), max(3, args.repeat // 5))
-    print(f"with the occupant model against both dummies: median {with_occ * 1000:.0f} ms")
+    print(f"with the occupant model against both dummies: median {with_occ * 1000:.0f} ms wall, "
+          f"{CPU[-1] * 1000:.0f} ms CPU")
     print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 

@@ -187,3 +187,15 @@ def test_batch_and_compare_get_the_severity_columns(tmp_path):
     assert cmp.labels[i] == "driver HIC36"
     assert cmp.relative[i][1] == pytest.approx(1.0)
     assert "severity.vehicle.olc_g" in cmp.keys
+
+
+def test_a_record_too_short_for_a_window_gives_reasons_not_an_error():
+    t = np.arange(-0.002, 0.025, 1e-4)  # 25 ms after contact: shorter than the 50 ms ASI window
+    vx = ChannelInfo(name="vx", description="vx", unit="g", quantity="acceleration", body="vehicle", vehicle="1",
+                     part="vehicle_cg", axis="x")
+    rep = severity_for_record(_record({"vx": (vx, np.where(t > 0, -300 * G_MPS2, 0.0))}, t), occupant=False)
+    asi98 = rep.get("asi_1998")
+    assert asi98.value is None and "shorter than the 0.05 s" in asi98.reason
+    assert rep.get("oiv_mps").value is not None  # 300 g: the 0.6 m flail space is crossed at 20 ms
+    assert rep.get("ora_g").value is None and "10 ms" in rep.get("ora_g").reason
+    assert all("\n" not in n for n in rep.notes)

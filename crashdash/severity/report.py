@@ -23,7 +23,7 @@ from crashdash.severity.record import (
     vehicle_inputs,
     vehicles,
 )
-from crashdash.severity.registry import CRITERIA
+from crashdash.severity.registry import CRITERIA, Criterion
 
 if TYPE_CHECKING:  # pragma: no cover
     from crashdash.pulse import ProcessedPulse
@@ -284,6 +284,16 @@ def _tested_vehicle_pulse(loader: ChannelLoader, record: CrashRecord, vehicle: s
     return sig.time_s, a, "+".join(choice.channels)
 
 
+def _compute(crit: Criterion, inputs: Any, who: str) -> tuple[CriterionValue, ...]:
+    """One criterion family; data it cannot use (a record too short for its window …) give null values with the
+    reason instead of stopping the others."""
+    try:
+        return crit.compute(inputs)
+    except CrashDataError as exc:
+        return tuple(CriterionValue(key=key, label=key, value=None, unit="", reason=f"{key} ({who}) not computed: {exc}")
+                     for key in crit.keys)
+
+
 def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = None, slack_m: float | None = None,
                         restraint_hz: float | None = None, occupant: bool = True,
                         published: dict[tuple[str, str], Published] | None = None) -> SeverityReport:
@@ -314,7 +324,7 @@ def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = N
     vehicle_values: list[CriterionValue] = []
     for crit in CRITERIA:
         if crit.family == "vehicle":
-            vehicle_values.extend(crit.compute(vin))
+            vehicle_values.extend(_compute(crit, vin, "vehicle"))
     pub = published_for_record(record) if published is None else published
     sizes = {k: p.size for k, p in pub.items()}
     dummies: list[DummySeverity] = []
@@ -323,7 +333,7 @@ def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = N
         values: list[CriterionValue] = []
         for crit in CRITERIA:
             if crit.family == "dummy":
-                values.extend(crit.compute(d))
+                values.extend(_compute(crit, d, d.position))
         p = pub.get((d.vehicle, d.position))
         if d.size == "":
             notes.append(f"{d.position}: the dummy size is not given; the Hybrid III 50th-male limits are shown.")

@@ -32,7 +32,7 @@ DY_M: float = 0.3
 PHD_WINDOW_S: float = 0.010
 """PHD moving-average window [s]."""
 THIV_LIMIT_KMH: float = 33.0
-"""EN 1317-1 limit of THIV for impact severity classes A and B [km/h]."""
+"""EN 1317-2 limit of THIV for the impact severity classes A, B and C [km/h]."""
 PHD_LIMIT_G: float = 20.0
 """EN 1317-1:1998 limit of PHD [g]."""
 
@@ -156,7 +156,7 @@ def post_impact_max(t: NDArray[np.float64], parts: list[NDArray[np.float64]], af
 
 def compute(inp: VehicleInputs) -> tuple[CriterionValue, ...]:
     """THIV and PHD from the vehicle accelerometers (and the yaw rate when there is one)."""
-    thiv_limits = (Limit("EN 1317-1 limit (classes A, B)", THIV_LIMIT_KMH),)
+    thiv_limits = (Limit("EN 1317-2 limit (classes A, B, C)", THIV_LIMIT_KMH),)
     phd_limits = (Limit("EN 1317-1:1998 limit", PHD_LIMIT_G),)
     thiv_label, phd_label = "THIV (EN 1317-1)", "PHD (EN 1317-1)"
     if inp.x is None:
