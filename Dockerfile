@@ -2,6 +2,7 @@
 # (https://docs.streamlit.io/deploy/tutorials/docker).
 #   docker build -t crashdash .
 #   docker run -p 8501:8501 -v /path/to/tests:/data:ro crashdash
+# docker/smoke.sh builds, runs and checks it (health, an upload, non-root).
 FROM python:3.11-slim
 
 # curl for the HEALTHCHECK only.
@@ -9,26 +10,38 @@ RUN apt-get update \
     && apt-get install -y --no-install-recommends curl \
     && rm -rf /var/lib/apt/lists/*
 
+ENV PYTHONDONTWRITEBYTECODE=1 \
+    PYTHONUNBUFFERED=1 \
+    PIP_NO_CACHE_DIR=1
+
 WORKDIR /app
 
 # Pinned runtime requirements first (cached layer), then the crashdash package itself.
 COPY requirements.txt pyproject.toml README.md ./
 COPY crashdash ./crashdash
-RUN pip install --no-cache-dir -r requirements.txt .
+RUN pip install -r requirements.txt .
 
-# The app: entry point, pages, bundled samples, Streamlit settings.
+# The app: entry point, its pages (pages/: a URL path never equals a page file's stem, see app.py), the bundled
+# samples (the synthetic pole test and the real NHTSA test 7292 in samples/nhtsa-7292-taurus/), Streamlit settings.
+# Everything is owned by root and only readable by the app's user: the app writes nothing in /app.
 COPY app.py ./
 COPY pages ./pages
 COPY samples ./samples
 COPY .streamlit ./.streamlit
+RUN chmod -R a+rX,go-w /app
 
-# Run as an unprivileged user. Mount a folder of test files at /data to browse it from the Test data page.
-RUN useradd --create-home --uid 10001 crashdash && mkdir -p /data && chown crashdash /data
-USER crashdash
-ENV CRASHDASH_DATA_DIR=/data
+# Run as an unprivileged user. Mount a folder of test files at /data (read-only is enough) to browse it from the
+# Test data page; paths are resolved inside it, links out of it and non-regular files are refused.
+RUN useradd --create-home --uid 10001 --user-group crashdash && mkdir -p /data && chown crashdash:crashdash /data
+USER 10001:10001
+ENV CRASHDASH_DATA_DIR=/data \
+    CRASHDASH_APP_CACHE_MB=512 \
+    CRASHDASH_MAX_FILE_MB=200 \
+    CRASHDASH_MAX_UPLOAD_MB=200
 
 EXPOSE 8501
 
-HEALTHCHECK CMD curl --fail http://localhost:8501/_stcore/health || exit 1
+HEALTHCHECK --interval=30s --timeout=5s --start-period=40s --retries=3 \
+    CMD curl --fail --silent http://localhost:8501/_stcore/health || exit 1
 
-ENTRYPOINT ["streamlit", "run", "app.py", "--server.address=0.0.0.0"]
+ENTRYPOINT ["streamlit", "run", "app.py", "--server.address=0.0.0.0", "--server.port=8501", "--server.fileWatcherType=none"]
