@@ -641,3 +641,19 @@ def test_barrier_and_engine_data_reach_the_summary_and_the_figures(tmp_path: Pat
     [script] = [t for _, t in checker.scripts if '"fig-force-deflection"' in t]
     traces, _ = _plot_arguments(script)
     assert [t["name"] for t in traces] == ["barrier load cells", "−m·a"]  # both force–deflection curves
+
+
+def test_a_channel_name_reaches_plotly_only_escaped(sample: Path):
+    from crashdash.analysis import analyze_record
+    from crashdash.readers import read_crash_file
+
+    # Plotly renders trace names as a small HTML subset (links included): a file's channel name must not be markup.
+    analysis = analyze_record(read_crash_file(sample), fit_models=False)
+    link = '<a href="javascript:alert(1)">engine</a>'
+    pulse = dataclasses.replace(analysis.pulse, engine_accel_mps2=analysis.pulse.accel_mps2, engine_channel=link)
+    html = build_report(dataclasses.replace(analysis, pulse=pulse), generated_at="t")
+    [script] = [t for _, t in _check(html).scripts if '"fig-engine"' in t]
+    traces, _ = _plot_arguments(script)
+    names = [t.get("name", "") for t in traces]
+    assert any("&lt;a href=&quot;javascript:alert(1)&quot;&gt;" in n for n in names), names
+    assert not any("<a" in n for n in names)
