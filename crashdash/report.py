@@ -1093,14 +1093,15 @@ def pdf_unavailable_reason() -> str | None:
     return None
 
 
-def write_pdf(html_path: str | os.PathLike[str], pdf_path: str | os.PathLike[str], *, timeout_s: float = 120.0) -> Path:
+def write_pdf(html_path: str | os.PathLike[str], pdf_path: str | os.PathLike[str], *, timeout_s: float = 300.0) -> Path:
     """Print a report HTML file to an A4 PDF with headless Chromium (offline, figures drawn first); returns the path.
 
     Parameters
     ----------
     html_path : the report written by :func:`write_report`
     pdf_path : PDF to write
-    timeout_s : longest wait for the page and its figures [s]
+    timeout_s : longest wait for each step (Chromium start, page load, figures drawn) [s]; generous, as a busy shared
+        machine took 70 s in all for a report that takes 10 s on an idle one
 
     Raises
     ------
