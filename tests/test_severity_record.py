@@ -199,3 +199,22 @@ def test_a_record_too_short_for_a_window_gives_reasons_not_an_error():
     assert rep.get("oiv_mps").value is not None  # 300 g: the 0.6 m flail space is crossed at 20 ms
     assert rep.get("ora_g").value is None and "10 ms" in rep.get("ora_g").reason
     assert all("\n" not in n for n in rep.notes)
+
+
+def test_ev5_and_iso_mme_sets_of_one_truth_give_the_same_severity():
+    """crashdash.synth_sets writes one synthetic truth as an EV5 set and as an ISO-MME folder: the readers' taxonomy
+    must lead every criterion to the same channels and numbers."""
+    from crashdash.readers import read_crash_bytes
+    from crashdash.synth_sets import ev5_set, isomme_set
+
+    a = severity_for_record(read_crash_bytes(ev5_set()), occupant=False).to_dict()
+    b = severity_for_record(read_crash_bytes(isomme_set()), occupant=False).to_dict()
+    assert a["vehicle"]["accelerometer"] == b["vehicle"]["accelerometer"] == "vehicle_cg"
+    for key in ("asi_1998", "asi_2010", "thiv_kmh", "oiv_mps", "olc_g"):
+        assert a["vehicle"][key] == pytest.approx(b["vehicle"][key], rel=1e-9), key
+    da, db = a["dummies"][0], b["dummies"][0]
+    assert da["position"] == db["position"] == "driver"
+    assert da["hic36"] == pytest.approx(db["hic36"], rel=1e-9) and da["hic36"] > 0
+    assert da["chest_3ms_g"] == pytest.approx(db["chest_3ms_g"], rel=1e-9)
+    # the sets carry head and chest X only: computed from X, with the note saying it is a lower bound
+    assert any("head X acceleration only" in n and "lower bound" in n for n in a["notes"])

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError
 from crashdash.severity._common import CriterionValue, Limit, as_series, missing, on_grid, resultant
+from crashdash.severity.hic import axes_resultant, partial_warning
 from crashdash.severity._inputs import DummyInputs, VehicleInputs
 from crashdash.units import G_MPS2
 
@@ -104,28 +105,21 @@ def clip(t_s: ArrayLike, accel: ArrayLike, *, duration_s: float = CLIP_DURATION_
 
 
 def chest_resultant(channels: dict) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[str, ...]] | None:
-    """(t [s], resultant [m/s²], names) from x/y/z (or resultant) acceleration channels; None when incomplete."""
-    if "resultant" in channels:
-        ch = channels["resultant"]
-        return ch.t_s, np.abs(ch.values), (ch.name,)
-    if not all(a in channels for a in "xyz"):
-        return None
-    ref = channels["x"]
-    parts = [on_grid(ref.t_s, channels[a].t_s, channels[a].values) for a in "xyz"]
-    return ref.t_s, resultant(parts), tuple(channels[a].name for a in "xyz")
+    """(t [s], resultant [m/s²], names) from the chest acceleration channels (the axes present); None when none."""
+    res = axes_resultant(channels)
+    return None if res is None else res[:3]
 
 
 def compute_dummy(inp: DummyInputs) -> tuple[CriterionValue, ...]:
     """Chest 3 ms clip and chest deflection of one dummy."""
     limits = (Limit("FMVSS 208 limit", CHEST_LIMIT_G),)
     label = "Chest 3 ms clip (FMVSS 208, cumulative)"
-    res = chest_resultant(inp.chest)
+    res = axes_resultant(inp.chest)
     if res is None:
-        have = ", ".join(sorted(inp.chest)) or "none"
         clip_v = missing("chest_3ms_g", label, "g", f"Chest 3 ms clip ({inp.position}) needs the chest X, Y and Z "
-                         f"accelerations (or a resultant); found: {have}.", limits)
+                         "accelerations (or a resultant); the file has none.", limits)
     else:
-        t, a, names = res
+        t, a, names, axes = res
         c = clip(t, a / G_MPS2)
         clip_v = CriterionValue(key="chest_3ms_g", label=label, value=c.value, unit="g", channels=names,
                                 cfc=next(iter(inp.chest.values())).cfc,
@@ -133,7 +127,8 @@ def compute_dummy(inp: DummyInputs) -> tuple[CriterionValue, ...]:
                                 limits=limits, classification="above limit" if c.value > CHEST_LIMIT_G
                                 else "below limit",
                                 details={"intervals_s": [list(iv) for iv in c.intervals_s],
-                                         "peak_resultant_g": float(a.max() / G_MPS2)})
+                                         "peak_resultant_g": float(a.max() / G_MPS2), "axes": axes},
+                                warnings=partial_warning("Chest 3 ms clip", "chest", inp.position, axes))
     size = inp.size if inp.size in DEFLECTION_LIMITS_MM else "50M"
     d_limits = (Limit(f"FMVSS 208 limit ({size})", DEFLECTION_LIMITS_MM[size]),)
     d_label = "Chest deflection (FMVSS 208)"

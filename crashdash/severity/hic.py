@@ -118,26 +118,44 @@ def hic_windows(t_s: ArrayLike, head_accel_g: ArrayLike, *, windows_s: tuple[flo
 
 
 def head_resultant(inp: DummyInputs) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[str, ...]] | None:
-    """(t [s], resultant head acceleration [g], channel names) from the head channels, None when incomplete."""
-    if "resultant" in inp.head:
-        ch = inp.head["resultant"]
-        return ch.t_s, np.abs(ch.values) / G_MPS2, (ch.name,)
-    if not all(a in inp.head for a in "xyz"):
+    """(t [s], resultant head acceleration [g], channel names) from the head channels (the axes present), None
+    when there is none."""
+    res = axes_resultant(inp.head)
+    return None if res is None else (res[0], res[1] / G_MPS2, res[2])
+
+
+def axes_resultant(channels: dict) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[str, ...], str] | None:
+    """(t [s], resultant [unit of the channels], names, axes used) of a location's acceleration channels: its
+    resultant channel, else √(Σ a²) of the x, y, z present (on the first one's grid); None when there is none."""
+    if "resultant" in channels:
+        ch = channels["resultant"]
+        return ch.t_s, np.abs(ch.values), (ch.name,), "resultant"
+    axes = [a for a in "xyz" if a in channels]
+    if not axes:
         return None
-    ref = inp.head["x"]
-    parts = [on_grid(ref.t_s, inp.head[a].t_s, inp.head[a].values) for a in "xyz"]
-    return ref.t_s, resultant(parts) / G_MPS2, tuple(inp.head[a].name for a in "xyz")
+    ref = channels[axes[0]]
+    parts = [on_grid(ref.t_s, channels[a].t_s, channels[a].values) for a in axes]
+    return ref.t_s, resultant(parts), tuple(channels[a].name for a in axes), "".join(axes)
+
+
+def partial_warning(what: str, part: str, position: str, axes: str) -> tuple[str, ...]:
+    """The note for a resultant built from fewer than three axes (a lower bound of the true resultant's)."""
+    if axes in ("xyz", "resultant"):
+        return ()
+    return (f"{what} ({position}) from the {part} {'/'.join(axes.upper())} acceleration only (the file has no other "
+            f"{part} axis): a lower bound of the value from the full resultant.",)
 
 
 def compute(inp: DummyInputs) -> tuple[CriterionValue, ...]:
     """HIC15 and HIC36 from the head accelerometers."""
     labels = {15: "HIC15 (FMVSS 208)", 36: "HIC36 (FMVSS 208)"}
-    head = head_resultant(inp)
+    head = axes_resultant(inp.head)
     if head is None:
-        have = ", ".join(sorted(inp.head)) or "none"
-        reason = (f"HIC ({inp.position}) needs the head X, Y and Z accelerations (or a resultant); found: {have}.")
+        reason = f"HIC ({inp.position}) needs the head X, Y and Z accelerations (or a resultant); the file has none."
         return tuple(missing(f"hic{w}", labels[w], "-", reason, HIC_LIMITS[w]) for w in (15, 36))
-    t, a_g, names = head
+    t, a_mps2, names, axes = head
+    a_g = a_mps2 / G_MPS2
+    warn = partial_warning("HIC", "head", inp.position, axes)
     results = hic_windows(t, a_g, windows_s=(0.015, 0.036))
     cfc = next(iter(inp.head.values())).cfc
     out = []
@@ -146,5 +164,6 @@ def compute(inp: DummyInputs) -> tuple[CriterionValue, ...]:
         out.append(CriterionValue(key=f"hic{w}", label=labels[w], value=r.value, unit="-", channels=names, cfc=cfc,
                                   window_s=(r.t1_s, r.t2_s), limits=HIC_LIMITS[w],
                                   classification="above limit" if r.value > limit else "below limit",
-                                  details={"max_window_s": w / 1000.0, "peak_resultant_g": float(a_g.max())}))
+                                  details={"max_window_s": w / 1000.0, "peak_resultant_g": float(a_g.max()),
+                                           "axes": axes}, warnings=warn))
     return tuple(out)
