@@ -23,7 +23,9 @@ from typing import Any, Protocol
 import numpy as np
 import streamlit as st
 
+from crashdash import datadir
 from crashdash.analysis import Analysis, analyze_record
+from crashdash.channels import choose_vehicle_channels
 from crashdash.errors import CrashDataError
 from crashdash.models.occupant import OccupantResponse, simulate_occupant
 from crashdash.pulse import ProcessedPulse
@@ -34,7 +36,7 @@ from pages import _state
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLES_DIR = ROOT / "samples"
-DATA_DIR_ENV = "CRASHDASH_DATA_DIR"
+DATA_DIR_ENV = datadir.DATA_DIR_ENV
 """Environment variable naming a server folder of test files to browse (the Docker image sets /data)."""
 
 
@@ -284,10 +286,28 @@ def _unit(value: str) -> str | None:
 _READING = "Reading the file…"
 
 
-def _mtime(path: Path) -> float:
-    if path.is_dir():
-        return max((p.stat().st_mtime for p in path.rglob("*") if p.is_file()), default=path.stat().st_mtime)
-    return path.stat().st_mtime
+def _mtime(path: Path, *, max_entries: int = 20_000) -> float:
+    """Latest modification time of a file, or of a test folder and its files two levels deep [s since the epoch].
+
+    Links are not followed and the walk stops after ``max_entries``: a folder linking to a large tree costs nothing.
+    """
+    latest = path.stat().st_mtime
+    if not path.is_dir():
+        return latest
+    stack, seen = [(path, 0)], 0
+    while stack and seen < max_entries:
+        folder, depth = stack.pop()
+        try:
+            with os.scandir(folder) as entries:
+                for entry in entries:
+                    seen += 1
+                    info = entry.stat(follow_symlinks=False)
+                    latest = max(latest, info.st_mtime)
+                    if entry.is_dir(follow_symlinks=False) and depth < 2:
+                        stack.append((Path(entry.path), depth + 1))
+        except OSError:
+            continue
+    return latest
 
 
 def _read_test(test: Mapping[str, Any], time_unit: str | None, accel_unit: str | None) -> CrashRecord:
@@ -296,6 +316,15 @@ def _read_test(test: Mapping[str, Any], time_unit: str | None, accel_unit: str |
         return app_cache().get(("record", test["id"], time_unit, accel_unit),
                                lambda: read_crash_bytes(dict(files), time_unit=time_unit, accel_unit=accel_unit),
                                spinner=_READING)
+    if test["kind"] == "folder":  # resolved inside the data folder on every read: a link swapped later is refused
+        folder = data_dir()
+        if folder is None:
+            raise CrashDataError(f"The server's data folder ({DATA_DIR_ENV}) is gone; load another test.")
+        entry = test["entry"]
+        path = datadir.resolve_in_data_folder(folder, entry)
+        return app_cache().get(("record", "folder", str(path), _mtime(path), time_unit, accel_unit),
+                               lambda: datadir.read_data_entry(folder, entry, time_unit=time_unit,
+                                                               accel_unit=accel_unit), spinner=_READING)
     path = Path(test["path"])
     return app_cache().get(("record", str(path), _mtime(path), time_unit, accel_unit),
                            lambda: read_crash_file(path, time_unit=time_unit, accel_unit=accel_unit), spinner=_READING)
@@ -319,20 +348,15 @@ def list_samples() -> list[Path]:
 
 
 def data_dir() -> Path | None:
-    """The server folder of test files named by ``CRASHDASH_DATA_DIR``, when it exists."""
-    value = os.environ.get(DATA_DIR_ENV, "").strip()
-    if not value:
-        return None
-    path = Path(value).expanduser()
-    return path if path.is_dir() else None
+    """The server folder of test files named by ``CRASHDASH_DATA_DIR`` (resolved), when it exists."""
+    return datadir.data_folder()
 
 
 def list_data_dir() -> list[Path]:
-    """Files and folders in the server data folder (one level), sorted by name."""
+    """The test files and folders the server data folder lets users read (one level, by name): links out of the
+    folder and anything that is not a regular file or a folder are left out (:mod:`crashdash.datadir`)."""
     folder = data_dir()
-    if folder is None:
-        return []
-    return sorted(p for p in folder.iterdir() if not p.name.startswith("."))
+    return [] if folder is None else datadir.list_data_folder(folder)
 
 
 def load_first_sample() -> None:
@@ -347,8 +371,11 @@ def load_first_sample() -> None:
 def _make_active(test: dict[str, Any], record: CrashRecord) -> None:
     st.session_state["test"] = test
     st.session_state["load_error"] = None
-    st.session_state["channel"] = record.default_channel
     st.session_state["pulse_channels"] = None  # a new test starts with crashdash's choice of pulse channels
+    try:  # the channel shown is the first of that choice (the default channel where there is no left/right mean)
+        st.session_state["channel"] = choose_vehicle_channels(record).channels[0]
+    except CrashDataError:
+        st.session_state["channel"] = record.default_channel
     meta = record.metadata
     # A file without them keeps the sidebar's values, which then belong to the previous test: say so (not silently).
     # A value outside the sidebar's limits (a unit slip in the metadata, most likely) is not taken either.
@@ -403,8 +430,33 @@ def activate_files(files: Mapping[str, bytes], *, label: str) -> str | None:
     return None
 
 
+def activate_folder_entry(name: str) -> str | None:
+    """Read a test file or folder of the server's data folder by its name and make it the active test.
+
+    The name is resolved inside the folder (:func:`crashdash.datadir.resolve_in_data_folder`) each time the test is
+    read; users only ever see the name, never where the folder is on the server.
+    """
+    shown = shown_name(name)
+    try:
+        folder = data_dir()
+        if folder is None:
+            raise CrashDataError(f"The server's data folder ({DATA_DIR_ENV}) is gone; load another test.")
+        # "path" (never shown) is where the report hashes the input files from
+        path = str(datadir.resolve_in_data_folder(folder, name))
+        test = {"kind": "folder", "id": f"folder:{name}", "label": shown, "files": None, "path": path, "entry": name}
+        record = _read_test(test, None, None)
+    except Exception as exc:  # noqa: BLE001
+        return _fail(shown, exc)
+    st.session_state["time_unit"] = "auto"
+    st.session_state["accel_unit"] = "auto"
+    _make_active(test, record)
+    return None
+
+
 def activate_path(path: Path, *, kind: str) -> str | None:
-    """Read a bundled sample or a server file/folder and make it the active test (``None`` on success)."""
+    """Read a bundled sample (or, with ``kind="folder"``, a data-folder entry) and make it the active test."""
+    if kind == "folder":
+        return activate_folder_entry(Path(path).name)
     test = {"kind": kind, "id": f"{kind}:{path}", "label": path.name, "files": None, "path": str(path)}
     try:
         record = _read_test(test, None, None)

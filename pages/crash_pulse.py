@@ -70,8 +70,9 @@ with right:
                      f"{spread.peak_spread_g:.3g} g, {_widgets.fmt(spread.crush_spread_m, 'mm', scale=1e3)}"))
     if m.barrier_peak_force_n is not None:
         rows += [("barrier peak force", "F_max", f"{m.barrier_peak_force_n / 1e3:.4g} kN"),
-                 ("energy balance ∫F dx to C / ½·m·v0²", "", _widgets.fmt(m.barrier_energy_ratio, digits=3)),
-                 ("impulse balance ∫F dt / m·ΔV", "", _widgets.fmt(m.impulse_ratio, digits=3))]
+                 ("energy balance ∫F dx to C / ½·m·v0²", "W/E",
+                  "—" if m.barrier_energy_ratio is None else f"{m.barrier_energy_ratio:.3f}"),
+                 ("impulse balance ∫F dt / m·ΔV", "I/p", "—" if m.impulse_ratio is None else f"{m.impulse_ratio:.3f}")]
     if pulse.engine_channel is not None:
         rows.append(("engine channel", "", pulse.engine_channel))
     st.markdown("**Pulse metrics** (times from the contact instant)")
