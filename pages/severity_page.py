@@ -72,6 +72,9 @@ for d in report.dummies:
         _widgets.chart(severity_figures.hic_figure(d), key=f"severity_hic_{d.vehicle}_{d.position}")
     with right:
         _widgets.chart(severity_figures.chest_figure(d), key=f"severity_chest_{d.vehicle}_{d.position}")
+    loads = severity_figures.loads_figure(d)
+    if loads is not None:
+        _widgets.chart(loads, key=f"severity_loads_{d.vehicle}_{d.position}")
 
 for o in report.occupant_vs_dummy:
     st.subheader(f"The paper's occupant model against the {o.position} dummy")

@@ -169,6 +169,10 @@ def test_neck_femur_deflection_channels_feed_their_criteria():
     assert d.get("hic15").value is None and "head X, Y and Z" in d.get("hic15").reason
     assert rep.to_dict()["occupant_vs_dummy"] == []
     assert any("dummy size is not given" in n for n in rep.notes)
+    from crashdash.severity.figures import loads_figure
+
+    fig = loads_figure(d)
+    assert fig is not None and len(fig.data) == 4  # femur left and chest deflection, each with its peak marked
 
 
 def test_batch_and_compare_get_the_severity_columns(tmp_path):
@@ -218,3 +222,20 @@ def test_ev5_and_iso_mme_sets_of_one_truth_give_the_same_severity():
     assert da["chest_3ms_g"] == pytest.approx(db["chest_3ms_g"], rel=1e-9)
     # the sets carry head and chest X only: computed from X, with the note saying it is a lower bound
     assert any("head X acceleration only" in n and "lower bound" in n for n in a["notes"])
+
+
+def test_figures_mark_the_windows_and_peaks(report_7292):
+    from crashdash.severity import figures
+
+    driver = report_7292.dummies[0]
+    hic = figures.hic_figure(driver)
+    shapes = [s for s in hic.layout.shapes if s.type == "rect"]
+    assert len(shapes) == 2  # the HIC36 and HIC15 windows
+    assert {round(s.x0, 5) for s in shapes} == {0.08472, 0.0904}
+    assert any("published by the lab: HIC 1114" in (t.name or "") for t in hic.data)
+    chest = figures.chest_figure(driver)
+    assert any("3 ms clip = 59.2 g" in (a.text or "") for a in chest.layout.annotations)
+    assert figures.loads_figure(driver) is None  # 7292's shipped channels have no femur or deflection
+    assert len(figures.asi_figure(report_7292).data) == 4  # two editions, each with its maximum marked
+    rows = figures.criteria_rows(report_7292)
+    assert any(r["criterion"].startswith("HIC36") and r["published by the lab"] == 1114.0 for r in rows)

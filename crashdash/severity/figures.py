@@ -171,3 +171,37 @@ def criteria_rows(report: SeverityReport) -> list[dict[str, Any]]:
                 pub = getattr(d.published, published_keys[c.key])
             rows.append(row(d.position, c, pub))
     return rows
+
+
+def loads_figure(dummy: DummySeverity, *, height: int = 340, max_points: int = DEFAULT_MAX_POINTS) -> go.Figure | None:
+    """Femur axial forces (kN) and chest deflection (mm) of one dummy with each peak marked; None when the dummy has
+    none of these channels.
+
+    Parameters
+    ----------
+    dummy : one dummy of the report [-]
+    height : figure height [px]
+    max_points : points per trace [-]
+    """
+    inp = dummy.inputs
+    if inp is None or (inp.femur_left is None and inp.femur_right is None and inp.chest_deflection is None):
+        return None
+    layout = _layout(x_title="time [s] (file time base)", y_title="femur force [kN]", height=height,
+                     title=f"Femur and chest deflection, {dummy.position}")
+    layout["yaxis2"] = dict(title=dict(text="chest deflection [mm]"), overlaying="y", side="right", showgrid=False)
+    fig = go.Figure(layout=layout)
+    series = [(inp.femur_left, "femur_left_n", "femur left", 1e-3, "y", MEASURED_COLOR),
+              (inp.femur_right, "femur_right_n", "femur right", 1e-3, "y", MODEL_COLORS[1]),
+              (inp.chest_deflection, "chest_deflection_mm", "chest deflection", 1e3, "y2", MODEL_COLORS[0])]
+    for ch, key, name, scale, axis, color in series:
+        if ch is None:
+            continue
+        fig.add_trace(_gl(ch.t_s, ch.values * scale, name=f"{name} ({ch.name}, CFC {ch.cfc})", color=color,
+                          max_points=max_points, yaxis=axis))
+        c = dummy.get(key)
+        if c is not None and c.value is not None and c.time_s is not None:
+            i = int(np.argmin(np.abs(ch.t_s - c.time_s)))
+            fig.add_trace(go.Scatter(x=[c.time_s], y=[ch.values[i] * scale], mode="markers", yaxis=axis,
+                                     name=f"{name} peak", marker=dict(color=color, size=9), showlegend=False,
+                                     hovertemplate=f"{name} peak: %{{y:.4g}}<extra></extra>"))
+    return fig
