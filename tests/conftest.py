@@ -157,11 +157,6 @@ def maxwell_pole_11mps() -> SyntheticPulse:
     return synthesize_pulse("maxwell", zeta=0.3, f_hz=3.0, name="maxwell_pole_11mps")
 
 
-@pytest.fixture(scope="session")
-def maxwell_pole_11mps_pulse(maxwell_pole_11mps) -> tuple[ProcessedPulse, PulseMetrics]:
-    return maxwell_pole_11mps.processed()
-
-
 DAQ_1200KG: dict[str, float] = dict(mass_kg=1200.0, v0_mps=15.6, record_s=0.7, pre_trigger_s=0.05, noise_g=0.3,
                                     ringing_g=2.0)
 """The bank's realistic channel: a 1200 kg car at 15.6 m/s, 10 kHz, 50 ms pre-trigger, 0.3 g noise, 2 g ringing."""

@@ -51,8 +51,8 @@ def test_kelvin_trial_filters_the_model_like_the_measurement(kelvin_pole_11mps):
     assert trial.response.t_s.size == np.count_nonzero(window)
 
 
-def test_maxwell_trial_at_the_true_parameters_matches(maxwell_pole_11mps_pulse):
-    pulse, metrics = maxwell_pole_11mps_pulse
+def test_maxwell_trial_at_the_true_parameters_matches(maxwell_pole_11mps):
+    pulse, metrics = maxwell_pole_11mps.processed()
     e = live.maxwell_trial(pulse, metrics, zeta=0.3, f_hz=3.0).errors
     assert e.nrmse_accel < 1e-3 and abs(e.crush_error) < 1e-3 and abs(e.tm_error) < 1e-3
     beyond = live.maxwell_trial(pulse, metrics, zeta=1.5, f_hz=3.0).errors
