@@ -208,9 +208,9 @@ def resolve_test_inputs(record: CrashRecord, *, mass_kg: float | None, v0_mps: f
     mass = mass_kg if mass_kg is not None else record.metadata.mass_kg
     v0 = v0_mps if v0_mps is not None else record.metadata.impact_speed_mps
     if mass is None:
-        raise CrashDataError(f"{record.source} does not state the test mass: give it with --mass KG.")
+        raise CrashDataError(f"{record.display_name} does not state the test mass: give it with --mass KG.")
     if v0 is None:
-        raise CrashDataError(f"{record.source} does not state the impact speed: give it with --v0 M_S or --v0-kmh KMH.")
+        raise CrashDataError(f"{record.display_name} does not state the impact speed: give it with --v0 M_S or --v0-kmh KMH.")
     require_positive(mass_kg=mass, v0_mps=v0)
     return float(mass), float(v0)
 

@@ -108,7 +108,7 @@ def parse_channel_list(text: str | Sequence[str] | None) -> tuple[str, ...] | No
 def _check_channel(record: CrashRecord, name: str) -> ChannelInfo:
     info = record.info(name)
     if not info.is_acceleration:
-        raise CrashDataError(f"{record.source}: channel {name} ({info.description}) is in {info.unit}, not an "
+        raise CrashDataError(f"{record.display_name}: channel {name} ({info.description}) is in {info.unit}, not an "
                              "acceleration; the vehicle pulse needs accelerometers.")
     return info
 

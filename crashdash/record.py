@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
+from pathlib import PurePath
 from typing import Literal
 
 import numpy as np
@@ -172,6 +173,11 @@ class CrashRecord:
     loader: Callable[[str], Signal] = field(repr=False, compare=False)
     series_loader: Callable[[str], Series] | None = field(default=None, repr=False, compare=False)
 
+    @property
+    def display_name(self) -> str:
+        """The file or folder name of :attr:`source`, for messages (never a server's full path) [-]."""
+        return PurePath(self.source).name or self.source
+
     def channel_names(self) -> list[str]:
         """Names of all channels, in file order."""
         return [c.name for c in self.channels]
@@ -195,7 +201,7 @@ class CrashRecord:
     def _check_name(self, key: str) -> None:
         if key not in self.channel_names():
             choices = ", ".join(self.channel_names()[:12])
-            raise CrashDataError(f"No channel {key!r} in {self.source}; available: {choices}.")
+            raise CrashDataError(f"No channel {key!r} in {self.display_name}; available: {choices}.")
 
     def info(self, name: str) -> ChannelInfo:
         """The :class:`ChannelInfo` of one channel.
@@ -224,7 +230,7 @@ class CrashRecord:
             return self.series_loader(name)
         info = self.info(name)
         if not info.is_acceleration:
-            raise CrashDataError(f"{self.source}: channel {name!r} ({info.unit or 'no unit'}) cannot be loaded in SI "
+            raise CrashDataError(f"{self.display_name}: channel {name!r} ({info.unit or 'no unit'}) cannot be loaded in SI "
                                  "by this reader; only its acceleration channels can.")
         sig = self.loader(name)
         return Series(name=sig.name, time_s=sig.time_s, values=sig.accel_mps2, si_unit="m/s^2",
