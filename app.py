@@ -19,7 +19,9 @@ Session-state keys (defaults in ``pages/_state.py: STATE_DEFAULTS``). Widgets bi
 
 =================  ============================================================================================
 ``test``           the active test: ``{"kind": "sample"|"upload"|"folder", "id", "label", "files", "path"}``;
-                   ``files`` holds the uploaded bytes (name → bytes), ``id`` is their SHA-256 (the cache key)
+                   ``files`` holds the uploaded bytes (name → bytes), ``id`` is their SHA-256 (the cache key); a
+                   ``"folder"`` test (server data folder) also has ``entry``, its name in the folder, resolved
+                   inside the folder on every read; ``label`` is a file name, never a server path
 ``load_error``     the last upload/read error (one line), shown on Test data; ``None`` when the last one worked
 ``uploader``       the file uploader widget (Test data); ``upload_seen`` the identities of the files in it already
                    read (only files added since are read, so each new upload is a test of its own)

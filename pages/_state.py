@@ -10,6 +10,7 @@ from typing import Any
 
 import streamlit as st
 
+from crashdash import limits
 from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M
 from crashdash.pulse import PulseSettings
 from crashdash.units import KMH_PER_MPS
@@ -25,10 +26,10 @@ TIME_ZERO_LABELS = {"auto": "as the file defines it (EV5, ISO-MME, time_zero: co
                     "file": "t = 0 of the file", "detect": "detect from the pulse"}
 TIME_ZERO_DETECT = {"auto": None, "file": False, "detect": True}
 """``time_zero`` choice → :attr:`crashdash.pulse.PulseSettings.detect_contact`."""
-MASS_RANGE_KG = (1.0, 100_000.0)
-"""Bounds of every test-mass input [kg] (sidebar, Model lab what-if)."""
-V0_RANGE_KMH = (0.1, 400.0)
-"""Bounds of every impact-speed input [km/h] (sidebar, Model lab what-if)."""
+MASS_RANGE_KG = limits.MASS_RANGE_KG
+"""Bounds of every test-mass input [kg] (sidebar, Model lab what-if): crashdash's one definition, shared with the CLI."""
+V0_RANGE_KMH = limits.V0_RANGE_KMH
+"""Bounds of every impact-speed input [km/h] (sidebar, Model lab what-if): crashdash's, shared with the CLI."""
 
 # Every session-state key of the app and its default (see app.py for what each means).
 STATE_DEFAULTS: dict[str, Any] = {

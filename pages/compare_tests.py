@@ -9,6 +9,7 @@ from collections.abc import Mapping
 import pandas as pd
 import streamlit as st
 
+from crashdash import datadir
 from crashdash.analysis import analyze_record
 from crashdash.batch import read_test_files
 from crashdash.compare import (
@@ -136,7 +137,12 @@ with src_tests:
 with src_batch:
     server = _cache.data_dir()
     if server is not None:
-        folders = find_batch_folders(server)
+        folders = []
+        for found in find_batch_folders(server):  # only folders that stay inside the data folder (links resolved)
+            try:
+                folders.append(datadir.resolve_in_data_folder(server, found))
+            except CrashDataError:
+                continue
         labels = [str(f.relative_to(server)) if f != server else "(the data folder itself)" for f in folders]
         picked = st.selectbox("Batch result folder in the server's data folder", ["—", *labels],
                               key="compare_server_folder")

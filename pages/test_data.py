@@ -48,7 +48,7 @@ if len(tab_widgets) > 2:
             pick = st.selectbox("File or test folder", entries, format_func=lambda p: p.name + ("/" if p.is_dir()
                                                                                                else ""),
                                 key="folder_choice")
-            st.button("Load", on_click=_cache.activate_path, args=(pick,), kwargs={"kind": "folder"})
+            st.button("Load", on_click=_cache.activate_folder_entry, args=(pick.name,))
         else:
             st.caption("The folder is empty.")
 

@@ -114,7 +114,7 @@ def test_hostile_file_name_title_and_channel_render_as_text_on_every_page():
 
 def test_a_hostile_name_in_an_error_message_is_text():
     at = _fresh()
-    at.file_uploader(key="uploader").set_value(("<img src=http://evil.example/e.png>.csv", b"", "text/csv")).run()
+    at.file_uploader(key="uploader").set_value(("<img src=x onerror=alert(1)>.csv", b"", "text/csv")).run()
     assert not at.exception
     assert at.error, "an empty file is refused"
     assert _assert_inert(at, "error") >= 1
@@ -285,3 +285,74 @@ def test_the_app_cache_stays_within_its_budget_across_uploads(monkeypatch):
     assert max(sizes) <= 3 * 1024 * 1024, sizes
     assert len(app_cache()) >= 2  # the active test's pieces are kept
     app_cache().clear()
+
+
+# ---------------------------------------------------------------------------------------------------- the data folder
+
+
+@pytest.fixture()
+def data_folder(tmp_path, monkeypatch):
+    """A server data folder with a good test, a link out of it, a link to a device, a pipe and a hidden file."""
+    import os
+
+    folder = tmp_path / "lab-data"
+    folder.mkdir()
+    (folder / "pole_test.csv").write_bytes(_good(30, mass_kg=1234.0))
+    (folder / "escape").symlink_to("/etc")
+    (folder / "zeros.csv").symlink_to("/dev/zero")
+    os.mkfifo(folder / "pipe.csv")
+    (folder / ".hidden.csv").write_bytes(_good(31))
+    monkeypatch.setenv("CRASHDASH_DATA_DIR", str(folder))
+    return folder
+
+
+def _all_text(at: AppTest) -> str:
+    return "\n".join(text for _, text, _ in _rendered_texts(at))
+
+
+def test_the_data_folder_lists_only_readable_entries_by_name_and_loads_one(data_folder):
+    at = _fresh()
+    choice = at.selectbox(key="folder_choice")
+    assert list(choice.options) == ["pole_test.csv"]  # shown by name; the link out, the device, the pipe left out
+    at.button[[b.label for b in at.button].index("Load")].click().run()
+    assert not at.exception and not at.error, [e.value for e in at.error]
+    test = at.session_state["test"]
+    assert test["kind"] == "folder" and test["label"] == "pole_test.csv"
+    assert at.number_input(key="w:mass_kg").value == pytest.approx(1234.0)
+    for page in ALL_PAGES:
+        _go(at, page)
+        assert str(data_folder) not in _all_text(at)  # the server's path is never shown
+        assert str(data_folder.parent) not in _all_text(at)
+
+
+def test_a_data_folder_entry_swapped_for_a_link_out_is_refused_on_load(data_folder):
+    at = _fresh()
+    before = at.session_state["test"]["id"]
+    (data_folder / "pole_test.csv").unlink()
+    (data_folder / "pole_test.csv").symlink_to("/etc/passwd")  # after the page listed it
+    at.button[[b.label for b in at.button].index("Load")].click().run()
+    assert not at.exception
+    assert at.session_state["test"]["id"] == before
+    errors = [e.value for e in at.error]
+    assert errors and "outside the data folder" in errors[0] and "/etc" not in errors[0], errors
+
+
+def test_a_link_to_a_device_is_refused_in_one_line_without_reading(data_folder):
+    import time as _time
+
+    from pages import _cache
+
+    at = AppTest.from_string(
+        "import streamlit as st\n"
+        "from pages import _cache, _state\n"
+        "_state.init_state()\n"
+        "st.session_state['result'] = _cache.activate_folder_entry('zeros.csv')\n",
+        default_timeout=30,
+    )
+    start = _time.perf_counter()
+    at.run()
+    assert _time.perf_counter() - start < 10.0  # refused, not read without end
+    assert not at.exception
+    result = at.session_state["result"]
+    assert result and "zeros.csv" in result and "\n" not in result, result
+    assert _cache.list_data_dir() == [data_folder.resolve() / "pole_test.csv"]

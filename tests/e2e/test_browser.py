@@ -25,7 +25,7 @@ from tests.e2e.browser_helpers import (  # noqa: E402
     wait_idle,
 )
 
-TAURUS = Path(__file__).resolve().parents[3] / "shared" / "data" / "nhtsa-7292-taurus-oblique"
+TAURUS = Path(__file__).resolve().parents[2] / "samples" / "nhtsa-7292-taurus"
 
 
 def _upload(page, paths: list[Path]) -> None:
@@ -59,7 +59,7 @@ def test_upload_a_file_then_visit_every_page(app_url, page, tmp_path):
         expect(sidebar).to_contain_text("uploaded_kelvin_test.csv")  # the active test persists across pages
 
 
-@pytest.mark.skipif(not (TAURUS / "v07292.EV5").exists(), reason=f"shared NHTSA EV5 data not found at {TAURUS}")
+@pytest.mark.skipif(not (TAURUS / "v07292.EV5").exists(), reason=f"NHTSA EV5 sample not found at {TAURUS}")
 def test_upload_an_ev5_export_as_several_files(app_url, page):
     open_app(page, app_url)
     _upload(page, [TAURUS / "v07292.EV5", TAURUS / "channels" / "v07292.145", TAURUS / "channels" / "v07292.149"])
@@ -80,6 +80,27 @@ def test_a_bad_file_shows_an_error_and_the_app_keeps_working(app_url, page, tmp_
     go_to(page, "pulse")
     expect(plotly_rendered(page).first).to_be_visible()
     assert_no_exception(page)
+
+
+def test_a_file_named_like_html_shows_its_name_as_text_and_no_iframe_or_image(app_url, page, tmp_path):
+    # Seen: the sidebar drew the active test's label as HTML, so this upload put a live iframe in the sidebar.
+    name = '<iframe srcdoc="evil"></iframe><img src="evil.png" onerror="alert(1)">.csv'  # no "/": a name, not a path
+    hostile = tmp_path / "hostile.csv"
+    hostile.write_text(kelvin_test_file(seed=12).replace("accel_y_g", "<img src=evil-channel.png>_g", 1))
+    open_app(page, app_url)
+    requests: list[str] = []
+    page.on("request", lambda r: requests.append(r.url))
+    page.locator('[data-testid="stFileUploaderDropzoneInput"]').set_input_files(
+        files=[{"name": name, "mimeType": "text/csv", "buffer": hostile.read_bytes()}])
+    wait_idle(page)
+    sidebar = page.locator('[data-testid="stSidebar"]')
+    expect(sidebar).to_contain_text(name)  # the name itself, as text
+    for url_path in ("test-data", "pulse", "compare"):
+        go_to(page, url_path)
+        assert_no_exception(page)
+        expect(page.locator("iframe")).to_have_count(0)
+        expect(page.locator('img[src*="evil"]')).to_have_count(0)
+    assert not [u for u in requests if "evil" in u]
 
 
 def test_moving_the_kelvin_slider_redraws_the_errors(app_url, page, artifacts):
