@@ -248,3 +248,28 @@ def test_process_record_leaves_the_pulse_metrics_consistent():
     assert pulse.channels_used == choice.channels
     m = pulse_metrics(pulse)
     assert m.barrier_peak_force_n == pytest.approx(float(pulse.barrier_force_n[pulse.time_s >= 0].max()))
+
+
+def test_figures_of_the_pulse_page(analysis):
+    from crashdash import figures
+
+    record, result = analysis
+    p, m, spread = result.pulse, result.metrics, result.channel_spread
+    overlay = figures.channel_overlay_figure(dict(zip(spread.channels, spread.traces)), p.time_s, p.accel_mps2,
+                                             mean_label=result.channel, time_range_s=(-0.01, 0.15))
+    assert [t.name for t in overlay.data] == [*spread.channels, result.channel]
+    assert all(t.type == "scatter" for t in overlay.data)  # SVG: the page's WebGL budget belongs to pulse_figure
+    # the mean trace is the pulse in g (decimation keeps the extremes)
+    assert min(overlay.data[-1].y) == pytest.approx(-m.peak_decel_g, rel=1e-6)
+    window = (p.time_s >= 0) & (p.time_s <= m.separation_time_s)
+    pair = figures.barrier_force_deflection_figure(p.crush_m[window], p.accel_mps2[window],
+                                                   p.barrier_force_n[window], mass_kg=p.mass_kg,
+                                                   max_crush_m=m.max_crush_m)
+    assert [t.name for t in pair.data] == ["barrier load cells", "−m·a"]
+    assert (pair.data[0].xaxis, pair.data[1].xaxis) == ("x", "x2")
+    assert max(pair.data[0].y) == pytest.approx(m.barrier_peak_force_n / 1e3, rel=1e-6)
+    assert max(pair.data[1].y) == pytest.approx(TRUTH.barrier_peak_force_n / 1e3, rel=0.01)
+    engine = figures.engine_figure(p.time_s, p.accel_mps2, p.engine_accel_mps2, engine_label="engine X (006)")
+    assert [t.name for t in engine.data] == ["vehicle pulse", "engine X (006)"]
+    with pytest.raises(CrashDataError, match="same length"):
+        figures.engine_figure(p.time_s, p.accel_mps2, p.engine_accel_mps2[:-1])
