@@ -137,7 +137,8 @@ def test_nonlinear_stiffness_matches_an_independent_ode_solution():
 
 
 def test_second_mass_with_stiff_mounts_and_no_engagement_is_kelvin_of_the_whole_mass():
-    t, x, v, a, _ = _sim(("second_mass",), mass_fraction=0.2, gap_m=2.0, mount_hz=60.0)
+    t, x, v, a, _ = _sim(("second_mass",), mass_fraction=0.2, gap_m=2.0, mount_hz=60.0, strike_hz=30.0,
+                         mount_damping_ratio=0.3)
     r = kelvin_response(t, v0_mps=V0, k_n_per_m=K, c_ns_per_m=C, mass_kg=M)
     crush, t_m, _, _ = kinematics(t, x, v, np.ones_like(t, dtype=bool), V0)
     assert crush == pytest.approx(float(np.max(r.crush_m)), rel=0.01)
@@ -145,8 +146,9 @@ def test_second_mass_with_stiff_mounts_and_no_engagement_is_kelvin_of_the_whole_
 
 def test_second_mass_engagement_adds_a_late_deceleration_rise():
     # engine hits the barrier after 0.1 m of crush: the body decelerates harder from there on than the Kelvin body
-    t, x, v, a, _ = _sim(("second_mass",), mass_fraction=0.25, gap_m=0.1, mount_hz=15.0)
-    t0, x0, v0, a0, _ = _sim(("second_mass",), mass_fraction=0.25, gap_m=2.0, mount_hz=15.0)
+    engine = {"mass_fraction": 0.25, "mount_hz": 15.0, "strike_hz": 30.0, "mount_damping_ratio": 0.3}
+    t, x, v, a, _ = _sim(("second_mass",), gap_m=0.1, **engine)
+    t0, x0, v0, a0, _ = _sim(("second_mass",), gap_m=2.0, **engine)
     late = (x > 0.15) & (v > 0)
     assert np.mean(a[late]) < np.mean(np.interp(t[late], t0, a0)) - 20.0
 
@@ -291,3 +293,38 @@ def test_staged_stiffness_at_zero_ratios_is_kelvin_and_excludes_a_progressive_la
     assert np.max(np.abs(x - r.crush_m)) < 1e-5
     with pytest.raises(CrashDataError, match="same thing"):
         parse_model("kelvin+nonlinear_stiffness+staged_stiffness")
+
+
+def test_second_mass_with_a_compliant_strike_matches_an_independent_two_mass_solution():
+    # body m1 = (1 - mu) m on the front (k, c), engine m2 = mu m on undamped mounts k_m, striking at gap through a
+    # compression-only stack k_e: solved by scipy's DOP853; the barrier force is front force + stack force
+    mu, gap, f_m, f_e, zeta_m = 0.2, 0.12, 12.0, 25.0, 0.0
+    m1, m2 = (1 - mu) * M, mu * M
+    km, ke = (2 * math.pi * f_m) ** 2 * m2, (2 * math.pi * f_e) ** 2 * m2
+
+    def rhs(_t, y):
+        x, v, x2, v2 = y
+        fm = km * (x2 - x)
+        return [v, (-(K * x + C * v) + fm) / m1, v2, (-fm - ke * max(x2 - gap, 0.0)) / m2]
+
+    def front_released(_t, y):
+        return K * y[0] + C * y[1]
+
+    front_released.terminal, front_released.direction = True, -1
+    params = {"mass_fraction": mu, "gap_m": gap, "mount_hz": f_m, "strike_hz": f_e, "mount_damping_ratio": zeta_m}
+    n = 2000
+    hist = simulate_batch(("second_mass",), _p(**params), dt_s=5e-5, n_steps=n, v0_mps=V0, mass_kg=M).row(0)
+    t = hist.t_s
+    ref = solve_ivp(rhs, (0.0, 0.1), [0.0, V0, 0.0, V0], t_eval=t[t < 0.1], rtol=1e-10, atol=1e-12,
+                    events=front_released, method="DOP853", max_step=1e-4)
+    inside = ref.t < float(ref.t_events[0][0]) - 1e-3 if ref.t_events[0].size else ref.t < 0.1
+    assert np.max(np.abs(np.interp(ref.t[inside], t, hist.crush_m) - ref.y[0][inside])) < 1e-5
+    assert np.max(np.abs(np.interp(ref.t[inside], t, hist.engine_travel_m) - ref.y[2][inside])) < 1e-5
+    assert np.max(hist.engine_travel_m) > gap  # the engine struck
+    # momentum of the whole vehicle: the barrier force's impulse is what body and engine lose
+    j = int(np.flatnonzero(t <= ref.t[inside][-1])[-1])
+    v2 = np.gradient(hist.engine_travel_m, t)
+    lost = m1 * (V0 - hist.velocity_mps[j]) + m2 * (V0 - v2[j])
+    impulse = float(np.trapezoid(hist.contact_force_n[: j + 1], t[: j + 1]))
+    assert impulse == pytest.approx(lost, rel=2e-3)
+

@@ -6,6 +6,8 @@ Every case runs the full pipeline from the written file: reader registry → pro
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -139,3 +141,23 @@ def test_staged_stiffness_is_found_with_its_stages_where_the_truth_has_them(runs
     # a progressive power law bends from the start: it explains much, but pays less than the stages
     smooth = next(c for c in run.first.candidates if c.effect == "nonlinear_stiffness")
     assert smooth.delta_bic > best.delta_bic + 5.0
+
+
+@pytest.mark.parametrize("name", ["second_mass", "engine_strike"])
+def test_engine_strike_explanation_quotes_one_event(runs, name):
+    # time, crush and gap in the text belong to the same event: the fitted engine has travelled its gap at that time
+    # and the front's crush then is the one quoted; the time is within 2 ms of the truth's strike
+    run = runs[name]
+    cand = next(c for c in run.first.candidates if c.effect == "second_mass")
+    found = re.search(r"its ([0-9.]+) m gap and strikes the barrier at ([0-9.]+) ms, when the front has crushed "
+                      r"([0-9.]+) m", cand.explanation)
+    assert found, cand.explanation
+    gap, t_ms, crush = (float(g) for g in found.groups())
+    hist = cand.fit.history
+    j = int(np.argmin(np.abs(hist.t_s - t_ms / 1e3)))
+    assert hist.engine_travel_m[j] == pytest.approx(gap, abs=0.01 + 0.001 * run.case.v0_mps)
+    assert hist.crush_m[j] == pytest.approx(crush, abs=0.006)
+    truth = simulate_truth(run.case)
+    t_true = truth.t_s[np.flatnonzero(truth.engine_travel_m >= run.case.parameters["gap_m"])[0]]
+    assert t_ms / 1e3 == pytest.approx(t_true, abs=0.002)
+    assert crush < gap  # the engine moves ahead of the decelerating body on its mounts before it strikes

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
 from crashdash.errors import CrashDataError
-from crashdash.lab.effects import EFFECTS, model_name, model_parameters, parse_model, uses_ode
+from crashdash.lab.effects import EFFECTS, KELVIN_PARAMETERS, model_name, model_parameters, parse_model, uses_ode
 from crashdash.lab.history import ModelHistory
 from crashdash.lab.lockstep import Lockstep, RowRunner
 from crashdash.lab.measured import LabData, nrmse_on_window, prepare
@@ -29,6 +29,8 @@ from crashdash.pulse import ProcessedPulse
 
 FIT_TOLERANCE: float = 1e-5
 """Relative tolerance of the least-squares fits (ftol and xtol)."""
+SHIFT_AT_BOUND: float = 0.99
+"""A contact shift beyond this fraction of its bound counts as at the bound [-] (see :func:`extend_fit`)."""
 
 ProgressCallback = Callable[[str, float], None]
 
@@ -93,7 +95,7 @@ class FitProblem:
         self.data = data
         self.effects = effects
         self.params = model_parameters(effects)
-        self.fixed = dict(fixed or {})
+        self.fixed = {**{p.name: p.default for p in self.params if not p.fitted}, **dict(fixed or {})}
         self.free = [p for p in self.params if p.name not in self.fixed]
         self.n_eval = 0
 
@@ -275,6 +277,11 @@ def extend_fit(data: LabData, current: LabFit, effect: str) -> LabFit:
     effects = (*current.effects, effect)
     parse_model(list(effects))  # refuses effects that cannot be combined
     starts = [{**current.parameters, **s} for s in effect_starts(effect, data, current)]
+    shift = next(p for p in KELVIN_PARAMETERS if p.name == "contact_shift_s")
+    if not shift.lower * SHIFT_AT_BOUND < current.parameters[shift.name] < shift.upper * SHIFT_AT_BOUND:
+        # a contact shift at its bound is the current model imitating a missing effect (a progressive stiffness
+        # moves the peak later): the same starts again from the detected contact, where the effect can take over
+        starts += [{**s, shift.name: 0.0} for s in starts]
     fit = fit_composite(data, effects, starts=starts)
     if fit.rss > current.rss:
         # a local minimum worse than the current model: start again from the effect's (near-)neutral values, which

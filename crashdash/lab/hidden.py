@@ -114,9 +114,9 @@ def case_file_text(case: HiddenCase) -> str:
 
 
 def truth_on_pulse_axis(case: HiddenCase, time_s: NDArray[np.float64], contact_time_s: float, *,
-                        cfc: int | None, fs_hz: float) -> NDArray[np.float64]:
+                        cfc: int | None, fs_hz: float, quantity: str = "measured_model_mps2") -> NDArray[np.float64]:
     """The noiseless truth as the processed pulse would show it: on the pulse's time axis (from the detected
-    contact), sampled at the file's rate and CFC-filtered like the measurement [m/s²].
+    contact), sampled at the file's rate and CFC-filtered like the measurement [SI].
 
     Parameters
     ----------
@@ -125,10 +125,15 @@ def truth_on_pulse_axis(case: HiddenCase, time_s: NDArray[np.float64], contact_t
     contact_time_s : the detected contact in the file's time base [s]
     cfc : CFC class of the processing (``None``: unfiltered)
     fs_hz : the file's sample rate [Hz]
+    quantity : the truth's history to show: the sensor reading (default, [m/s²]), ``"contact_force_n"`` (what
+        barrier load cells would sum to [N]) or ``"engine_accel_mps2"`` (an engine accelerometer [m/s²])
     """
     truth = simulate_truth(case)
+    values = getattr(truth, quantity)
+    if values is None:
+        raise ValueError(f"case {case.name} has no {quantity}")
     t_true = time_s + contact_time_s - case.contact_delay_s
-    a = np.where(t_true >= 0.0, np.interp(t_true, truth.t_s, truth.measured_model_mps2), 0.0)
+    a = np.where(t_true >= 0.0, np.interp(t_true, truth.t_s, values), 0.0)
     return cfc_filter(a, fs_hz=fs_hz, cfc=cfc) if cfc is not None else a
 
 
@@ -156,8 +161,13 @@ def standard_cases() -> tuple[HiddenCase, ...]:
               sign="decel_positive", contact_delay_s=0.006, seed=5),
         _base("series_damping", ("series_damping",), {"relaxation_time_s": 0.08}, **g3, fs_hz=10_000.0,
               accel_unit="mps2", seed=6),
-        _base("second_mass", ("second_mass",), {"mass_fraction": 0.25, "gap_m": 0.25, "mount_hz": 15.0}, **g1,
+        _base("second_mass", ("second_mass",), {"mass_fraction": 0.25, "gap_m": 0.25, "mount_hz": 15.0,
+                                                "strike_hz": 35.0, "mount_damping_ratio": 0.3}, **g1,
               fs_hz=20_000.0, contact_delay_s=0.003, seed=7),
+        # issue 9: an engine striking through a compliant stack on undamped mounts
+        _base("engine_strike", ("second_mass",), {"mass_fraction": 0.2, "gap_m": 0.2, "mount_hz": 12.0,
+                                                  "strike_hz": 25.0, "mount_damping_ratio": 0.0}, **g3,
+              fs_hz=20_000.0, contact_delay_s=0.002, seed=11),
         _base("staged_stiffness", ("staged_stiffness",), {"stage1_crush_m": 0.10, "stage1_ratio": 1.5,
               "stage2_travel_m": 0.08, "stage2_ratio": 3.0}, **g1, fs_hz=20_000.0, contact_delay_s=0.001, seed=10),
         _base("nonlinear+plastic", ("nonlinear_stiffness", "plastic_unloading"),

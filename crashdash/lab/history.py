@@ -16,6 +16,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 
+OPTIONAL_OUTPUTS: tuple[str, ...] = ("engine_accel_mps2", "engine_travel_m")
+"""Histories only some models have: the names an effect may record (:attr:`Mechanics.outputs`)."""
+
+
 class Kinematics(NamedTuple):
     """C, t_m, separation time and COR of a history (``None`` for what does not occur on its grid)."""
 
@@ -69,8 +73,10 @@ class ModelHistory:
     measured_model_mps2 : what the sensor reads [m/s²]: for a modelled measurement
         (:func:`crashdash.lab.simulate.model_measurement`) with the effects of the sensor and the same CFC filter as
         the test it is compared with; for a bare simulation the physical acceleration itself
-    contact_force_n : force of the barrier on the front, spring + damper, ≥ 0 [N] (positive in compression)
+    contact_force_n : total force of the barrier on the vehicle [N], ≥ 0 (positive in compression): the front's
+        spring + damper, plus what other masses press on it (an engine striking through its stack)
     engine_accel_mps2 : acceleration of the engine mass [m/s²] (``None`` without ``second_mass``)
+    engine_travel_m : travel of the engine mass since contact [m] (``None`` without ``second_mass``)
     """
 
     t_s: NDArray[np.float64]
@@ -82,6 +88,7 @@ class ModelHistory:
     measured_model_mps2: NDArray[np.float64] = field(repr=False)
     contact_force_n: NDArray[np.float64] | None = field(default=None, repr=False)
     engine_accel_mps2: NDArray[np.float64] | None = field(default=None, repr=False)
+    engine_travel_m: NDArray[np.float64] | None = field(default=None, repr=False)
 
     def __iter__(self) -> Iterator[NDArray]:
         """Unpack like a tuple: ``x, v, a, touching = history``."""
@@ -103,7 +110,7 @@ class ModelHistory:
         return replace(self, crush_m=self.crush_m[i], velocity_mps=self.velocity_mps[i],
                        accel_mps2=self.accel_mps2[i], touching=self.touching[i],
                        measured_model_mps2=self.measured_model_mps2[i], contact_force_n=pick(self.contact_force_n),
-                       engine_accel_mps2=pick(self.engine_accel_mps2))
+                       engine_accel_mps2=pick(self.engine_accel_mps2), engine_travel_m=pick(self.engine_travel_m))
 
     @functools.cached_property
     def kinematics(self) -> Kinematics:

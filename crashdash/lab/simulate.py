@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from crashdash.errors import require_positive
 from crashdash.filters import cfc_filter
 from crashdash.lab.effects import EFFECTS, Mechanics, parse_model, uses_ode
-from crashdash.lab.history import ModelHistory
+from crashdash.lab.history import OPTIONAL_OUTPUTS, ModelHistory
 from crashdash.models.kelvin import kelvin_response
 
 INTEGRATION_STEP_S: float = 1.0e-3
@@ -107,6 +107,8 @@ def simulate_batch(
         out[0, j], out[1, j], out[2, j] = state[0], state[1], k1[1]
         touching[j] = gain != 0.0
         out[3, j] = np.where(touching[j], np.maximum(force, 0.0), 0.0)
+        for pressing in mech.barrier_terms:
+            out[3, j] += pressing(state)
         for q, name in enumerate(names, start=4):
             out[q, j] = mech.outputs[name](k1, state)
         if j == n - 1:
@@ -182,7 +184,8 @@ def kelvin_closed(params: Params, t_s: NDArray[np.float64], *, v0_mps: float, ma
     touch = np.array([t_s <= r.separation_time_s for r in out])
     return ModelHistory(t_s=np.asarray(t_s, dtype=np.float64), crush_m=np.array([r.crush_m for r in out]),
                         velocity_mps=np.array([r.velocity_mps for r in out]), accel_mps2=a, touching=touch,
-                        v0_mps=float(v0_mps), measured_model_mps2=a, contact_force_n=np.where(touch, np.maximum(-mass_kg * a, 0.0), 0.0))
+                        v0_mps=float(v0_mps), measured_model_mps2=a,
+                        contact_force_n=np.where(touch, np.maximum(-mass_kg * a, 0.0), 0.0))
 
 
 def simulate(effects: Sequence[str], params: Params, *, dt_s: float, n_steps: int, v0_mps: float,
@@ -253,7 +256,9 @@ def model_measurement(
     before = u < 0.0
     up = np.maximum(u, 0.0) / stride
     a_after = _read(sim.accel_mps2, up)
-    engine = None if sim.engine_accel_mps2 is None else np.where(before, 0.0, _read(sim.engine_accel_mps2, up))
+    # before the model's contact everything moves at v0: travel grows as the crush does, no acceleration
+    extra = {name: np.where(before, v0_mps * u * dt_s if name.endswith("_m") else 0.0, _read(getattr(sim, name), up))
+             for name in OPTIONAL_OUTPUTS if getattr(sim, name) is not None}
     # The contact is a step. A point sample at the first grid point after it would place the step half a sample
     # early (a 0.5 ms lead at 1 kHz, several per cent of the peak after CFC 60), so the grid cell that contains the
     # contact instant gets the fraction of the cell after contact (cell-average sampling of the step).
@@ -273,7 +278,7 @@ def model_measurement(
         touching=np.where(before, True, _read(sim.touching.astype(np.float64), up) > 0.5),
         v0_mps=float(v0_mps), measured_model_mps2=meas,
         contact_force_n=None if sim.contact_force_n is None else np.where(before, 0.0, _read(sim.contact_force_n, up)),
-        engine_accel_mps2=engine,
+        **extra,
     )
 
 

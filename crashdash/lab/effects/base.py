@@ -52,6 +52,7 @@ class Parameter:
         ``None``: 0.3 for a log parameter, else relative (see :meth:`step_scale`)
     step_floor : for a relative step, the smallest magnitude the step follows [SI]
     step_form : ``"floor_first"``: 0.3·max(|value|, floor); ``"scaled_floor"``: max(0.3·|value|, floor)
+    fitted : ``False``: a fit holds the parameter at its default (a simulation still takes any value)
     """
 
     name: str
@@ -65,6 +66,7 @@ class Parameter:
     step: float | None = None
     step_floor: float = 1e-6
     step_form: Literal["floor_first", "scaled_floor"] = "floor_first"
+    fitted: bool = True
 
     def clip(self, value: float) -> float:
         """``value`` moved just inside the bounds (a fitter needs a strictly feasible start)."""
@@ -123,7 +125,9 @@ class Mechanics:
     - ``limits``: ``(F_s, s) -> F_s`` applied after the characteristic (e.g. an unloading envelope);
     - ``terms``: rate terms (:data:`Term`) for extra states and forces on the body;
     - ``after_step``: ``state -> state`` after each RK4 step (history variables, impact projections);
-    - ``outputs``: name → ``(derivative, state) -> values`` recorded at every grid point;
+    - ``outputs``: name → ``(derivative, state) -> values`` recorded at every grid point (a field of
+      :class:`~crashdash.lab.history.ModelHistory` listed in ``OPTIONAL_OUTPUTS``);
+    - ``barrier_terms``: ``state -> force`` [N] other masses press on the barrier (added to the contact force);
     - ``free_flight_is_final``: once the body leaves the barrier nothing moves it again (False when another mass
       still acts on it), so a batch whose rows all fly free can stop integrating.
 
@@ -149,6 +153,7 @@ class Mechanics:
         self.terms: list[Term] = []
         self.after_step: list[Callable[[Array], Array]] = []
         self.outputs: dict[str, Callable[[Array, Array], Array]] = {}
+        self.barrier_terms: list[Callable[[Array], Array]] = []
         self.free_flight_is_final = True
         self.initial: list[float] = [0.0, float(v0_mps)]
         self.on_start: list[Callable[[], None]] = []
