@@ -9,10 +9,13 @@ the model-lab result and diagnosis when given, and every warning. The appendix h
 identity and metadata, every processing setting, the crashdash and library versions, the processing steps and the
 input files, folded to one line per folder with each folder's and the whole set's SHA-256 (every file's own SHA-256
 is in the embedded data and in a screen-only list). Printed (A4, from a browser or :func:`write_pdf`), every page
-carries the test title and "page n of N", and no figure or table is split across pages. Plotly's JavaScript is embedded once; there are no external scripts, styles, fonts or
-links. The same file and settings give byte-identical reports apart from the time stamp (fixed figure ids, sorted
-keys, no random identifiers). A machine-readable copy of the numbers (``analyze --json``) is embedded as
-``<script type="application/json" id="crashdash-analysis">``.
+carries the test title and "page n of N", and no figure or table is split across pages (a folder of at least
+:data:`FOLD_FILES` files is one line; smaller ones list each file). Plotly's JavaScript is embedded once; there are no
+external scripts, styles, fonts or links. The same file and settings give byte-identical reports apart from the time
+stamp (fixed figure ids, sorted keys, no random identifiers). Every file- or user-supplied text is escaped: HTML in
+the markup, CSS hex escapes in the ``@page`` header and footer, HTML entities in Plotly's trace names (which Plotly
+draws as a small HTML subset), ``\\u003c`` in the embedded JSON. A machine-readable copy of the numbers
+(``analyze --json``) is embedded as ``<script type="application/json" id="crashdash-analysis">``.
 
 Figures come from :mod:`crashdash.figures`; here they are only re-sized for A4 and drawn as SVG (WebGL canvases do not
 print reliably).
@@ -87,6 +90,7 @@ section.summary h3 { margin: 2.5mm 0 1mm; color: var(--accent); }
 section.summary p { margin: 1mm 0; }
 .small { font-size: 8.5pt; }
 p.small .mono { font-size: 7.5pt; }
+code.nobreak { word-break: normal; white-space: nowrap; }
 strong.bad { color: var(--bad); }
 table.signatures { margin-top: 5mm; }
 table.signatures th { width: 16%; background: none; }
@@ -352,7 +356,8 @@ def _occupant_table(occ: Mapping[str, Any] | None) -> str:
 def _warnings(warnings: Sequence[str]) -> str:
     if not warnings:
         return '<h2 id="warnings">Warnings</h2><p>None.</p>'
-    return "<h2 id=\"warnings\">Warnings</h2><ul class=\"warnings\">" + "".join(f"<li>{_e(w)}</li>" for w in warnings) + "</ul>"
+    items = "".join(f"<li>{_e(w)}</li>" for w in warnings)
+    return f'<h2 id="warnings">Warnings</h2><ul class="warnings">{items}</ul>'
 
 
 def _model_responses(analysis, data: Mapping[str, Any]) -> dict[str, Any]:
@@ -675,8 +680,8 @@ def _models_summary(data: Mapping[str, Any], lab: Mapping[str, Any] | None) -> s
                      _num(fit.get("tm_error"), "+.1%"), "converged" if fit.get("success", True) else "not converged"])
     if lab is not None:
         params = lab.get("parameters") or {}
-        rows.append([f"<code>{_e(lab.get('model', 'model lab'))}</code>", _sig(params.get("k_n_per_m")),
-                     _sig(params.get("c_ns_per_m")), _num(params.get("zeta"), ".3g"),
+        rows.append([f'<code class="nobreak">{_e(lab.get("model", "model lab"))}</code>',
+                     _sig(params.get("k_n_per_m")), _sig(params.get("c_ns_per_m")), _num(params.get("zeta"), ".3g"),
                      _num(lab.get("nrmse"), ".1%"),
                      _num(_error(lab.get("max_crush_m"), data.get("max_crush_m")), "+.1%"),
                      _num(_error(lab.get("time_of_max_crush_s"), data.get("time_of_max_crush_s")), "+.1%"),
@@ -710,7 +715,7 @@ def _verdict_summary(diagnosis: Mapping[str, Any] | None, lab: Mapping[str, Any]
         if cand is not None and cand.get("nrmse") is not None:
             head += f" (NRMSE {_num(base.get('nrmse'), '.1%')} → {_num(cand['nrmse'], '.1%')})"
         cls = " bad"
-    return f'<div class="verdict{cls}">{head}{f". {numbers}." if numbers else "."}</div>'
+    return f'<div class="verdict{cls}">{head}{f"; {numbers}." if numbers else "."}</div>'
 
 
 _SEVERITY_VEHICLE: tuple[tuple[str, str, str, str], ...] = (
@@ -807,10 +812,12 @@ def _summary_metrics(data: Mapping[str, Any]) -> str:
             ("delta-V", f"{_num(data.get('delta_v_mps'), '.4g', unit='m/s')} "
                         f"({_num(data.get('delta_v_mps'), '.4g', KMH_PER_MPS, 'km/h')})"),
             ("max crush C, t_m", '— <span class="muted">(the velocity never reaches zero)</span>' if no_stop else
-             f"{_num(data.get('max_crush_m'), '.4g', unit='m')} at {_num(data.get('time_of_max_crush_s'), '.4f', unit='s')}"),
+             f"{_num(data.get('max_crush_m'), '.4g', unit='m')} at "
+             f"{_num(data.get('time_of_max_crush_s'), '.4f', unit='s')}"),
             ("t_f, COR", f"{_num(data.get('separation_time_s'), '.4f', unit='s')}, "
                          f"{_num(data.get('restitution'), '.3f')}"),
-            ("ESW, t_c/t_m", f"{_num(data.get('esw_mps2'), '.4g', 1.0 / G_MPS2, 'g')}, {_num(data.get('tc_over_tm'), '.4f')}")]
+            ("ESW, t_c/t_m", f"{_num(data.get('esw_mps2'), '.4g', 1.0 / G_MPS2, 'g')}, "
+                             f"{_num(data.get('tc_over_tm'), '.4f')}")]
     if "channel_spread" in data:
         spread = data.get("channel_spread")
         rows.append(("sensor spread", "— (one channel)" if not spread else
@@ -855,8 +862,8 @@ def _summary(analysis, record, data: Mapping[str, Any], heading: str, *, lab: Ma
            '<div class="cols"><div>', "<h3>Test</h3>", _table(rows, css="compact"), "</div><div>",
            "<h3>Pulse</h3>", _summary_metrics(data), "</div></div>", source,
            "<h3>Models and their errors</h3>", _models_summary(data, lab),
-           '<p class="muted small">Errors are (model − measured)/measured; NRMSE = RMS(model − measured)/max|measured| '
-           "of the acceleration over contact to separation.</p>",
+           '<p class="muted small">Errors are (model − measured)/measured; NRMSE = RMS(model − '
+           "measured)/max|measured| of the acceleration over contact to separation.</p>",
            "<h3>Verdict, severity, warnings</h3>", _table(verdicts, css="compact"), dummy_table,
            ('<p class="muted small">Bold red: above the limit or class the criterion is judged against (see '
             "Severity).</p>" if 'class="bad"' in vehicle_severity + dummy_table else ""),
@@ -886,7 +893,8 @@ def _criteria_rows(criteria: Sequence[Mapping[str, Any]]) -> list[list[str]]:
         value = _num(c.get("value"), ".4g") if not isinstance(c.get("value"), str) else _e(c["value"])
         unit = "" if c.get("unit") in (None, "-", "") else f" {_e(c['unit'])}"
         rows.append([_e(c.get("label") or c.get("key")),
-                     (value + unit) if c.get("value") is not None else f'— <span class="muted">{_e(c.get("reason") or "")}</span>',
+                     (value + unit) if c.get("value") is not None
+                     else f'— <span class="muted">{_e(c.get("reason") or "")}</span>',
                      _e(", ".join(str(x) for x in c.get("channels") or ())), _num(c.get("cfc"), "d"),
                      "—" if not window else f"{_num(window[0], '.4f')}–{_num(window[1], '.4f')} s",
                      limits or "—", _flag(_e(c.get("classification") or "—"), c.get("classification"))])
@@ -918,8 +926,9 @@ def _severity_section(analysis, data: Mapping[str, Any]) -> str:
         if isinstance(pub, Mapping):
             out += _table([(f"published ({pub.get('source') or 'file'})",
                             f"HIC {_num(pub.get('hic'), '.4g')} over {_num(pub.get('hic_t1_s'), '.4f')}–"
-                            f"{_num(pub.get('hic_t2_s'), '.4f')} s; chest 3 ms {_num(pub.get('chest_3ms_g'), '.3g', unit='g')}; "
-                            f"femur {_num(pub.get('femur_left_n'), '.4g')} / {_num(pub.get('femur_right_n'), '.4g')} N")],
+                            f"{_num(pub.get('hic_t2_s'), '.4f')} s; chest 3 ms "
+                            f"{_num(pub.get('chest_3ms_g'), '.3g', unit='g')}; femur "
+                            f"{_num(pub.get('femur_left_n'), '.4g')} / {_num(pub.get('femur_right_n'), '.4g')} N")],
                           css="compact")
     ovd = [d for d in sev.get("occupant_vs_dummy") or () if isinstance(d, Mapping)]
     if ovd:
@@ -976,7 +985,7 @@ def _diagnosis_section(diagnosis: Mapping[str, Any] | None) -> str:
     cands = [c for c in diagnosis.get("candidates") or () if isinstance(c, Mapping)]
     if cands:
         out += _grid(["effect", "NRMSE", "explains of the misfit", "what the measurement shows"],
-                     [[f"<code>{_e(c.get('effect'))}</code>", _num(c.get("nrmse"), ".1%"),
+                     [[f'<code class="nobreak">{_e(c.get("effect"))}</code>', _num(c.get("nrmse"), ".1%"),
                        _num(c.get("improvement"), ".0%"), _e(c.get("explanation") or "")] for c in cands])
     return out
 
@@ -1027,12 +1036,13 @@ def _inputs(files: Mapping[str, bytes] | None) -> str:
                      f"<code>{file_set_sha256({n: files[n] for n in names})}</code>"])
     out = "<h3>Input files</h3>" + _grid(["files", "size", "SHA-256 (of the file, or of the folder's set)"], rows)
     if len(files) > 1:
-        out += (f'<p>The whole set, {len(files)} files, {_num(sum(len(b) for b in files.values()), "d", unit="bytes")}:'
-                f' SHA-256 <code>{file_set_sha256(files)}</code>.</p>'
-                '<p class="muted small">A set\'s SHA-256 is that of its <code>sha256sum</code> lines (file SHA-256, two '
-                "spaces, name relative to the test folder), sorted by name. In the test folder, <code>find . -type f "
-                "! -path '*/.*' | sed 's|^\\./||' | LC_ALL=C sort | xargs sha256sum | sha256sum</code> prints the whole "
-                "set's, and <code>find FOLDER -type f | LC_ALL=C sort | xargs sha256sum | sha256sum</code> a folder's. "
+        total = _num(sum(len(b) for b in files.values()), "d", unit="bytes")
+        out += (f"<p>The whole set, {len(files)} files, {total}: SHA-256 <code>{file_set_sha256(files)}</code>.</p>"
+                '<p class="muted small">A set\'s SHA-256 is that of its <code>sha256sum</code> lines (file SHA-256, '
+                "two spaces, name relative to the test folder), sorted by name. In the test folder, <code>find . -type f "
+                "! -path '*/.*' | sed 's|^\\./||' | LC_ALL=C sort | xargs sha256sum | sha256sum</code> prints "
+                "the whole set's, and <code>find FOLDER -type f | LC_ALL=C sort | xargs sha256sum | sha256sum</code> a "
+                "folder's. "
                 "Every file's own SHA-256 is in the data embedded in this report and listed below on screen.</p>")
         listing = _grid(["file", "size", "SHA-256"],
                         [[f"<code>{_e(n)}</code>", _num(len(files[n]), "d", unit="bytes"),
