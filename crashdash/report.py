@@ -1039,8 +1039,8 @@ def _inputs(files: Mapping[str, bytes] | None) -> str:
         total = _num(sum(len(b) for b in files.values()), "d", unit="bytes")
         out += (f"<p>The whole set, {len(files)} files, {total}: SHA-256 <code>{file_set_sha256(files)}</code>.</p>"
                 '<p class="muted small">A set\'s SHA-256 is that of its <code>sha256sum</code> lines (file SHA-256, '
-                "two spaces, name relative to the test folder), sorted by name. In the test folder, <code>find . -type f "
-                "! -path '*/.*' | sed 's|^\\./||' | LC_ALL=C sort | xargs sha256sum | sha256sum</code> prints "
+                "two spaces, name relative to the test folder), sorted by name. In the test folder, <code>find . "
+                "-type f ! -path '*/.*' | sed 's|^\\./||' | LC_ALL=C sort | xargs sha256sum | sha256sum</code> prints "
                 "the whole set's, and <code>find FOLDER -type f | LC_ALL=C sort | xargs sha256sum | sha256sum</code> a "
                 "folder's. "
                 "Every file's own SHA-256 is in the data embedded in this report and listed below on screen.</p>")
