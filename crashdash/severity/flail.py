@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from crashdash.pulse import cumulative_trapezoid
-from crashdash.severity._common import CriterionValue, Limit, missing, on_grid, window_average
+from crashdash.severity._common import CriterionValue, Limit, as_series, missing, on_grid, window_average
 from crashdash.severity._inputs import VehicleInputs
-from crashdash.severity.thiv import first_reach, _at
+from crashdash.severity.thiv import first_reach, value_at
 from crashdash.units import G_MPS2
 
 FLAIL_X_M: float = 0.6
@@ -51,8 +51,6 @@ def flail_space(t_s: np.ndarray, ax_mps2: np.ndarray, ay_mps2: np.ndarray | None
     ``ora_y_g`` (magnitudes, None when the record ends within 10 ms of T) and their window starts; None when the
     occupant never reaches the flail-space surfaces in the record
     """
-    from crashdash.severity._common import as_series
-
     t, ax, ay = as_series(t_s, ax_mps2, ay_mps2, names=("ax_mps2", "ay_mps2"))
     ay = np.zeros_like(ax) if ay is None else ay
     vx, vy = -cumulative_trapezoid(t, ax), -cumulative_trapezoid(t, ay)
@@ -61,8 +59,8 @@ def flail_space(t_s: np.ndarray, ax_mps2: np.ndarray, ay_mps2: np.ndarray | None
     if hit is None:
         return None
     time, side, pos = hit
-    out: dict = {"impact_time_s": time, "impact_side": side, "oiv_x_mps": abs(_at(vx, pos)),
-                 "oiv_y_mps": abs(_at(vy, pos))}
+    out: dict = {"impact_time_s": time, "impact_side": side, "oiv_x_mps": abs(value_at(vx, pos)),
+                 "oiv_y_mps": abs(value_at(vy, pos))}
     for name, a in (("x", ax), ("y", ay)):
         if t[-1] - time < ORA_WINDOW_S:
             out[f"ora_{name}_g"], out[f"ora_{name}_start_s"] = None, None

@@ -90,7 +90,7 @@ def first_reach(t: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.fl
     return time, side, float(j - 1 + frac)
 
 
-def _at(values: NDArray[np.float64], pos: float) -> float:
+def value_at(values: NDArray[np.float64], pos: float) -> float:
     """Linear interpolation of ``values`` at fractional index ``pos``."""
     i = int(np.floor(pos))
     if i >= values.size - 1:
@@ -133,7 +133,7 @@ def head_flight(t_s: ArrayLike, ax_mps2: ArrayLike, ay_mps2: ArrayLike | None = 
     if hit is None:
         return HeadFlight(t, x, y, rvx, rvy, None, None, None, None, r is not None)
     time, side, pos = hit
-    return HeadFlight(t, x, y, rvx, rvy, time, side, _at(rvx, pos), _at(rvy, pos), r is not None)
+    return HeadFlight(t, x, y, rvx, rvy, time, side, value_at(rvx, pos), value_at(rvy, pos), r is not None)
 
 
 def post_impact_max(t: NDArray[np.float64], parts: list[NDArray[np.float64]], after_s: float,
