@@ -657,3 +657,25 @@ def test_a_channel_name_reaches_plotly_only_escaped(sample: Path):
     names = [t.get("name", "") for t in traces]
     assert any("&lt;a href=&quot;javascript:alert(1)&quot;&gt;" in n for n in names), names
     assert not any("<a" in n for n in names)
+
+
+def test_the_appendix_command_reproduces_the_set_digest(nhtsa_report):
+    """The shell line the appendix prints, run in the test folder, prints the set SHA-256 the report states."""
+    import html as html_lib
+    import shutil
+    import subprocess
+
+    if shutil.which("sha256sum") is None:
+        pytest.skip("needs coreutils sha256sum")
+    _, html, files = nhtsa_report
+    appendix = _section(html, '<section class="page appendix"')
+    commands = [html_lib.unescape(c) for c in re.findall(r"<code>(find [^<]*)</code>", appendix)]
+    whole, folder = commands
+    stated = re.search(r"The whole set, 30 files, [\d ]+ bytes: SHA-256 <code>([0-9a-f]{64})</code>", appendix)
+    out = subprocess.run(["sh", "-c", whole], cwd=NHTSA, capture_output=True, text=True, check=True).stdout.split()[0]
+    assert stated is not None and out == stated.group(1)
+    rows = re.findall(r"<tr>(.*?)</tr>", appendix[appendix.index("<h3>Input files</h3>"):])
+    channels = next(r for r in rows if "channels/</code> 28 files" in r)
+    out = subprocess.run(["sh", "-c", folder.replace("FOLDER", "channels")], cwd=NHTSA, capture_output=True,
+                         text=True, check=True).stdout.split()[0]
+    assert out in channels
