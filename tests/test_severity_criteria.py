@@ -195,3 +195,33 @@ def test_nij_intercepts_and_condyle_moment():
     value, _, mode = nij(t, np.full_like(t, 1000.0), -np.full_like(t, 6160.0 / 2), np.zeros_like(t))
     assert mode == "NCE"
     assert value == pytest.approx(0.5 + 17.78 / 135.0)
+
+
+def test_thiv_with_yaw_matches_a_ground_frame_ode_solution():
+    """THIV with yaw against an independent route: the vehicle integrated in ground axes by an ODE solver, the head
+    flying straight at v0, their difference turned into vehicle axes and differentiated numerically."""
+    from scipy.integrate import solve_ivp
+
+    v0, decel, yaw_rate = 20.0, 8 * G_MPS2, 1.5
+    t = grid(0.3, fs=20_000.0)
+
+    def rhs(_t, s):
+        psi = s[4]
+        ax, ay = -decel, 0.0
+        return [s[2], s[3], math.cos(psi) * ax - math.sin(psi) * ay, math.sin(psi) * ax + math.cos(psi) * ay,
+                yaw_rate]
+
+    sol = solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0, v0, 0.0, 0.0], t_eval=t, rtol=1e-11, atol=1e-12)
+    px, py, psi = v0 * t - sol.y[0], -sol.y[1], sol.y[4]
+    x = np.cos(psi) * px + np.sin(psi) * py
+    y = -np.sin(psi) * px + np.cos(psi) * py
+    vx, vy = np.gradient(x, t), np.gradient(y, t)
+    hit = int(np.flatnonzero((np.abs(x) >= 0.6) | (np.abs(y) >= 0.3))[0])
+    f = (0.6 - abs(x[hit - 1])) / (abs(x[hit]) - abs(x[hit - 1])) if abs(x[hit]) >= 0.6 else \
+        (0.3 - abs(y[hit - 1])) / (abs(y[hit]) - abs(y[hit - 1]))
+    expected = math.hypot(vx[hit - 1] + f * (vx[hit] - vx[hit - 1]), vy[hit - 1] + f * (vy[hit] - vy[hit - 1]))
+    ours = head_flight(t, np.full_like(t, -decel), None, np.full_like(t, yaw_rate))
+    assert ours.impact_time_s == pytest.approx(t[hit - 1] + f * (t[hit] - t[hit - 1]), rel=1e-4)
+    assert math.hypot(ours.vx_at_impact_mps, ours.vy_at_impact_mps) == pytest.approx(expected, rel=1e-4)
+    no_yaw = head_flight(t, np.full_like(t, -decel))
+    assert abs(math.hypot(ours.vx_at_impact_mps, ours.vy_at_impact_mps) - no_yaw.vx_at_impact_mps) > 0.01
