@@ -34,7 +34,7 @@ import numpy as np
 
 from crashdash.errors import CrashDataError
 from crashdash.readers._choice import location_rank
-from crashdash.readers._files import FileSet, decode_text
+from crashdash.readers._files import FileSet, decode_text, refuse_not_text
 from crashdash.readers._registry import register_reader
 from crashdash.readers._signal import build_series, build_signal, check_time, si_factor
 from crashdash.readers.delimited import parse_table
@@ -243,7 +243,8 @@ def read_ev5(files: FileSet, *, time_unit: str | None = None, accel_unit: str | 
     def samples(key: str) -> tuple[str, np.ndarray, np.ndarray, list[str]]:
         c = by_name[key]
         file_label = present[c.curve]
-        table = parse_table(decode_text(files.read(file_label), label=file_label), label=file_label)
+        refuse_not_text(files.read(file_label), label=file_label)
+        table = parse_table(files.take(file_label), label=file_label)  # bytes: no decoded copy of the file
         t_s, y = table.data[:, 0], table.data[:, 1]
         check_time(t_s, label=file_label)
         notes: list[str] = []
