@@ -477,7 +477,9 @@ def _run_job(job: _Job) -> _Outcome:
             analysis = analyze_record(record, channel=test.channel, mass_kg=test.mass_kg, v0_mps=test.v0_mps,
                                       settings=job.settings, slack_m=occ.get("slack_m", DEFAULT_SLACK_M),
                                       restraint_hz=occ.get("restraint_hz", DEFAULT_RESTRAINT_HZ))
-            data = analysis.to_dict()
+            # the row names its test as the batch does, wherever the analysis names its source (a worker that got
+            # the bytes of a test sees only its file name, a local one its path)
+            data = _renamed_source(analysis.to_dict(), record.source, test.name)
             data["source"] = test.name
             row.update(flatten(data))
             # The analysis stands even when an extra fails: its failure goes in its own column.
@@ -494,6 +496,16 @@ def _run_job(job: _Job) -> _Outcome:
     except Exception as exc:  # noqa: BLE001 - one bad test must not stop the batch
         row["error"] = one_line(exc)
     return _Outcome(index=job.index, row=row, report_html=html, signals_csv=signals)
+
+
+def _renamed_source(data: Any, source: str, name: str) -> Any:
+    """``data`` with every ``"source"`` entry equal to ``source`` replaced by ``name``, at any depth."""
+    if isinstance(data, Mapping):
+        return {k: (name if k == "source" and v == source else _renamed_source(v, source, name))
+                for k, v in data.items()}
+    if isinstance(data, list):
+        return [_renamed_source(v, source, name) for v in data]
+    return data
 
 
 def _report_and_signals(analysis, record, files: Mapping[str, bytes] | None, path: str) -> tuple[str, str]:
