@@ -243,12 +243,13 @@ def analyze_record(
     fit_models : also fit Kelvin and Maxwell [-]
     severity : also compute the severity and injury criteria of the record [-]
     """
-    for name in parse_channel_list(channel) or (None,):
-        record.signal(name)  # problems with the file itself are reported first
+    memo: dict[str, Signal] = {}  # each channel file is parsed once in this analysis
+    for name in parse_channel_list(channel) or (record.default_channel,):
+        memo[name] = record.signal(name)  # problems with the file itself are reported first
     mass, v0 = resolve_test_inputs(record, mass_kg=mass_kg, v0_mps=v0_mps)
     require_positive(slack_m=slack_m, restraint_hz=restraint_hz)
-    pulse, _ = process_record(record, v0_mps=v0, mass_kg=mass, settings=settings, channels=channel)
-    spread = channel_spread(record, pulse)
+    pulse, _ = process_record(record, v0_mps=v0, mass_kg=mass, settings=settings, channels=channel, memo=memo)
+    spread = channel_spread(record, pulse, memo=memo)
     name = pulse.channels_used[0] if len(pulse.channels_used) == 1 else " + ".join(pulse.channels_used) + " mean"
     result = analyze_pulse(pulse, slack_m=slack_m, restraint_hz=restraint_hz, fit_models=fit_models,
                            source=record.source, format=record.format, channel=name,

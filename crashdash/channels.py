@@ -113,12 +113,24 @@ def _check_channel(record: CrashRecord, name: str) -> ChannelInfo:
     return info
 
 
-def _valid(record: CrashRecord, info: ChannelInfo) -> str:
+SignalMemo = dict[str, Signal]
+"""Signals already loaded during one analysis (a channel file is parsed once, not once per step)."""
+
+
+def _load(record: CrashRecord, name: str, memo: SignalMemo | None) -> Signal:
+    if memo is None:
+        return record.signal(name)
+    if name not in memo:
+        memo[name] = record.signal(name)
+    return memo[name]
+
+
+def _valid(record: CrashRecord, info: ChannelInfo, memo: SignalMemo | None = None) -> str:
     """Why a vehicle accelerometer should not enter the default mean (``""`` when it may)."""
     if info.status.upper() not in ("", "AM"):
         return f"data status {info.status}"
     try:
-        sig = record.signal(info.name)
+        sig = _load(record, info.name, memo)
     except CrashDataError as exc:
         return str(exc)
     peak = float(np.max(np.abs(sig.accel_mps2 - np.median(sig.accel_mps2)))) / G_MPS2
@@ -127,13 +139,15 @@ def _valid(record: CrashRecord, info: ChannelInfo) -> str:
     return ""
 
 
-def choose_vehicle_channels(record: CrashRecord, channels: Sequence[str] | str | None = None) -> ChannelChoice:
+def choose_vehicle_channels(record: CrashRecord, channels: Sequence[str] | str | None = None, *,
+                            memo: SignalMemo | None = None) -> ChannelChoice:
     """The channels whose mean is the vehicle pulse.
 
     Parameters
     ----------
     record : the test as read [-]
     channels : the user's choice (names, or ``"093,094"``); ``None`` for the default rule [-]
+    memo : signals loaded so far in this analysis, filled as channels are loaded [-]
 
     Notes
     -----
@@ -159,7 +173,7 @@ def choose_vehicle_channels(record: CrashRecord, channels: Sequence[str] | str |
                                part=part)
             usable = []
             for info in hits:
-                why = _valid(record, info)
+                why = _valid(record, info, memo)
                 if why:
                     notes.append(f"Channel {info.name} ({info.description}) not used for the pulse: {why}.")
                 else:
@@ -183,7 +197,7 @@ def choose_vehicle_channels(record: CrashRecord, channels: Sequence[str] | str |
     return ChannelChoice((default,), reason, tuple(notes))
 
 
-def mean_signal(record: CrashRecord, channels: Sequence[str]) -> Signal:
+def mean_signal(record: CrashRecord, channels: Sequence[str], *, memo: SignalMemo | None = None) -> Signal:
     """The sample-by-sample mean of several acceleration channels, on the first one's time grid.
 
     Channels sampled differently are interpolated linearly onto the first channel's grid where all of them have
@@ -193,6 +207,7 @@ def mean_signal(record: CrashRecord, channels: Sequence[str]) -> Signal:
     ----------
     record : the test as read [-]
     channels : channel names, at least one [-]
+    memo : signals loaded so far in this analysis [-]
 
     Raises
     ------
@@ -204,7 +219,7 @@ def mean_signal(record: CrashRecord, channels: Sequence[str]) -> Signal:
         raise CrashDataError("mean_signal needs at least one channel.")
     for name in names:
         _check_channel(record, name)
-    signals = [record.signal(n) for n in names]
+    signals = [_load(record, n, memo) for n in names]
     if len(signals) == 1:
         return signals[0]
     first = signals[0]
@@ -370,7 +385,7 @@ def engine_accel(record: CrashRecord, pulse: ProcessedPulse, vehicle: str = "1")
 
 def process_record(record: CrashRecord, *, v0_mps: float, mass_kg: float | None = None,
                    settings: PulseSettings = PulseSettings(), channels: Sequence[str] | str | None = None,
-                   ) -> tuple[ProcessedPulse, ChannelChoice]:
+                   memo: SignalMemo | None = None) -> tuple[ProcessedPulse, ChannelChoice]:
     """The processed vehicle pulse of a test with what else it measured (barrier force, engine).
 
     Parameters
@@ -380,14 +395,16 @@ def process_record(record: CrashRecord, *, v0_mps: float, mass_kg: float | None 
     mass_kg : vehicle test mass [kg], or ``None``
     settings : processing choices [-]; ``detect_contact=None`` takes t = 0 as the file defines it
     channels : the vehicle channels (one, or several to average); ``None`` for :func:`choose_vehicle_channels`
+    memo : signals loaded so far in this analysis (pass the same dict to :func:`channel_spread`) [-]
 
     Returns
     -------
     (pulse, choice) : the pulse with ``channels_used``, ``contact_source``, ``onset_time_s``, ``barrier_force_n``,
         ``engine_accel_mps2`` and ``engine_channel`` filled, and the channel choice with its reason
     """
-    choice = choose_vehicle_channels(record, channels)
-    signal = mean_signal(record, choice.channels)
+    memo = {} if memo is None else memo
+    choice = choose_vehicle_channels(record, channels, memo=memo)
+    signal = mean_signal(record, choice.channels, memo=memo)
     pulse = process_pulse(signal, v0_mps=v0_mps, mass_kg=mass_kg, settings=settings,
                           time_zero_source=time_zero_source(record),  # type: ignore[arg-type]
                           channels_used=choice.channels)
@@ -405,13 +422,15 @@ def process_record(record: CrashRecord, *, v0_mps: float, mass_kg: float | None 
     return pulse, choice
 
 
-def channel_spread(record: CrashRecord, pulse: ProcessedPulse) -> ChannelSpread | None:
+def channel_spread(record: CrashRecord, pulse: ProcessedPulse, *,
+                   memo: SignalMemo | None = None) -> ChannelSpread | None:
     """Each channel of a mean pulse processed alone, with the mean's settings and contact instant.
 
     Parameters
     ----------
     record : the test as read [-]
     pulse : the processed mean pulse (from :func:`process_record`) [-]
+    memo : signals loaded so far in this analysis [-]
 
     Returns
     -------
@@ -426,7 +445,8 @@ def channel_spread(record: CrashRecord, pulse: ProcessedPulse) -> ChannelSpread 
     crushes: list[float | None] = []
     traces = []
     for name in names:
-        one = process_pulse(record.signal(name), v0_mps=pulse.v0_mps, mass_kg=pulse.mass_kg, settings=settings)
+        one = process_pulse(_load(record, name, memo), v0_mps=pulse.v0_mps, mass_kg=pulse.mass_kg,
+                            settings=settings)
         traces.append((one.time_s, one.accel_mps2))
         m = pulse_metrics(one)
         peaks.append(m.peak_decel_g)
