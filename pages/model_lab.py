@@ -7,8 +7,8 @@ import streamlit as st
 
 from crashdash.errors import CrashDataError
 from crashdash.lab import figures as lab_figures
-from crashdash.lab.composite import extend_fit, fit_stepwise, predict, prepare
-from crashdash.lab.diagnose import diagnose_data
+from crashdash.lab import LabSession
+from crashdash.lab.checks import barrier_check, engine_check
 from crashdash.lab.effects import EFFECTS, model_name
 from crashdash.units import G_MPS2, KMH_PER_MPS
 from pages import _cache, _state, _widgets
@@ -34,14 +34,14 @@ if st.session_state.get("lab_for") != key:
     st.session_state["lab_diagnoses"] = {}
     st.session_state["lab_history"] = []
 
-try:
-    data = prepare(pulse)
+try:  # the session keeps its fits, diagnoses and history in the page's state
+    lab = LabSession(pulse, fits=st.session_state["lab_fits"], diagnoses=st.session_state["lab_diagnoses"],
+                     history=st.session_state["lab_history"])
 except CrashDataError as exc:
     st.error(str(exc))
     st.stop()
-
-fits: dict = st.session_state["lab_fits"]
-diagnoses: dict = st.session_state["lab_diagnoses"]
+data = lab.data
+fits = lab.fits
 effects: list[str] = st.session_state["lab_effects"]
 current = model_name(effects)
 
@@ -50,41 +50,22 @@ def _set_model(new_effects: list[str]) -> None:
     st.session_state["lab_effects"] = list(new_effects)
 
 
-def _ensure_fit(name: str, wanted: list[str]):
-    """The fit of ``wanted`` (cached per test); refit warm-started from the best known sub-model."""
-    if name in fits:
-        return fits[name]
-    parent = model_name(wanted[:-1]) if wanted else None
-    if parent in fits and wanted:
-        fit = extend_fit(data, fits[parent], wanted[-1])
-    else:
-        fit = fit_stepwise(data, wanted)
-    fits[name] = fit
-    return fit
-
-
-if current not in diagnoses:
+if current not in lab.diagnoses:
     with st.status(f"Diagnosing {current}…", expanded=True) as status:
         bar = st.progress(0.0)
 
         def _progress(message: str, fraction: float) -> None:
             bar.progress(min(max(fraction, 0.0), 1.0), text=message)
 
-        try:
-            base_fit = _ensure_fit(current, effects)
-            # candidate fits double as the fits of the models one step further
-            diagnosis = diagnose_data(data, pulse, base=effects, base_fit=base_fit, progress=_progress)
+        try:  # candidate fits double as the fits of the models one step further
+            lab.diagnose(effects, progress=_progress)
         except CrashDataError as exc:
             status.update(label=str(exc), state="error")
             st.stop()
-        for cand in diagnosis.candidates:
-            fits.setdefault(cand.model, cand.fit)
-        diagnoses[current] = diagnosis
         status.update(label=f"Diagnosed {current}", state="complete", expanded=False)
-diagnosis = diagnoses[current]
-history: list = st.session_state["lab_history"]
-if not history or history[-1] != current:
-    history.append(current)
+diagnosis = lab.diagnose(effects)
+lab.visit(effects)
+history = lab.history
 
 # ---------------------------------------------------------------------------------------------------------------------
 st.markdown(f"**Current model:** `{current}`")
@@ -116,6 +97,14 @@ c2.plotly_chart(lab_figures.residual_against_figure(ev.measured_velocity_mps, ev
                                                     x_title="measured velocity [m/s]",
                                                     title="Residual against velocity"), width="stretch", config=_widgets.PLOTLY_CONFIG)
 st.plotly_chart(lab_figures.force_deflection_lab_figure(ev, model_label=current), width="stretch", config=_widgets.PLOTLY_CONFIG)
+# channels the model was not fitted to: the barrier's load cells, the engine accelerometer (second_mass only)
+for check in (barrier_check(data, diagnosis.baseline), engine_check(data, diagnosis.baseline)):
+    if check is not None:
+        st.plotly_chart(lab_figures.second_measurement_figure(check, model_label=current), width="stretch",
+                        config=_widgets.PLOTLY_CONFIG)
+if data.engine_accel_mps2 is not None and "second_mass" not in effects:
+    st.caption(f"The test has an engine channel ({data.engine_channel}): add second_mass to check the model's engine "
+               "against it.")
 
 st.subheader("Candidate effects")
 if diagnosis.candidates:
@@ -164,9 +153,9 @@ def what_if() -> None:
     mass = w2.number_input("Test mass [kg]", min_value=_state.MASS_RANGE_KG[0], max_value=_state.MASS_RANGE_KG[1],
                            value=_widgets.clip(data.mass_kg, _state.MASS_RANGE_KG), step=10.0, key="lab_whatif_mass")
     try:
-        pred = predict(diagnosis.baseline.effects, diagnosis.baseline.parameters, v0_mps=v_kmh / KMH_PER_MPS,
-                       mass_kg=mass, slack_m=float(st.session_state.get("slack_m", 0.3)),
-                       restraint_hz=float(st.session_state.get("restraint_hz", 7.0)))
+        pred = lab.predict(effects, v0_mps=v_kmh / KMH_PER_MPS, mass_kg=mass,
+                           slack_m=float(st.session_state.get("slack_m", 0.3)),
+                           restraint_hz=float(st.session_state.get("restraint_hz", 7.0)))
     except CrashDataError as exc:
         st.error(str(exc))
         return

@@ -24,12 +24,15 @@ from crashdash.units import G_MPS2
 
 if TYPE_CHECKING:  # pragma: no cover
     from crashdash.lab.fitting import LabFit
+    from crashdash.pulse import ProcessedPulse
     from crashdash.lab.iso18571 import ObjectiveRating
     from crashdash.lab.whatif import Prediction
 
 CSV_COLUMNS: tuple[str, ...] = ("time_s", "measured_accel_mps2", "model_accel_mps2", "model_velocity_mps",
                                 "model_crush_m")
 """Columns of ``crashdash fit --out``."""
+BARRIER_COLUMN: str = "measured_barrier_force_n"
+"""The column ``crashdash fit --out`` adds where the test has barrier load cells (total force [N], compression > 0)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -52,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--model", default="kelvin", metavar="MODEL",
                    help=f"kelvin[+EFFECT...], effects: {effects} (default: kelvin)")
     f.add_argument("--out", metavar="PRED.csv", help="write measured and model histories as CSV (" +
-                   ", ".join(CSV_COLUMNS) + ")")
+                   ", ".join(CSV_COLUMNS) + f"; {BARRIER_COLUMN} where the test has barrier load cells)")
     f.add_argument("--predict-v0", type=v0_mps_arg, metavar="M_S",
                    help="what-if: run the fitted model at this impact speed [m/s]")
     f.add_argument("--predict-mass", type=mass_kg_arg, metavar="KG",
@@ -112,18 +115,24 @@ def _diagnose(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_csv(path: str, pulse, fit) -> None:
+def _write_csv(path: str, pulse: ProcessedPulse, fit: LabFit) -> None:
+    """PRED.csv: the measurement and the model on the pulse's own samples from contact to the lab window's end;
+    ``measured_barrier_force_n`` follows where the test has barrier load cells."""
+    from crashdash.serialize import csv_table
+
     hist = fit.history
     t_end = float(hist.t_s[-1])
     keep = (pulse.time_s >= 0.0) & (pulse.time_s <= t_end)
     t = pulse.time_s[keep]
-    cols = (t, pulse.accel_mps2[keep], np.interp(t, hist.t_s, hist.measured_model_mps2),
-            np.interp(t, hist.t_s, hist.velocity_mps), np.interp(t, hist.t_s, hist.crush_m))
+    cols = [t, pulse.accel_mps2[keep], np.interp(t, hist.t_s, hist.measured_model_mps2),
+            np.interp(t, hist.t_s, hist.velocity_mps), np.interp(t, hist.t_s, hist.crush_m)]
+    names = list(CSV_COLUMNS)
+    if pulse.barrier_force_n is not None:
+        names.append(BARRIER_COLUMN)
+        cols.append(np.asarray(pulse.barrier_force_n)[keep])
+    rows = ([float(v) for v in row] for row in zip(*cols, strict=True))
     with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(CSV_COLUMNS)
-        for row in zip(*cols, strict=True):
-            w.writerow([f"{row[0]:.7g}", *(f"{v:.6g}" for v in row[1:])])
+        fh.write(csv_table(names, rows))
 
 
 def fit_result_dict(fit: LabFit, adequate: bool, rating: ObjectiveRating,

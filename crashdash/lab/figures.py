@@ -15,6 +15,7 @@ import plotly.graph_objects as go
 
 from crashdash.downsample import minmax_downsample
 from crashdash.figures import MARK_COLOR, MEASURED_COLOR, MODEL_COLORS
+from crashdash.lab.checks import SecondMeasurement
 from crashdash.lab.diagnose import Candidate, Evidence
 from crashdash.lab.fitting import LabFit
 from crashdash.lab.measured import LabData
@@ -130,4 +131,20 @@ def what_if_figure(data: LabData, prediction: Prediction, *, measured_label: str
                         name=f"predicted at {prediction.v0_mps:.3g} m/s, {prediction.mass_kg:.4g} kg",
                         color=MODEL_COLORS[2], gl=False))
     fig.update_layout(**_layout(x_title="time from contact [ms]", y_title="acceleration [g]", title="What-if"))
+    return fig
+
+
+def second_measurement_figure(check: SecondMeasurement, *, model_label: str) -> go.Figure:
+    """A channel the model was not fitted to (barrier force [kN] or engine acceleration [g]) against the model's
+    prediction of it, with the misfit in the title."""
+    force = check.quantity == "barrier_force"
+    scale, unit = (1e-3, "kN") if force else (1.0 / G_MPS2, "g")
+    what = "barrier force" if force else f"engine acceleration ({check.channel})"
+    t_ms = check.t_s * 1e3
+    fig = go.Figure(_line(t_ms, check.measured * scale, name=f"measured {what}", color=MEASURED_COLOR, gl=False))
+    fig.add_trace(_line(t_ms, check.model * scale, name=f"{model_label} (not fitted to it)", color=MODEL_COLORS[0],
+                        gl=False, dash="dash"))
+    title = f"Measured {what} and the model's: nrmse {100.0 * check.nrmse:.1f} %, peak × {check.peak_ratio:.2f}"
+    fig.update_layout(**_layout(x_title="time from contact [ms]", y_title=f"{'force' if force else 'acceleration'} "
+                                f"[{unit}]", title=title))
     return fig

@@ -215,13 +215,14 @@ def prepare(pulse: ProcessedPulse, *, mass_kg: float | None = None) -> LabData:
         measured_time_s=t[keep].copy(), measured_full_mps2=a[keep].copy(),
         barrier_force_n=_on_grid(pulse, "barrier_force_n", grid),
         engine_accel_mps2=_on_grid(pulse, "engine_accel_mps2", grid),
-        engine_channel=getattr(pulse, "engine_channel", None),
+        engine_channel=pulse.engine_channel,
     )
 
 
 def _on_grid(pulse: ProcessedPulse, name: str, grid: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    """An optional channel of the pulse (on its time axis) read on the lab grid, ``None`` when the pulse has none."""
-    values = getattr(pulse, name, None)
+    """An optional channel of the pulse (``barrier_force_n``, ``engine_accel_mps2``, on its time axis) read on the
+    lab grid, ``None`` when the pulse has none."""
+    values = pulse.barrier_force_n if name == "barrier_force_n" else pulse.engine_accel_mps2
     if values is None:
         return None
     return np.interp(grid, pulse.time_s, np.asarray(values, dtype=np.float64))
