@@ -41,14 +41,21 @@ def _value(c, digits: int = 3) -> str:
 
 st.subheader(f"Vehicle {report.vehicle}".strip() + (f" ({report.accelerometer.replace('_', ' ')})"
                                                      if report.accelerometer else ""))
+def _columns(n: int, per_row: int = 4) -> list:
+    """``n`` metric slots, ``per_row`` to a row (a metric needs room for its number and unit)."""
+    slots: list = []
+    while len(slots) < n:
+        slots.extend(st.columns(per_row))
+    return slots[:n]
+
+
 shown = ("asi_1998", "asi_2010", "thiv_kmh", "phd_g", "oiv_mps", "ora_g", "olc_g", "clip3ms_g")
-cols = st.columns(len(shown))
-for col, key in zip(cols, shown):
+for col, key in zip(_columns(len(shown)), shown):
     c = report.get(key)
     if c is None:
         continue
     col.metric(c.label.split(" (")[0] + (" " + key[-4:] if key.startswith("asi") else ""), _value(c),
-               delta=c.classification if c.classification else None,
+               delta=c.classification if c.classification else None, delta_arrow="off",
                delta_color="inverse" if c.classification and c.classification.startswith("above") else "off",
                help=_cache.md_text(c.label))
 if report.get("asi_2010") is not None and report.get("asi_2010").value is not None:
@@ -57,16 +64,17 @@ if report.get("asi_2010") is not None and report.get("asi_2010").value is not No
 for d in report.dummies:
     st.subheader(f"Dummy: {d.position}" + (f" ({d.size})" if d.size else ""))
     keys = ("hic15", "hic36", "chest_3ms_g", "chest_deflection_mm", "femur_left_n", "femur_right_n", "nij")
-    cols = st.columns(len(keys))
     published = {"hic36": "hic", "chest_3ms_g": "chest_3ms_g", "femur_left_n": "femur_left_n",
                  "femur_right_n": "femur_right_n"}
-    for col, key in zip(cols, keys):
+    for col, key in zip(_columns(len(keys)), keys):
         c = d.get(key)
         if c is None:
             continue
         pub = getattr(d.published, published[key]) if d.published is not None and key in published else None
         col.metric(c.label.split(" (")[0], _value(c, 4),
-                   delta=f"published by the lab: {pub:.4g}" if pub is not None else None, delta_color="off")
+                   delta=f"published by the lab: {pub:.4g}" if pub is not None else None, delta_color="off",
+                   delta_arrow="off", help=_cache.md_text(c.reason or f"{c.label}; " + ", ".join(
+                       f"{lim.label} {lim.value:g}" for lim in c.limits)))
     left, right = st.columns(2)
     with left:
         _widgets.chart(severity_figures.hic_figure(d), key=f"severity_hic_{d.vehicle}_{d.position}")

@@ -88,7 +88,7 @@ def asi_class(value: float) -> str:
 
 
 def asi(t_s: ArrayLike, ax_mps2: ArrayLike, ay_mps2: ArrayLike | None = None, az_mps2: ArrayLike | None = None, *,
-        edition: Edition = "1998") -> AsiResult:
+        edition: Edition = "1998", from_s: float | None = None) -> AsiResult:
     """Acceleration Severity Index of vehicle accelerations (EN 1317-1).
 
     Parameters
@@ -98,6 +98,9 @@ def asi(t_s: ArrayLike, ax_mps2: ArrayLike, ay_mps2: ArrayLike | None = None, az
     ay_mps2 : lateral acceleration [m/s²], or None (x-only, the frontal case)
     az_mps2 : vertical acceleration [m/s²], or None
     edition : [-] ``"1998"`` (50 ms moving average) or ``"2010"`` (13 Hz four-pole phaseless Butterworth)
+    from_s : the maximum is taken over t ≥ from_s [s] (contact), while the average and the filter see the whole
+        record (the quiet samples before contact included, so the filter does not run on an extension of the pulse);
+        None: over the whole record
     """
     if edition not in ("1998", "2010"):
         raise CrashDataError(f"edition must be '1998' or '2010', got {edition!r}.")
@@ -117,16 +120,17 @@ def asi(t_s: ArrayLike, ax_mps2: ArrayLike, ay_mps2: ArrayLike | None = None, az
         axes += name
     assert total is not None
     curve = np.sqrt(total)
-    i = int(np.argmax(curve))
+    search = np.flatnonzero(ts >= from_s) if from_s is not None else np.arange(ts.size)
+    if search.size == 0:
+        raise CrashDataError(f"The record has no {'window' if edition == '1998' else 'sample'} after {from_s:g} s.")
+    i = int(search[np.argmax(curve[search])])
     return AsiResult(edition=edition, t_s=ts, asi_curve=curve, value=float(curve[i]), time_s=float(ts[i]), axes=axes)
 
 
 def _axes(inp: VehicleInputs) -> tuple[NDArray[np.float64], list[NDArray[np.float64] | None], tuple[str, ...]]:
-    """Time from the start instant on and the x, y, z accelerations on the x channel's grid."""
+    """The x channel's time grid (whole record) and the x, y, z accelerations on it."""
     assert inp.x is not None
-    t_all = inp.x.t_s
-    keep = t_all >= inp.start_s
-    t = t_all[keep]
+    t = inp.x.t_s
     out: list[NDArray[np.float64] | None] = []
     names: list[str] = []
     for ch in (inp.x, inp.y, inp.z):
@@ -151,7 +155,7 @@ def compute(inp: VehicleInputs) -> tuple[CriterionValue, ...]:
     for edition in ("1998", "2010"):
         key = f"asi_{edition}"
         try:
-            r = asi(t, ax, ay, az, edition=edition)  # type: ignore[arg-type]
+            r = asi(t, ax, ay, az, edition=edition, from_s=inp.start_s)  # type: ignore[arg-type]
         except CrashDataError as exc:
             out.append(missing(key, labels[edition], "-", f"ASI {edition} not computed: {exc}", limits))
             continue

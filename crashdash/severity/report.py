@@ -387,7 +387,7 @@ def asi_curves(report: SeverityReport) -> dict[str, _asi.AsiResult]:
     out = {}
     for edition in ("1998", "2010"):
         try:
-            out[edition] = _asi.asi(t, ax, ay, az, edition=edition)  # type: ignore[arg-type]
+            out[edition] = _asi.asi(t, ax, ay, az, edition=edition, from_s=vin.start_s)  # type: ignore[arg-type]
         except CrashDataError:
             continue
     return out
