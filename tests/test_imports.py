@@ -156,3 +156,13 @@ def test_the_core_never_imports_streamlit():
         names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
         names |= {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
         assert not any(n == "streamlit" or n.startswith("streamlit.") for n in names), path
+
+
+def test_the_code_points_to_no_machine_path():
+    # The project stands alone: no source, test or page refers to a folder outside the repository.
+    needles = ("/" + "work/", "shared" + "/reference", "../" + "shared")
+    files = [*PACKAGE.rglob("*.py"), *(ROOT / "tests").rglob("*.py"), *(ROOT / "pages").rglob("*.py"),
+             *(ROOT / "benchmarks").rglob("*.py"), ROOT / "app.py"]
+    offenders = sorted(str(p.relative_to(ROOT)) for p in files if p.is_file() and "__pycache__" not in p.parts
+                       and any(n in p.read_text(encoding="utf-8", errors="replace") for n in needles))
+    assert offenders == []
