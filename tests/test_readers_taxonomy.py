@@ -109,3 +109,18 @@ def test_delimited_time_zero_line():
     assert read_crash_bytes({"a.csv": f"time_s,a_g\n{body}".encode()}).metadata.time_zero == "unknown"
     odd = read_crash_bytes({"a.csv": f"# time_zero: trigger\ntime_s,a_g\n{body}".encode()})
     assert odd.metadata.time_zero == "unknown" and any("time_zero" in w for w in odd.warnings)
+
+
+def test_plain_ev5_channel_files_parse_like_the_general_parser():
+    from crashdash.readers.delimited import parse_table
+    from crashdash.readers.ev5 import _plain_xy
+
+    raw = (TAURUS / "channels" / "v07292.145").read_bytes()
+    np.testing.assert_array_equal(_plain_xy(raw), parse_table(raw, label="145").data)
+    assert _plain_xy(b"time value\n0 1\n") is None  # a header: the general parser decides
+    assert _plain_xy(b"0 1\n\n1 2\n") is None and _plain_xy(b"0 1 2\n") is None and _plain_xy(b"") is None
+    assert _plain_xy(b"0\t1\r\n1\t2").tolist() == [[0.0, 1.0], [1.0, 2.0]]
+    files = ev5_set()
+    files["v90001.001"] = b"# a comment line\n" + files["v90001.001"]
+    sig = read_crash_bytes(files).signal("001")
+    assert sig.time_s.size == read_crash_bytes(ev5_set()).signal("001").time_s.size

@@ -158,6 +158,24 @@ def _field(fields: list[str], i: int) -> str:
     return fields[i - 1] if len(fields) >= i else ""
 
 
+def _plain_xy(raw: bytes) -> np.ndarray | None:
+    """The two columns of a plain NHTSA channel file (``time<TAB>value`` lines of numbers, nothing else), parsed
+    in one step; ``None`` for anything else (a header, a comment, blank lines, other column counts), which then
+    goes through the general delimited parser. An EV5 barrier has up to ~180 such files: the general parser's
+    line scanning costs about 5× more per file."""
+    tokens = raw.split()
+    if not tokens or len(tokens) % 2:
+        return None
+    try:
+        values = np.array(tokens, dtype=np.float64)
+    except ValueError:
+        return None
+    lines = raw.count(b"\n") + (0 if raw.endswith(b"\n") else 1)
+    if lines != len(tokens) // 2:  # exactly two numbers on every line
+        return None
+    return values.reshape(-1, 2)
+
+
 def _sniff(files: FileSet) -> bool:
     return files.one_with_suffix(".ev5", "EV5 files") is not None
 
@@ -244,8 +262,12 @@ def read_ev5(files: FileSet, *, time_unit: str | None = None, accel_unit: str | 
         c = by_name[key]
         file_label = present[c.curve]
         refuse_not_text(files.read(file_label), label=file_label)
-        table = parse_table(files.take(file_label), label=file_label)  # bytes: no decoded copy of the file
-        t_s, y = table.data[:, 0], table.data[:, 1]
+        raw = files.take(file_label)
+        xy = _plain_xy(raw)
+        if xy is None:  # anything but plain "time value" lines: the general parser, with its messages
+            xy = parse_table(raw, label=file_label).data  # bytes: no decoded copy of the file
+        del raw
+        t_s, y = xy[:, 0], xy[:, 1]
         check_time(t_s, label=file_label)
         notes: list[str] = []
         if c.status.upper() not in ("AM", ""):
