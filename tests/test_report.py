@@ -590,15 +590,6 @@ def test_pdf_is_refused_in_one_line_without_chromium(sample: Path, tmp_path: Pat
     assert err.count("\n") == 1 and "needs Chromium" in err and "no-such-chromium" in err
     assert not out.exists()  # refused before any work
 
-    import importlib.util
-
-    real = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "playwright" else real(name, *a))
-    monkeypatch.delenv("CRASHDASH_CHROMIUM")
-    assert main(["report", str(sample), "--pdf", "-o", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "playwright" in err and not out.exists()
-
 
 def test_real_test_report_draws_the_severity_figures(nhtsa_report):
     _, html, _ = nhtsa_report

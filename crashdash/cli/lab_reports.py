@@ -32,8 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="also run the model lab's diagnosis (of --model, else of Kelvin) for the verdict on page 1 "
                         "(about 10 s on a real test)")
     r.add_argument("--pdf", action="store_true",
-                   help="also print the report to an A4 PDF beside the HTML (same name, .pdf) with headless Chromium; "
-                        "needs the playwright package and Chromium (/usr/bin/chromium, or CRASHDASH_CHROMIUM)")
+                   help="also print the report to an A4 PDF beside the HTML (same name, .pdf) with headless Chromium "
+                        "(/usr/bin/chromium, or CRASHDASH_CHROMIUM; driven through Playwright when installed)")
     r.set_defaults(handler=_report)
 
     b = sub.add_parser("batch", help="analyse many tests into one results CSV (parallel; optional Dask cluster)",

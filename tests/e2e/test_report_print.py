@@ -86,3 +86,18 @@ def test_print_layout_keeps_the_summary_on_page_one_and_figures_and_tables_whole
             page.screenshot(path=str(artifacts / f"report-print-{sample.stem}.png"))
         finally:
             context.close()
+
+
+def test_chromium_alone_prints_the_same_pages_as_playwright(tmp_path: Path):
+    """Without Playwright (a development dependency) --pdf uses Chromium's own --print-to-pdf: the same pages."""
+    from crashdash.report import write_pdf
+
+    html = tmp_path / "pole.report.html"
+    assert main(["report", str(SYNTHETIC), "-o", str(html)]) == 0
+    by_chromium = write_pdf(html, tmp_path / "chromium.pdf", engine="chromium")
+    by_playwright = write_pdf(html, tmp_path / "playwright.pdf", engine="playwright")
+    pages = _pages_text(by_chromium)
+    assert pages == _pages_text(by_playwright)
+    n = len(pages)
+    assert all(f"page {i} of {n}" in text and "SYNTHETIC Kelvin pole test" in text for i, text in enumerate(pages, 1))
+    assert "time since contact [s]" in " ".join(pages)  # the figures drew before the page was printed
