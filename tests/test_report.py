@@ -670,3 +670,11 @@ def test_the_appendix_command_reproduces_the_set_digest(nhtsa_report):
     out = subprocess.run(["sh", "-c", folder.replace("FOLDER", "channels")], cwd=NHTSA, capture_output=True,
                          text=True, check=True).stdout.split()[0]
     assert out in channels
+
+
+def test_real_test_report_links_only_inside_itself(nhtsa_report):
+    _, html, _ = nhtsa_report
+    checker = _check(html)
+    assert checker.problems == [] and checker.stack == []
+    assert checker.urls and all(u.startswith("#") and u[1:] in checker.ids for u in checker.urls), checker.urls
+    assert checker.links == 0 and len(checker.ids) == len(set(checker.ids))
