@@ -678,3 +678,21 @@ def test_real_test_report_links_only_inside_itself(nhtsa_report):
     assert checker.problems == [] and checker.stack == []
     assert checker.urls and all(u.startswith("#") and u[1:] in checker.ids for u in checker.urls), checker.urls
     assert checker.links == 0 and len(checker.ids) == len(set(checker.ids))
+
+
+def test_folded_file_table_escapes_folder_and_file_names(sample: Path):
+    from crashdash.analysis import analyze_record
+    from crashdash.readers import read_crash_file
+
+    analysis = analyze_record(read_crash_file(sample), fit_models=False)
+    folder = "<iframe src=javascript:alert(5)>"
+    files = {f"{folder}/{NASTY_FILE[:-4]}{i}.csv": bytes([i]) * 10 for i in range(5)}
+    files[NASTY_LAB] = b"top level"
+    html = build_report(analysis, files=files, generated_at="t")
+    tags = _Tags()
+    tags.feed(html)
+    assert not {"iframe", "img"} & tags.tags and not [a for a in tags.attrs if a.startswith("on")]
+    assert not any("alert(" in t for a, t in _check(html).scripts if a.get("type") != "application/json")
+    appendix = _words(_section(html, '<section class="page appendix"'))
+    assert f"{folder}/ 5 files" in appendix and NASTY_LAB in appendix  # folded, shown as text
+    assert sum(f"{folder}/{NASTY_FILE[:-4]}{i}.csv" in appendix for i in range(5)) == 5  # the screen-only list
