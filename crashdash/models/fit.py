@@ -43,6 +43,7 @@ from crashdash.models.scoring import (
     window_end_s,
 )
 from crashdash.pulse import ProcessedPulse, pulse_metrics
+from crashdash.serialize import field_values, to_jsonable
 
 ModelName = Literal["kelvin", "maxwell"]
 """The names of the registered closed-form models (:data:`crashdash.models.registry.CLOSED_FORM_MODELS`)."""
@@ -109,30 +110,8 @@ class ModelFit:
     compared_accel_mps2: NDArray[np.float64] = field(repr=False, compare=False)
 
     def to_dict(self) -> dict:
-        """JSON-able scalars (``inf`` → None)."""
-
-        def fin(x: float | None) -> float | None:
-            return None if x is None or not math.isfinite(x) else float(x)
-
-        return {
-            "model": self.model,
-            "k_n_per_m": fin(self.k_n_per_m),
-            "c_ns_per_m": fin(self.c_ns_per_m),
-            "zeta": fin(self.zeta),
-            "f_hz": fin(self.f_hz),
-            "nrmse": fin(self.nrmse),
-            "max_crush_m": fin(self.max_crush_m),
-            "time_of_max_crush_s": fin(self.time_of_max_crush_s),
-            "restitution": fin(self.restitution),
-            "separation_time_s": fin(self.separation_time_s),
-            "crush_error": fin(self.crush_error),
-            "tm_error": fin(self.tm_error),
-            "success": self.success,
-            "message": self.message,
-            "filtered_cfc": self.filtered_cfc,
-            "window_s": [fin(self.window_s[0]), fin(self.window_s[1])],
-            "contact_shift_s": fin(self.contact_shift_s),
-        }
+        """JSON-able scalars (``inf`` → None): every field but the histories, the start label and the cost."""
+        return to_jsonable(field_values(self, exclude=("response", "start", "nfev")))
 
 
 def _starts(spec: ClosedFormModel, v0: float, m: float, tm: float | None, crush: float | None
