@@ -114,7 +114,7 @@ def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn: ModelFn
     model_tm_s : the model's t_m [s] (closed form), ``inf`` when it never peaks
     model_crush_m : the model's C [m] (closed form)
     cell_average : on the CFC route, compare sample-interval averages of the model acceleration [-], as a fit with a
-        contact shift does (:func:`crashdash.models.fit.score_model`)
+        contact shift does (:func:`crashdash.models.scoring.score_model`)
 
     Returns
     -------
