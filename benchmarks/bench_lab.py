@@ -1,6 +1,6 @@
 """Benchmark the model lab on a synthetic 20 kHz × 0.3 s record (20 ms pre-trigger + 0.28 s after contact).
 
-- ``diagnose`` with all candidates (Kelvin baseline plus the five library effects, each fitted): goal ≤ 2 s;
+- ``diagnose`` with all candidates (Kelvin baseline plus every library effect, each fitted): goal ≤ 0.5 s (issue 12);
 - one composite fit (Kelvin, then + the effect, warm-started): goal ≤ 0.5 s, for each effect.
 
 The record is the hidden-effect case ``nonlinear+plastic`` of :mod:`crashdash.lab.hidden` (a truth with two effects,
@@ -57,7 +57,7 @@ def main() -> None:
     d = diagnose(pulse)
     print(f"diagnose: verdict {d.verdict}, suggestion {d.suggested_effect}")
     print(f"diagnose, all {len(EFFECTS)} candidates: median {median_time(lambda: diagnose(pulse), args.repeat)} "
-          "(goal ≤ 2 s)")
+          "(goal ≤ 0.5 s)")
     data = prepare(pulse)
     kelvin = median_time(lambda: fit_stepwise(data, ()), args.repeat)
     print(f"fit kelvin (closed form): median {kelvin}")
