@@ -18,7 +18,7 @@ from collections import OrderedDict
 from collections.abc import Callable, Hashable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import streamlit as st
@@ -468,6 +468,7 @@ def activate_path(path: Path, *, kind: str) -> str | None:
     return None
 
 
+@runtime_checkable
 class UploadedLike(Protocol):
     name: str
 
@@ -499,7 +500,8 @@ def handle_upload(uploaded: Iterable[UploadedLike] | UploadedLike | None) -> str
     """
     if uploaded is None:
         return None
-    items = [uploaded] if hasattr(uploaded, "getvalue") else list(uploaded)
+    items: list[UploadedLike] = ([uploaded] if isinstance(uploaded, UploadedLike)  # one file
+                                 else list(uploaded))
     seen = set(st.session_state.get("upload_seen") or ())
     ids = [_upload_id(f) for f in items]
     st.session_state["upload_seen"] = tuple(ids)
