@@ -85,6 +85,16 @@ def test_asi_long_12g_plateau():
     assert asi(t, a, edition="2010").value == pytest.approx(expected_2010, abs=2e-4)
 
 
+def test_asi_2010_ignores_a_noisy_first_sample_and_sees_the_quiet_pre_trigger():
+    t = grid(1.0) - 0.02  # 20 ms of pre-trigger, as NHTSA records have
+    a = np.where((t >= 0.0) & (t <= 0.08), -20 * G_MPS2 * np.sin(np.pi * np.clip(t, 0, 0.08) / 0.08), 0.0)
+    clean = asi(t, a, edition="2010", from_s=0.0)
+    noisy = a.copy()
+    noisy[0] = -15 * G_MPS2  # one bad end sample (a filtered record's first sample can be one)
+    assert asi(t, noisy, edition="2010", from_s=0.0).value == pytest.approx(clean.value, rel=2e-3)
+    assert clean.asi_curve[0] < 0.02  # quiet before contact: no mirrored pulse in the extension
+
+
 def test_asi_three_axes_and_classes():
     t = grid(0.5)
     ax, ay, az = (np.full_like(t, -6 * G_MPS2), np.full_like(t, 4.5 * G_MPS2), np.full_like(t, 5 * G_MPS2))

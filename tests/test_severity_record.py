@@ -231,10 +231,11 @@ def test_figures_mark_the_windows_and_peaks(report_7292):
     hic = figures.hic_figure(driver)
     shapes = [s for s in hic.layout.shapes if s.type == "rect"]
     assert len(shapes) == 2  # the HIC36 and HIC15 windows
+    assert any((t.name or "").startswith("HIC36 = 1115 (84.72–106.64 ms)") for t in hic.data)
     assert {round(s.x0, 5) for s in shapes} == {0.08472, 0.0904}
     assert any("published by the lab: HIC 1114" in (t.name or "") for t in hic.data)
     chest = figures.chest_figure(driver)
-    assert any("3 ms clip = 59.2 g" in (a.text or "") for a in chest.layout.annotations)
+    assert any("3 ms clip = 59.2 g" in (t.name or "") for t in chest.data)
     assert figures.loads_figure(driver) is None  # 7292's shipped channels have no femur or deflection
     assert len(figures.asi_figure(report_7292).data) == 4  # two editions, each with its maximum marked
     rows = figures.criteria_rows(report_7292)

@@ -15,6 +15,7 @@ Impact severity classes (EN 1317-2): A for ASI ≤ 1.0, B for ≤ 1.4, C for ≤
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -68,15 +69,22 @@ def butterworth_13hz(a: NDArray[np.float64], *, fs_hz: float) -> NDArray[np.floa
     """EN 1317-1:2010's four-pole phaseless 13 Hz Butterworth low-pass.
 
     SAE J211-1's CFC filter is exactly a two-pole Butterworth (bilinear transform, pre-warped at its design frequency
-    2.0775·CFC) run forward and backward with mirrored ends, so the class CFC = 13/2.0775 is this filter; the ends are
-    extended by 0.2 s (the 13 Hz response has decayed below 10⁻³ after 0.12 s).
+    2.0775·CFC) run forward and backward, so the class CFC = 13/2.0775 is this filter. The ends are extended by 0.2 s
+    (the 13 Hz response has decayed below 10⁻³ after 0.12 s) with the mean of the first and the last 20 ms held, not
+    mirrored: the vehicle's acceleration is steady before contact and after the crash, while a mirror would put an
+    inverted copy of the pulse just before the record (its 13 Hz response reaches well into a short pre-trigger);
+    the 20 ms mean rather than the end sample, since one noisy end sample held for 0.2 s would act as a step.
 
     Parameters
     ----------
     a : samples [any unit], uniformly spaced
     fs_hz : sample rate [Hz], > 0
     """
-    return cfc_filter(a, fs_hz=fs_hz, cfc=BUTTERWORTH_HZ / CFC_DESIGN_FACTOR, extend_s=0.2)
+    data = np.asarray(a, dtype=np.float64)
+    n = int(math.ceil(0.2 * fs_hz))
+    edge = max(1, min(int(0.02 * fs_hz), data.size // 4))
+    padded = np.concatenate((np.full(n, data[:edge].mean()), data, np.full(n, data[-edge:].mean())))
+    return cfc_filter(padded, fs_hz=fs_hz, cfc=BUTTERWORTH_HZ / CFC_DESIGN_FACTOR, extend_s=0.0)[n:n + data.size]
 
 
 def asi_class(value: float) -> str:

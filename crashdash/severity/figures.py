@@ -29,8 +29,16 @@ def _layout(*, x_title: str, y_title: str, height: int, title: str | None) -> di
 
 
 def _band(fig: go.Figure, t1: float, t2: float, *, color: str, label: str) -> None:
-    fig.add_vrect(x0=t1, x1=t2, fillcolor=color, line_width=0, layer="below",
-                  annotation_text=label, annotation_position="top left", annotation_font_size=12)
+    """A shaded window, named in the legend (annotations of overlapping windows would collide)."""
+    fig.add_vrect(x0=t1, x1=t2, fillcolor=color, line_width=0, layer="below")
+    fig.add_trace(go.Scatter(x=[None], y=[None], mode="markers", name=label, hoverinfo="skip",
+                             marker=dict(symbol="square", size=14, color=color.replace("0.16", "0.5"))))
+
+
+def _level(fig: go.Figure, t: np.ndarray, y: float, *, label: str, color: str, dash: str) -> None:
+    """A horizontal level across the record, named in the legend."""
+    fig.add_trace(go.Scatter(x=[float(t[0]), float(t[-1])], y=[y, y], mode="lines", name=label,
+                             line=dict(color=color, width=1.4, dash=dash), hovertemplate=f"{label}<extra></extra>"))
 
 
 def asi_figure(report: SeverityReport, *, height: int = 380, title: str | None = "ASI(t), EN 1317-1") -> go.Figure:
@@ -78,7 +86,8 @@ def hic_figure(dummy: DummySeverity, *, height: int = 380, max_points: int = DEF
     for i, key in enumerate(("hic36", "hic15")):
         c = dummy.get(key)
         if c is not None and c.value is not None and c.window_s is not None:
-            _band(fig, c.window_s[0], c.window_s[1], color=WINDOW_COLORS[i], label=f"{key.upper()} = {c.value:.0f}")
+            _band(fig, c.window_s[0], c.window_s[1], color=WINDOW_COLORS[i],
+                  label=f"{key.upper()} = {c.value:.0f} ({c.window_s[0] * 1000:.2f}–{c.window_s[1] * 1000:.2f} ms)")
     pub = dummy.published
     if pub is not None and pub.hic_t1_s is not None and pub.hic_t2_s is not None:
         peak = float(a_g.max())
@@ -107,14 +116,15 @@ def chest_figure(dummy: DummySeverity, *, height: int = 380, max_points: int = D
     fig.add_trace(_gl(t, a / G_MPS2, name="chest resultant (CFC 180)", color=MEASURED_COLOR, max_points=max_points))
     c = dummy.get("chest_3ms_g")
     if c is not None and c.value is not None:
-        _hline(fig, c.value, yref="y", label=f"3 ms clip = {c.value:.1f} g", color=MODEL_COLORS[0])
+        _level(fig, t, c.value, label=f"3 ms clip = {c.value:.1f} g (shaded: 3 ms above it)", color=MODEL_COLORS[0],
+               dash="solid")
         for t1, t2 in c.details.get("intervals_s", []):
             fig.add_vrect(x0=t1, x1=t2, fillcolor=WINDOW_COLORS[0], line_width=0, layer="below")
     if dummy.published is not None and dummy.published.chest_3ms_g is not None:
-        _hline(fig, dummy.published.chest_3ms_g, yref="y", dash="dash",
-               label=f"published by the lab: {dummy.published.chest_3ms_g:.1f} g")
+        _level(fig, t, dummy.published.chest_3ms_g, label=f"published by the lab: {dummy.published.chest_3ms_g:.1f} g",
+               color=MARK_COLOR, dash="dash")
     for lim in (c.limits if c is not None else ()):
-        _hline(fig, lim.value, yref="y", label=f"{lim.label} {lim.value:g} g", dash="dashdot")
+        _level(fig, t, lim.value, label=f"{lim.label} {lim.value:g} g", color=MARK_COLOR, dash="dot")
     return fig
 
 
