@@ -572,21 +572,9 @@ def kelvin_method1(
     message = _method1_message(ratio=ratio, tc=tc, tm_s=tm_s, r_min=r_min, feasible=feasible, source=source, z=z,
                                f_hz=f_hz, f_hz_given=f_hz_given, crush_error=crush_error, model_tm=model_tm,
                                model_crush=model_crush, model_ratio=model_ratio)
-    return KelvinMethod1(
-        ratio=ratio,
-        feasible=bool(feasible),
-        zeta=z,
-        zeta_source=source,
-        regime=_regime(z),
-        f_hz=f_hz,
-        k_n_per_m=k,
-        c_ns_per_m=c,
-        model_tm_s=model_tm,
-        model_crush_m=model_crush,
-        crush_error=crush_error,
-        centroid_time_s=tc,
-        message=message,
-    )
+    return KelvinMethod1(ratio=ratio, feasible=bool(feasible), zeta=z, zeta_source=source, regime=_regime(z), f_hz=f_hz,
+                         k_n_per_m=k, c_ns_per_m=c, model_tm_s=model_tm, model_crush_m=model_crush,
+                         crush_error=crush_error, centroid_time_s=tc, message=message)
 
 
 KELVIN = ClosedFormModel(
