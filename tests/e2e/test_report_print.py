@@ -46,7 +46,7 @@ def test_report_pdf_of_the_real_test_has_title_page_numbers_and_the_summary_firs
     assert sizes and all(abs(float(w) - A4_PT[0]) < 1.5 and abs(float(h) - A4_PT[1]) < 1.5 for w, h in sizes)
     pages = _pages_text(pdf)
     n = len(pages)
-    assert 3 <= n <= 8  # the summary, figures and results, the appendix (the file table is folded: no hash pages)
+    assert n >= 3  # the summary, the results, the appendix
     for i, text in enumerate(pages, start=1):
         assert f"page {i} of {n}" in text  # the footer
         assert "FORD TAURUS INTO FORD TAURUS" in text  # the title in every page's header (EV5 title line)
@@ -55,7 +55,8 @@ def test_report_pdf_of_the_real_test_has_title_page_numbers_and_the_summary_firs
     assert first.index("Summary") < first.index("Models and their errors") < first.index("tested by")
     assert "2007 1FAFP53U47A104468" in first and "1735 kg" in first  # vehicle and mass as the EV5 file states
     assert "Appendix" not in first and "Processing settings" not in first
-    assert "Appendix: provenance" in " ".join(pages[1:])
+    start = next(i for i, text in enumerate(pages) if "Appendix: provenance" in text)
+    assert 1 <= start and n - start <= 2  # the whole provenance, 30 files' hashes included, on at most two pages
     assert re.search(r"channels/\s*28 files", " ".join(pages))  # 28 curve files on one line
 
 
