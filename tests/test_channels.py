@@ -91,7 +91,7 @@ def test_detection_option_loses_the_crush_before_the_onset():
     d = result.to_dict()
     assert d["contact_source"] == "detected" and d["contact_time_s"] == pytest.approx(TRUTH.onset_s, abs=0.0006)
     lost = TRUTH.max_crush_m - d["max_crush_m"]
-    # detecting "contact" at the onset loses about v0·onset of crush (formulas.md §8: 4 ms at 56 km/h ≈ 6 cm)
+    # detecting "contact" at the onset loses about v0·onset of crush (v0·Δt: 4 ms at 56 km/h ≈ 6 cm)
     assert lost == pytest.approx(TRUTH.v0_mps * d["contact_time_s"], rel=0.05)
     manual = analyze_record(record, settings=PulseSettings(contact_time_s=0.0), fit_models=False).to_dict()
     assert manual["contact_source"] == "manual"

@@ -34,7 +34,7 @@ def _grid(fs, pre_s=0.02, post_s=0.3):
 
 
 def _kelvin_closed_form(*, zeta, f_hz, v0):
-    """t_m, C, t_f, COR of a Kelvin pulse from formulas.md section 2 (paper eqs. 7, 8 and the t_m, C relations)."""
+    """t_m, C, t_f, COR of a Kelvin pulse from Pawlus et al. section 2 (eqs. 7, 8 and the t_m, C relations)."""
     omega = 2 * math.pi * f_hz
     r = math.sqrt(1 - zeta**2)
     t_m = math.atan(r / zeta) / r / omega
@@ -120,7 +120,7 @@ def test_half_sine_pulse(cfc):
 
 @pytest.mark.parametrize("cfc", [None, 180])
 def test_square_wave_pulse(cfc):
-    # a = -A for 0 <= t < T: t_m = v0 / A, C = v0^2 / (2A), ESW = A, t_c / t_m = 1/2 (formulas.md section 1)
+    # a = -A for 0 <= t < T: t_m = v0 / A, C = v0^2 / (2A), ESW = A, t_c / t_m = 1/2 (constant deceleration; Pawlus et al. eq. 26)
     amp, length, v0, fs = 20 * G, 0.08, 10.0, 10_000.0
     t = _grid(fs)
     a = np.where((t >= 0) & (t < length - 0.5 / fs), -amp, 0.0)
@@ -169,7 +169,7 @@ def test_manual_contact_between_samples(cfc):
 
 
 def test_paper_fiesta_kelvin_parameters_reproduce_tm_and_c():
-    # formulas.md section 2 (paper section 6.3): k = 166,809 N/m, c = 1,207 N s/m, m = 873 kg, v0 = 11 m/s give
+    # Pawlus et al. section 6.3: k = 166,809 N/m, c = 1,207 N s/m, m = 873 kg, v0 = 11 m/s give
     # t_m = 0.110 s and C = 0.737 m.
     fs = 10_000.0
     t = _grid(fs, post_s=0.5)
@@ -377,7 +377,7 @@ def test_time_zero_source_decides_between_the_file_and_detection():
 
 @pytest.mark.parametrize("cfc", [None, 60])
 def test_barrier_balances_of_a_rigid_body(cfc):
-    # F = −m·a for a rigid vehicle: ∫F dx to t_m = ½·m·v0² and ∫F dt to separation = m·ΔV (formulas.md §8)
+    # F = −m·a for a rigid vehicle: ∫F dx to t_m = ½·m·v0² and ∫F dt to separation = m·ΔV (work-energy and impulse-momentum of the rigid body)
     from dataclasses import replace
 
     t, a = _late_half_sine(onset=0.0)
