@@ -17,11 +17,14 @@ import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "samples" / "synthetic_kelvin_pole_35kmh.csv"
+
+_NEUTRAL_CWD = tempfile.mkdtemp(prefix="bench_cli_")  # ``-c``/``-m`` put the working folder first on sys.path
 
 CASES: dict[str, list[str]] = {
     "import floor (numpy+pandas+scipy.optimize)": ["-c", "import numpy, pandas, scipy.optimize"],
@@ -29,6 +32,8 @@ CASES: dict[str, list[str]] = {
     "crashdash channels": ["-m", "crashdash", "channels", str(SAMPLE)],
     "crashdash analyze": ["-m", "crashdash", "analyze", str(SAMPLE)],
     "crashdash diagnose": ["-m", "crashdash", "diagnose", str(SAMPLE)],
+    "imports of diagnose only (no fit)": ["-c", "import crashdash.cli, crashdash.cli.lab, crashdash.lab.diagnose, "
+                                          "crashdash.analysis, crashdash.pulse, crashdash.readers"],
 }
 
 
@@ -36,7 +41,7 @@ def _time(args: list[str], env: dict[str, str]) -> tuple[float, float]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     done = subprocess.run([sys.executable, *args], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                          check=False, cwd=ROOT)
+                          check=False, cwd=_NEUTRAL_CWD)
     elapsed = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:

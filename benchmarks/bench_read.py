@@ -109,6 +109,7 @@ def make_lying_zip(path: Path, real_bytes: int = 2_200_000_000, declared: int = 
 
 
 _MAX_BYTES = 6 << 30
+_NEUTRAL_CWD = tempfile.mkdtemp(prefix="bench_read_")  # ``-c`` puts the working folder first on sys.path: no package
 
 
 def _cap_memory() -> None:  # an unbounded reader (the old one on /dev/zero) must not take a shared machine down
@@ -119,7 +120,7 @@ def _run(script: str, args: list[str], env: dict[str, str], timeout: float) -> l
     t0 = time.perf_counter()
     try:
         done = subprocess.run([sys.executable, "-c", script, *args], env=env, capture_output=True, text=True,
-                              timeout=timeout, check=False, preexec_fn=_cap_memory)
+                              timeout=timeout, check=False, preexec_fn=_cap_memory, cwd=_NEUTRAL_CWD)
     except subprocess.TimeoutExpired:
         return [f"{time.perf_counter() - t0:.3f}", "?", f"TIMEOUT after {timeout:.0f} s"]
     if done.returncode != 0:
