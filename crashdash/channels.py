@@ -33,7 +33,7 @@ PAIRS: tuple[tuple[str, str, str], ...] = (
     ("rear_seat_left", "rear_seat_right", "rear-seat crossmember"),
     ("sill_left", "sill_right", "sill"),
 )
-"""Left/right accelerometer pairs whose mean is the rigid-body pulse, in order of preference (formulas.md §8)."""
+"""Left/right accelerometer pairs whose mean is the rigid-body pulse, in order of preference (docs/theory/real-files.md)."""
 
 SPREAD_WARNING_CRUSH: float = 0.10
 """Channels whose maximum crush C differ by more than this fraction of the mean pulse's C are reported [-]."""

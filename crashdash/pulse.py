@@ -140,7 +140,7 @@ class ProcessedPulse:
 
 @dataclass(frozen=True)
 class PulseMetrics:
-    """The crash-pulse figures (Pawlus et al. section 1; formulas.md §1). Times from the contact instant.
+    """The crash-pulse figures (Pawlus et al. section 1; docs/theory/pulse-and-filter.md). Times from the contact instant.
 
     Attributes
     ----------
@@ -479,7 +479,7 @@ def pulse_metrics(pulse: ProcessedPulse) -> PulseMetrics:
 
 
 BALANCE_WARNING: float = 0.10
-"""A barrier energy or impulse balance further than this from 1 [-] is reported (formulas.md §8)."""
+"""A barrier energy or impulse balance further than this from 1 [-] is reported (docs/theory/real-files.md)."""
 
 
 def _integral_to(t: NDArray[np.float64], y: NDArray[np.float64], start: float, end: float) -> float:

@@ -173,7 +173,7 @@ def test_equivalent_noise_bandwidth_of_cfc60():
 @settings(max_examples=15, deadline=None)
 @given(zeta=st.floats(0.05, 0.7), f_hz=st.floats(3.0, 12.0), v0=st.floats(5.0, 25.0))
 def test_predict_kelvin_matches_closed_form_figures(zeta, f_hz, v0):
-    # Pawlus et al. / formulas.md §2: omega t_m = arctan(sqrt(1-z²)/z)/sqrt(1-z²), C = v0/omega exp(-z omega t_m)
+    # Pawlus et al. section 2 (Kelvin closed form): omega t_m = arctan(sqrt(1-z²)/z)/sqrt(1-z²), C = v0/omega exp(-z omega t_m)
     k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=M)
     pred = predict((), {"k_n_per_m": k, "c_ns_per_m": c}, v0_mps=v0, mass_kg=M, dt_s=1e-4)
     w = 2 * math.pi * f_hz
