@@ -84,7 +84,7 @@ class StagedStiffness(Effect):
         where = " and ".join(stages)
         return (f"The measured force–deflection curve runs straight, then stiffens at fixed crushes: load paths "
                 f"engaging one after another at {where}, the stiffness at maximum crush "
-                f"({c_max:.2f} m) {_slope_at(p, c_max):.2f} × the first stage's ({gain}).")
+                f"({c_max:.2f} m) is {_slope_at(p, c_max):.2f} × the first stage's ({gain}).")
 
 
 def _slope_at(p: Mapping[str, float], crush_m: float) -> float:
