@@ -16,7 +16,7 @@ import sys
 # The CLI's linear algebra is small (2-6 parameter fits): BLAS worker threads only add start-up and contention, and
 # `crashdash batch --jobs N` already runs N processes. Set before NumPy is first imported; an explicit setting wins.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any, NoReturn
 
 from crashdash import __version__
@@ -44,6 +44,22 @@ def print_json(obj: Any) -> None:
     from crashdash.serialize import to_jsonable  # imports NumPy: kept out of `crashdash --help` / `--version`
 
     sys.stdout.write(json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n")
+
+
+def print_result(data: dict[str, Any], *, as_json: bool, format_text: Callable[[dict[str, Any]], str]) -> int:
+    """Print a command's result: the JSON object with ``--json``, else its human-readable text; exit code 0.
+
+    Parameters
+    ----------
+    data : the result's ``to_dict()`` [-]
+    as_json : the command's ``--json`` flag [-]
+    format_text : the command's text formatter of ``data`` [-]
+    """
+    if as_json:
+        print_json(data)
+    else:
+        sys.stdout.write(format_text(data))
+    return 0
 
 
 class _Parser(argparse.ArgumentParser):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from crashdash.cli import add_analysis_arguments, analysis_from_args, print_json, record_from_args
+from crashdash.cli import add_analysis_arguments, analysis_from_args, print_json, print_result, record_from_args
 from crashdash.units import G_MPS2, KMH_PER_MPS
 
 
@@ -28,12 +28,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _analyze(args: argparse.Namespace) -> int:
     _, result = analysis_from_args(args)
-    data = result.to_dict()
-    if args.json:
-        print_json(data)
-    else:
-        sys.stdout.write(format_analysis(data))
-    return 0
+    return print_result(result.to_dict(), as_json=args.json, format_text=format_analysis)
 
 
 def _fmt(value, spec: str = ".4g", scale: float = 1.0, unit: str = "") -> str:

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from typing import Any
 
-from crashdash.cli import add_occupant_arguments, print_json, record_from_args
+from crashdash.cli import add_occupant_arguments, print_result, record_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -32,12 +31,7 @@ def _severity(args: argparse.Namespace) -> int:
     record = record_from_args(args)
     report = severity_for_record(record, slack_m=args.slack, restraint_hz=args.restraint_hz,
                                  occupant=not args.no_occupant)
-    data = report.to_dict()
-    if args.json:
-        print_json(data)
-    else:
-        sys.stdout.write(format_severity(data))
-    return 0
+    return print_result(report.to_dict(), as_json=args.json, format_text=format_severity)
 
 
 def _fmt(value: Any, spec: str = ".4g", unit: str = "") -> str:
