@@ -15,17 +15,18 @@ import argparse
 import os
 import resource
 import statistics
-import struct
 import subprocess
 import sys
 import tempfile
 import time
-import zlib
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from tests.hostile_files import lying_zip  # noqa: E402
 
 _READ = """
 import resource, sys, time
@@ -91,21 +92,7 @@ def make_one_line(path: Path) -> None:
 
 
 def make_lying_zip(path: Path, real_bytes: int = 2_200_000_000, declared: int = 100_000_000) -> None:
-    co = zlib.compressobj(9, zlib.DEFLATED, -15)
-    piece = b"0.0001,1.0\n" * 100_000
-    comp, crc, left = bytearray(), 0, real_bytes
-    while left > 0:
-        part = piece[:left]
-        left -= len(part)
-        comp += co.compress(part)
-        crc = zlib.crc32(part, crc)
-    comp += co.flush()
-    name = b"data.csv"
-    local = struct.pack("<4s5H3I2H", b"PK\x03\x04", 20, 0, 8, 0, 0, crc, len(comp), declared, len(name), 0) + name
-    central = struct.pack("<4s6H3I5H2I", b"PK\x01\x02", 20, 20, 0, 8, 0, 0, crc, len(comp), declared, len(name),
-                          0, 0, 0, 0, 0, 0) + name
-    end = struct.pack("<4s4H2IH", b"PK\x05\x06", 0, 0, 1, 1, len(central), len(local) + len(comp), 0)
-    path.write_bytes(local + bytes(comp) + central + end)
+    path.write_bytes(lying_zip(real_bytes, declared, piece_lines=100_000))
 
 
 _MAX_BYTES = 6 << 30

@@ -11,7 +11,6 @@ import sys
 import time
 import tracemalloc
 import zipfile
-import zlib
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +20,7 @@ from crashdash.datadir import data_folder, list_data_folder, read_data_entry, re
 from crashdash.errors import CrashDataError
 from crashdash.readers import read_crash_bytes, read_crash_file
 from crashdash.readers._files import expand_zip, read_regular_file
+from tests.hostile_files import lying_zip
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "samples" / "synthetic_kelvin_pole_35kmh.csv"
@@ -31,24 +31,6 @@ def _csv(rows: int = 400) -> bytes:
     a = -20.0 * np.sin(np.pi * np.clip(t / 0.03, 0, 1))
     body = "\n".join(f"{ti:.5f},{ai:.4f}" for ti, ai in zip(t, a, strict=True))
     return ("# mass_kg: 1000\n# impact_speed_kmh: 50\ntime_s,accel_x_g\n" + body + "\n").encode()
-
-
-def lying_zip(real_bytes: int, declared: int, name: bytes = b"data.csv") -> bytes:
-    """A zip whose one member's headers declare ``declared`` bytes but whose deflate stream holds ``real_bytes``."""
-    co = zlib.compressobj(9, zlib.DEFLATED, -15)
-    piece = b"0.0001,1.0\n" * 10_000
-    comp, crc, left = bytearray(), 0, real_bytes
-    while left > 0:
-        part = piece[:left]
-        left -= len(part)
-        comp += co.compress(part)
-        crc = zlib.crc32(part, crc)
-    comp += co.flush()
-    local = struct.pack("<4s5H3I2H", b"PK\x03\x04", 20, 0, 8, 0, 0, crc, len(comp), declared, len(name), 0) + name
-    central = struct.pack("<4s6H3I5H2I", b"PK\x01\x02", 20, 20, 0, 8, 0, 0, crc, len(comp), declared, len(name),
-                          0, 0, 0, 0, 0, 0) + name
-    end = struct.pack("<4s4H2IH", b"PK\x05\x06", 0, 0, 1, 1, len(central), len(local) + len(comp), 0)
-    return local + bytes(comp) + central + end
 
 
 # ------------------------------------------------------------------------------------------------ size limits
