@@ -196,6 +196,15 @@ def _grid(fs_hz: float, pre_s: float, post_s: float) -> NDArray[np.float64]:
     return np.arange(-n_pre, n_post + 1) / fs_hz
 
 
+def _sampled(truth: SetTruth | None, *, fs_hz: float, pre_s: float, post_s: float,
+             seed: int) -> tuple[SetTruth, NDArray[np.float64], list[_Channel]]:
+    """The truth (default :func:`set_truth`), the sample grid and the channels a set writes, inputs checked."""
+    truth = truth or set_truth()
+    require_positive(fs_hz=fs_hz, pre_s=pre_s, post_s=post_s)
+    t = _grid(fs_hz, pre_s, post_s)
+    return truth, t, _channels(truth, t, seed)
+
+
 def ev5_set(truth: SetTruth | None = None, *, stem: str = "v90001", fs_hz: float = 10_000.0, pre_s: float = 0.05,
             post_s: float = 0.25, seed: int = 9) -> dict[str, bytes]:
     """The files of a synthetic NHTSA EV5 set: ``<stem>.EV5`` and ``<stem>.NNN``, name → content.
@@ -208,10 +217,7 @@ def ev5_set(truth: SetTruth | None = None, *, stem: str = "v90001", fs_hz: float
     pre_s, post_s : record span before and after contact [s], > 0
     seed : noise seed [-]
     """
-    truth = truth or set_truth()
-    require_positive(fs_hz=fs_hz, pre_s=pre_s, post_s=post_s)
-    t = _grid(fs_hz, pre_s, post_s)
-    channels = _channels(truth, t, seed)
+    truth, t, channels = _sampled(truth, fs_hz=fs_hz, pre_s=pre_s, post_s=post_s, seed=seed)
     kmh = truth.v0_mps * KMH_PER_MPS
     delt_us = 1e6 / fs_hz
     nfp, nlp = int(round(t[0] * fs_hz)), int(round(t[-1] * fs_hz))
@@ -238,16 +244,10 @@ def isomme_set(truth: SetTruth | None = None, *, stem: str = "synth9", fs_hz: fl
 
     Parameters
     ----------
-    truth : the truth (default :func:`set_truth`) [-]
+    truth, fs_hz, pre_s, post_s, seed : as for :func:`ev5_set` [-, Hz, s, s, -]
     stem : test name [-]
-    fs_hz : sample rate [Hz], > 0
-    pre_s, post_s : record span before and after contact [s], > 0
-    seed : noise seed [-]
     """
-    truth = truth or set_truth()
-    require_positive(fs_hz=fs_hz, pre_s=pre_s, post_s=post_s)
-    t = _grid(fs_hz, pre_s, post_s)
-    channels = _channels(truth, t, seed)
+    truth, t, channels = _sampled(truth, fs_hz=fs_hz, pre_s=pre_s, post_s=post_s, seed=seed)
     files: dict[str, bytes] = {}
     files[f"{stem}.mme"] = (
         "Data format edition number :1.6\n"
