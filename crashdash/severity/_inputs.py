@@ -8,6 +8,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from crashdash.errors import CrashDataError
+from crashdash.severity._common import on_grid
+
 
 @dataclass(frozen=True)
 class Channel:
@@ -49,6 +52,25 @@ class VehicleInputs:
     z: Channel | None = None
     yaw_rate: Channel | None = None
     start_s: float = 0.0
+
+    def from_start(self, *others: str) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                tuple[NDArray[np.float64] | None, ...], tuple[str, ...]]:
+        """The X channel from :attr:`start_s` on: its times and values, each channel of ``others`` (``"y"``,
+        ``"z"``, ``"yaw_rate"``) on that grid (None where the file has no such channel), and the names of X and of
+        the channels present among ``others``.
+
+        Raises
+        ------
+        CrashDataError
+            When there is no X channel (the criteria say so before they ask).
+        """
+        if self.x is None:
+            raise CrashDataError("The vehicle-pulse indices need a vehicle X acceleration channel; the file has none.")
+        keep = self.x.t_s >= self.start_s
+        t = self.x.t_s[keep]
+        channels = [getattr(self, name) for name in others]
+        values = tuple(None if ch is None else on_grid(t, ch.t_s, ch.values) for ch in channels)
+        return t, self.x.values[keep], values, (self.x.name, *(ch.name for ch in channels if ch is not None))
 
 
 @dataclass(frozen=True)

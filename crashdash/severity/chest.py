@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError
-from crashdash.severity._common import CriterionValue, Limit, as_series, missing, on_grid, resultant
+from crashdash.severity._common import CriterionValue, Limit, as_series, missing, resultant
 from crashdash.severity.hic import axes_resultant, partial_warning
 from crashdash.severity._inputs import DummyInputs, VehicleInputs
 from crashdash.units import G_MPS2
@@ -152,10 +152,8 @@ def compute_vehicle(inp: VehicleInputs) -> tuple[CriterionValue, ...]:
     if inp.x is None:
         return (missing("clip3ms_g", label, "g", "Vehicle 3 ms clip needs a vehicle X acceleration channel; the "
                         "file has none."),)
-    keep = inp.x.t_s >= inp.start_s
-    t = inp.x.t_s[keep]
-    parts = [inp.x.values[keep]] + [on_grid(t, ch.t_s, ch.values) for ch in (inp.y, inp.z) if ch is not None]
-    names = tuple(ch.name for ch in (inp.x, inp.y, inp.z) if ch is not None)
+    t, ax, others, names = inp.from_start("y", "z")
+    parts = [ax] + [a for a in others if a is not None]
     c = clip(t, resultant(parts) / G_MPS2)
     return (CriterionValue(key="clip3ms_g", label=label, value=c.value, unit="g", channels=names, cfc=inp.x.cfc,
                            window_s=(c.intervals_s[0][0], c.intervals_s[-1][1]) if c.intervals_s else None,

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from crashdash.pulse import cumulative_trapezoid
-from crashdash.severity._common import CriterionValue, Limit, as_series, missing, on_grid, window_average
+from crashdash.severity._common import CriterionValue, Limit, as_series, missing, window_average
 from crashdash.severity._inputs import VehicleInputs
 from crashdash.severity.thiv import first_reach, value_at
 from crashdash.units import G_MPS2
@@ -80,11 +80,8 @@ def compute(inp: VehicleInputs) -> tuple[CriterionValue, ...]:
         reason = "OIV and ORA need a vehicle X acceleration channel; the file has none."
         return (missing("oiv_mps", oiv_label, "m/s", reason, OIV_LIMITS),
                 missing("ora_g", ora_label, "g", reason, ORA_LIMITS))
-    keep = inp.x.t_s >= inp.start_s
-    t = inp.x.t_s[keep]
-    ay = None if inp.y is None else on_grid(t, inp.y.t_s, inp.y.values)
-    names = tuple(c.name for c in (inp.x, inp.y) if c is not None)
-    r = flail_space(t, inp.x.values[keep], ay)
+    t, ax, (ay,), names = inp.from_start("y")
+    r = flail_space(t, ax, ay)
     if r is None:
         reason = (f"OIV and ORA: the occupant does not reach the flail-space surfaces ({FLAIL_X_M} m forward, "
                   f"{FLAIL_Y_M} m sideways) within the record (it ends at {t[-1]:.3f} s).")

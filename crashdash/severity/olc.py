@@ -68,8 +68,8 @@ def compute(inp: VehicleInputs) -> tuple[CriterionValue, ...]:
     if inp.x is None:
         return (missing("olc_g", label, "g", "OLC needs a vehicle X acceleration channel; the file has none.",
                         limits),)
-    keep = inp.x.t_s >= inp.start_s
-    r = olc(inp.x.t_s[keep], inp.x.values[keep])
+    t, ax, _, _ = inp.from_start()
+    r = olc(t, ax)
     if r is None:
         return (missing("olc_g", label, "g", "OLC: the virtual occupant does not complete its 300 mm travel "
                         "within the record.", limits),)

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError
 from crashdash.pulse import cumulative_trapezoid
-from crashdash.severity._common import CriterionValue, Limit, as_series, missing, on_grid, window_average
+from crashdash.severity._common import CriterionValue, Limit, as_series, missing, window_average
 from crashdash.severity._inputs import VehicleInputs
 from crashdash.units import G_MPS2, KMH_PER_MPS
 
@@ -163,12 +163,8 @@ def compute(inp: VehicleInputs) -> tuple[CriterionValue, ...]:
         reason = "THIV and PHD need a vehicle X acceleration channel; the file has none."
         return (missing("thiv_kmh", thiv_label, "km/h", reason, thiv_limits),
                 missing("phd_g", phd_label, "g", reason, phd_limits))
-    keep = inp.x.t_s >= inp.start_s
-    t = inp.x.t_s[keep]
-    ay = None if inp.y is None else on_grid(t, inp.y.t_s, inp.y.values)
-    yaw = None if inp.yaw_rate is None else on_grid(t, inp.yaw_rate.t_s, inp.yaw_rate.values)
-    names = tuple(c.name for c in (inp.x, inp.y, inp.yaw_rate) if c is not None)
-    flight = head_flight(t, inp.x.values[keep], ay, yaw)
+    t, ax, (ay, yaw), names = inp.from_start("y", "yaw_rate")
+    flight = head_flight(t, ax, ay, yaw)
     details = {"dx_m": DX_M, "dy_m": DY_M, "head_start": "at the vehicle's centre of gravity",
                "yaw": "measured yaw rate" if yaw is not None else "zero yaw (the file has no yaw-rate channel)",
                "lateral": "measured" if ay is not None else "zero (the file has no vehicle Y channel)"}
@@ -187,7 +183,7 @@ def compute(inp: VehicleInputs) -> tuple[CriterionValue, ...]:
         details={**details, "impact_side": flight.impact_side, "vx_mps": flight.vx_at_impact_mps,
                  "vy_mps": flight.vy_at_impact_mps},
         warnings=() if yaw is not None else ("THIV assumes zero yaw: the file has no yaw-rate channel.",))
-    parts = [inp.x.values[keep]] + ([] if ay is None else [ay])
+    parts = [ax] + ([] if ay is None else [ay])
     phd_at = post_impact_max(t, parts, flight.impact_time_s, PHD_WINDOW_S)
     if phd_at is None:
         phd = missing("phd_g", phd_label, "g", "PHD: the record ends less than 10 ms after the head impact.",
