@@ -518,8 +518,11 @@ def _report_and_signals(analysis, record, files: Mapping[str, bytes] | None, pat
 
 def _diagnosis_dict(analysis) -> dict[str, Any]:
     from crashdash.lab import diagnose  # the model lab (SciPy's stats) is paid only by a batch with --diagnose
+    from crashdash.lab.checks import checks_dict
 
-    result = diagnose(analysis.pulse).to_dict()
+    found = diagnose(analysis.pulse)  # the analyze pulse itself: same t = 0, channels, barrier and engine
+    result = found.to_dict()
+    result.update(checks_dict(found.data, found.baseline))
     best = result.get("candidates") or [{}]
     result["best_effect"] = best[0].get("effect")
     result["best_nrmse"] = best[0].get("nrmse")

@@ -130,6 +130,38 @@ TimeZero = Literal["contact", "unknown"]
 
 
 @dataclass(frozen=True)
+class PublishedOccupant:
+    """Injury values the lab published with the test for one occupant (``None`` where it gives none).
+
+    Attributes
+    ----------
+    vehicle, position : where the occupant sat (``"1"``, ``"driver"``)
+    size : dummy size, ``"50M"``, ``"5F"`` or ``""``
+    hic, hic_t1_s, hic_t2_s : HIC [-] and its window [s] (NHTSA: the 36 ms HIC for these tests)
+    chest_3ms_g : chest 3 ms clip [g]
+    femur_left_n, femur_right_n : femur axial forces [N]
+    source : where the values come from (e.g. ``"NHTSA EV5 OCCUPANT line"``)
+    """
+
+    vehicle: str
+    position: str
+    size: str
+    hic: float | None
+    hic_t1_s: float | None
+    hic_t2_s: float | None
+    chest_3ms_g: float | None
+    femur_left_n: float | None
+    femur_right_n: float | None
+    source: str = "NHTSA EV5 OCCUPANT line"
+
+    def to_dict(self) -> dict[str, float | str | None]:
+        """JSON-able dict."""
+        return {"hic": self.hic, "hic_t1_s": self.hic_t1_s, "hic_t2_s": self.hic_t2_s,
+                "chest_3ms_g": self.chest_3ms_g, "femur_left_n": self.femur_left_n,
+                "femur_right_n": self.femur_right_n, "dummy_size": self.size, "source": self.source}
+
+
+@dataclass(frozen=True)
 class TestMetadata:
     """Test-level facts a file may carry; ``None`` when the file does not say.
 
@@ -141,6 +173,8 @@ class TestMetadata:
     extra : any other key/value pairs found (strings, as in the file)
     time_zero : ``"contact"`` when the format (NHTSA EV5, ISO-MME) or the file (``# time_zero: contact``) defines
         t = 0 as first contact; ``"unknown"`` otherwise
+    published : occupant injury values the lab published with the test (NHTSA EV5: the OCCUPANT section), in file
+        order; ``()`` when the file gives none
     """
 
     mass_kg: float | None = None
@@ -148,6 +182,7 @@ class TestMetadata:
     title: str = ""
     extra: Mapping[str, str] = field(default_factory=dict)
     time_zero: TimeZero = "unknown"
+    published: tuple[PublishedOccupant, ...] = ()
 
 
 @dataclass(frozen=True)

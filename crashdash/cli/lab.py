@@ -19,11 +19,13 @@ from crashdash.cli import (
 )
 from crashdash.cli import mass_kg_arg, v0_from_args, v0_mps_arg
 from crashdash.errors import CrashDataError
+from crashdash.lab.checks import checks_dict
 from crashdash.lab.effects import EFFECTS
 from crashdash.units import G_MPS2
 
 if TYPE_CHECKING:  # pragma: no cover
     from crashdash.lab.fitting import LabFit
+    from crashdash.lab.measured import LabData
     from crashdash.pulse import ProcessedPulse
     from crashdash.lab.iso18571 import ObjectiveRating
     from crashdash.lab.whatif import Prediction
@@ -64,17 +66,45 @@ def register(sub: argparse._SubParsersAction) -> None:
     f.set_defaults(handler=_fit)
 
 
-def _pulse_from_args(args: argparse.Namespace):
+def _pulse_from_args(args: argparse.Namespace) -> ProcessedPulse:
+    """The vehicle pulse exactly as ``crashdash analyze`` builds it (:func:`crashdash.channels.process_record`): t = 0
+    as the file defines it, the left/right mean or ``--channel A,B``, the barrier force and the engine channel."""
     from crashdash.analysis import resolve_test_inputs
-    from crashdash.pulse import process_pulse
+    from crashdash.channels import parse_channel_list, process_record
 
     record = record_from_args(args)
-    signal = record.signal(args.channel)
+    memo = {}  # as in analyze: problems with the file itself are reported first, each channel parsed once
+    for name in parse_channel_list(args.channel) or (record.default_channel,):
+        memo[name] = record.signal(name)
     mass_kg, v0_mps = resolve_test_inputs(record, mass_kg=args.mass, v0_mps=v0_from_args(args))
     settings = settings_from_args(args)
     if settings.route != "cfc":
         raise CrashDataError("The model lab compares with the CFC-filtered pulse; drop --gaussian.")
-    return process_pulse(signal, v0_mps=v0_mps, mass_kg=mass_kg, settings=settings)
+    pulse, _ = process_record(record, v0_mps=v0_mps, mass_kg=mass_kg, settings=settings, channels=args.channel,
+                              memo=memo)
+    return pulse
+
+
+PULSE_KEYS: tuple[str, ...] = ("contact_source", "contact_time_s", "onset_time_s", "channels_used", "engine_channel",
+                               "max_crush_m", "time_of_max_crush_s")
+"""Keys of the ``pulse`` object of ``diagnose --json`` / ``fit --json``: the measured pulse the lab fitted, with the
+names and values ``crashdash analyze --json`` gives them."""
+
+
+def pulse_summary(pulse: ProcessedPulse) -> dict[str, Any]:
+    """Where the lab's measured pulse came from and its measured C and t_m (the ``analyze --json`` keys).
+
+    Parameters
+    ----------
+    pulse : the processed pulse the lab fitted [SI]
+    """
+    from crashdash.pulse import pulse_metrics
+
+    metrics = pulse_metrics(pulse)
+    return {"contact_source": pulse.contact_source, "contact_time_s": pulse.contact_time_s,
+            "onset_time_s": pulse.onset_time_s, "channels_used": list(pulse.channels_used),
+            "engine_channel": pulse.engine_channel, "max_crush_m": metrics.max_crush_m,
+            "time_of_max_crush_s": metrics.time_of_max_crush_s}
 
 
 def _pct(x: float | None) -> str:
@@ -93,6 +123,8 @@ def _diagnose(args: argparse.Namespace) -> int:
     pulse = _pulse_from_args(args)
     result = diagnose(pulse, base)
     out = result.to_dict()
+    out["pulse"] = pulse_summary(pulse)
+    out.update(checks_dict(result.data, result.baseline))
     if args.json:
         print_json(out)
         return 0
@@ -104,6 +136,7 @@ def _diagnose(args: argparse.Namespace) -> int:
         f"ISO/TS 18571        {r.overall:.3f} {r.grade}  (corridor {r.corridor:.3f}, phase {r.phase:.3f}, "
         f"magnitude {r.magnitude:.3f}, slope {r.slope:.3f})",
         f"verdict             {result.verdict}" + (f": add {result.suggested_effect}" if result.suggested_effect else ""),
+        *_pulse_lines(out),
         "",
         f"{'candidate':22s} {'nrmse':>9s} {'explains':>9s} {'ΔBIC':>8s}  pays",
     ]
@@ -113,6 +146,22 @@ def _diagnose(args: argparse.Namespace) -> int:
     lines += ["", result.explanation, ""]
     sys.stdout.write("\n".join(lines))
     return 0
+
+
+def _pulse_lines(out: dict[str, Any]) -> list[str]:
+    """The human lines of the measured pulse and of the second measurements (barrier, engine)."""
+    p = out["pulse"]
+    t0 = {"file": "the file's t = 0", "metadata": "the file's t = 0 (metadata)", "detected": "detected",
+          "manual": "given"}.get(p["contact_source"], str(p["contact_source"]))
+    tm = p["time_of_max_crush_s"]
+    lines = [f"pulse               {' + '.join(p['channels_used'])}; contact: {t0}; measured C "
+             f"{_num(p['max_crush_m'], '.3f', 'm')}, t_m {_num(None if tm is None else 1e3 * tm, '.1f', 'ms')}"]
+    for key, label in (("barrier_check", "barrier force"), ("engine_check", "engine accel")):
+        check = out.get(key)
+        if check is not None:
+            lines.append(f"{label:20s}model vs {check['channel']}: nrmse {_pct(check['nrmse'])}, peak ratio "
+                         f"{check['peak_ratio']:.3f}")
+    return lines
 
 
 def _write_csv(path: str, pulse: ProcessedPulse, fit: LabFit) -> None:
@@ -136,7 +185,8 @@ def _write_csv(path: str, pulse: ProcessedPulse, fit: LabFit) -> None:
 
 
 def fit_result_dict(fit: LabFit, adequate: bool, rating: ObjectiveRating,
-                    prediction: Prediction | None = None) -> dict[str, Any]:
+                    prediction: Prediction | None = None, *, data: LabData | None = None,
+                    pulse: ProcessedPulse | None = None) -> dict[str, Any]:
     """The ``crashdash fit --json`` object.
 
     Parameters
@@ -145,12 +195,18 @@ def fit_result_dict(fit: LabFit, adequate: bool, rating: ObjectiveRating,
     adequate : whether its residual is at the noise floor [-]
     rating : its ISO/TS 18571 rating [-]
     prediction : the fitted model's prediction at another speed or mass [SI], optional
+    data : the measured pulse on the lab grid: adds ``barrier_check`` / ``engine_check`` [SI], optional
+    pulse : the processed pulse fitted: adds ``pulse`` (:func:`pulse_summary`) [SI], optional
     """
     out = fit.to_dict()
     out["adequate"] = adequate
     out["iso18571"] = rating.to_dict()
     ordered = {k: out[k] for k in ("model", "parameters", "nrmse", "adequate", "max_crush_m", "time_of_max_crush_s",
                                    "restitution", "iso18571")}
+    if pulse is not None:
+        ordered["pulse"] = pulse_summary(pulse)
+    if data is not None:
+        ordered.update(checks_dict(data, fit))
     if prediction is not None:
         ordered["prediction"] = prediction.to_dict()
     return ordered
@@ -181,13 +237,13 @@ def _fit(args: argparse.Namespace) -> int:
         )
     if args.out:
         _write_csv(args.out, pulse, fit)
-    out = fit_result_dict(fit, is_adequate(data, fit), rating, prediction)
+    out = fit_result_dict(fit, is_adequate(data, fit), rating, prediction, data=data, pulse=pulse)
     if args.json:
         print_json(out)
         return 0
     lines = [f"model               {fit.model}"]
     for name, value in fit.parameters.items():
-        lines.append(f"  {name:18s}{value:.6g}")
+        lines.append(f"  {name:<17s} {value:.6g}")
     lines += [
         f"nrmse               {_pct(fit.nrmse)}   ({'adequate' if out['adequate'] else 'not adequate'}: "
         "residual vs noise floor)",
@@ -195,6 +251,7 @@ def _fit(args: argparse.Namespace) -> int:
         f"max crush C         {_num(fit.max_crush_m, '.3f', 'm')}",
         f"time of max crush   {_num(None if fit.time_of_max_crush_s is None else 1e3 * fit.time_of_max_crush_s, '.1f', 'ms')}",
         f"restitution         {_num(fit.restitution, '.3f')}",
+        *_pulse_lines(out),
     ]
     if prediction is not None:
         p = prediction

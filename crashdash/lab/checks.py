@@ -89,3 +89,20 @@ def engine_check(data: LabData, fit: LabFit) -> SecondMeasurement | None:
         return None
     return _compare(data, "engine_accel", data.engine_channel or "engine", data.engine_accel_mps2,
                     fit.history.engine_accel_mps2)
+
+
+CHECK_KEYS: tuple[str, ...] = ("barrier_check", "engine_check")
+"""Keys of :func:`checks_dict` (``diagnose --json``, ``fit --json``, batch ``diagnosis.*``)."""
+
+
+def checks_dict(data: LabData, fit: LabFit) -> dict[str, dict[str, Any] | None]:
+    """Both second measurements of a fitted model as JSON: ``barrier_check`` and ``engine_check``, each ``None``
+    where the test (or the model) has no such channel.
+
+    Parameters
+    ----------
+    data : the measured pulse on the lab grid
+    fit : a fitted model
+    """
+    found = (barrier_check(data, fit), engine_check(data, fit))
+    return {key: None if check is None else check.to_dict() for key, check in zip(CHECK_KEYS, found, strict=True)}

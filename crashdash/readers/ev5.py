@@ -5,6 +5,11 @@ The EV5 file is pipe-delimited in sections (``----- TEST -----``, ``----- VEHICL
 
 * TEST: 2 title, 15 closing speed [km/h], 19 number of curves;
 * VEHICLE: 1 vehicle number, 11 test weight [kg], 42 vehicle speed [km/h];
+* OCCUPANT (one line per occupant; NHTSA Test Reference Guide, occupant table): 1 vehicle number, 2 occupant
+  location (``01`` driver, ``02`` front passenger, …), 9 dummy size (``50`` 50th male, ``05`` 5th female), 33 HIC,
+  34 HIC t1 [ms], 35 HIC t2 [ms], 36 chest 3 ms clip [g], 37 left femur [N], 38 right femur [N]; NHTSA writes 0 for
+  a value it did not measure, which is left out. These become ``metadata.published``
+  (:class:`~crashdash.record.PublishedOccupant`), so a set read from bytes carries them too;
 * INSTRUMENTATION: 1 vehicle number, 2 curve number (= channel file extension, zero-padded to 3 digits),
   3 sensor type (``AC`` accelerometer), 4 occupant position (``NA`` = vehicle structure), 5 sensor location
   (``VECG``, ``DSLF`` …), 6 axis (``XG``, ``XL`` …), 8 unit (``G'S``), 15-17 NFP, NLP, DELT [µs], 18 data status
@@ -38,7 +43,7 @@ from crashdash.readers._files import FileSet, decode_text, refuse_not_text
 from crashdash.readers._registry import register_reader
 from crashdash.readers._signal import build_series, build_signal, check_time, si_factor
 from crashdash.readers.delimited import parse_table
-from crashdash.record import ChannelInfo, CrashRecord, Series, Signal, TestMetadata
+from crashdash.record import ChannelInfo, CrashRecord, PublishedOccupant, Series, Signal, TestMetadata
 from crashdash.units import KMH_PER_MPS, canonical_accel_unit, parse_accel_unit
 
 FORMAT = "nhtsa-ev5"
@@ -64,6 +69,9 @@ PARTS: dict[str, str] = {
     "PVCN": "pelvis", "PELV": "pelvis",
 }
 """NHTSA location code → :data:`crashdash.record.PARTS` name (codes not listed are ``"other"``)."""
+
+DUMMY_SIZES: dict[str, str] = {"50": "50M", "05": "5F"}
+"""EV5 dummy size codes (OCCUPANT field 9) → the limit sets of the injury criteria."""
 
 _SENSOR_QUANTITY: dict[str, str] = {"AC": "acceleration", "DS": "displacement", "AV": "angular_velocity"}
 _SI_QUANTITY: dict[str, str] = {"m/s^2": "acceleration", "N": "force", "N*m": "moment", "m": "displacement",
@@ -176,6 +184,42 @@ def _plain_xy(raw: bytes) -> np.ndarray | None:
     return values.reshape(-1, 2)
 
 
+def _published_value(fields: list[str], i: int, scale: float = 1.0) -> float | None:
+    x = _float(fields, i)
+    return None if x is None or x == 0.0 else x * scale  # NHTSA writes 0 for "not measured"
+
+
+def published_occupants(rows: list[list[str]]) -> tuple[PublishedOccupant, ...]:
+    """The published values of each occupant from the rows of an EV5 OCCUPANT section (see the module notes).
+
+    Parameters
+    ----------
+    rows : the section's pipe-split, stripped fields, one list per line [-]; lines with fewer than 38 fields are
+        skipped
+    """
+    out: list[PublishedOccupant] = []
+    for f in rows:
+        if len(f) < 38:
+            continue
+        seat = f[1]
+        out.append(PublishedOccupant(
+            vehicle=f[0], position=SEATS.get(seat, seat) or seat, size=DUMMY_SIZES.get(f[8], ""),
+            hic=_published_value(f, 33), hic_t1_s=_published_value(f, 34, 1e-3),
+            hic_t2_s=_published_value(f, 35, 1e-3), chest_3ms_g=_published_value(f, 36),
+            femur_left_n=_published_value(f, 37), femur_right_n=_published_value(f, 38)))
+    return tuple(out)
+
+
+def published_from_ev5_text(text: str) -> tuple[PublishedOccupant, ...]:
+    """The published occupant values of an EV5 file's text (its OCCUPANT section; ``()`` without one).
+
+    Parameters
+    ----------
+    text : the EV5 file's text [-]
+    """
+    return published_occupants(_sections(text).get("OCCUPANT", []))
+
+
 def _sniff(files: FileSet) -> bool:
     return files.one_with_suffix(".ev5", "EV5 files") is not None
 
@@ -251,7 +295,8 @@ def read_ev5(files: FileSet, *, time_unit: str | None = None, accel_unit: str | 
         extra[f"vehicle_{key}_year_vin"] = f"{_field(v, 4)} {_field(v, 7)}".strip()
     metadata = TestMetadata(mass_kg=mass if mass and mass > 0 else None,
                             impact_speed_mps=speed_kmh / KMH_PER_MPS if speed_kmh and speed_kmh > 0 else None,
-                            title=_field(test, 2), extra={k: v for k, v in extra.items() if v}, time_zero="contact")
+                            title=_field(test, 2), extra={k: v for k, v in extra.items() if v}, time_zero="contact",
+                            published=published_occupants(sections.get("OCCUPANT", [])))
 
     by_name = {f"{c.curve:03d}": c for c in available}
     numbers = set(vehicles)
