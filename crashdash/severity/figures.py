@@ -41,6 +41,20 @@ def _level(fig: go.Figure, t: np.ndarray, y: float, *, label: str, color: str, d
                              line=dict(color=color, width=1.4, dash=dash), hovertemplate=f"{label}<extra></extra>"))
 
 
+def _resultant_figure(dummy: DummySeverity, part: str, series_g: tuple[np.ndarray, np.ndarray] | None, *, cfc: int,
+                      title: str, height: int, max_points: int) -> go.Figure:
+    """The figure of one body part's resultant acceleration [g] (``series_g``: times [s], values [g]), or a note that
+    the dummy has no accelerometers there (``series_g`` None)."""
+    fig = go.Figure(layout=_layout(x_title="time [s] (file time base)", y_title=f"{part} resultant [g]", height=height,
+                                   title=f"{part.capitalize()}, {dummy.position}: {title}"))
+    if series_g is None:
+        fig.add_annotation(text=f"no {part} accelerometers", showarrow=False, x=0.5, y=0.5, xref="paper", yref="paper")
+    else:
+        fig.add_trace(_gl(series_g[0], series_g[1], name=f"{part} resultant (CFC {cfc})", color=MEASURED_COLOR,
+                          max_points=max_points))
+    return fig
+
+
 def asi_figure(report: SeverityReport, *, height: int = 380, title: str | None = "ASI(t), EN 1317-1") -> go.Figure:
     """ASI(t) of both editions with the EN 1317-2 class limits (A 1.0, B 1.4, C 1.9) and each maximum marked.
 
@@ -75,14 +89,12 @@ def hic_figure(dummy: DummySeverity, *, height: int = 380, max_points: int = DEF
     height : figure height [px]
     max_points : points of the trace [-]
     """
-    fig = go.Figure(layout=_layout(x_title="time [s] (file time base)", y_title="head resultant [g]", height=height,
-                                   title=f"Head, {dummy.position}: HIC windows"))
     head = None if dummy.inputs is None else head_resultant(dummy.inputs)
+    fig = _resultant_figure(dummy, "head", None if head is None else head[:2], cfc=1000, title="HIC windows",
+                            height=height, max_points=max_points)
     if head is None:
-        fig.add_annotation(text="no head accelerometers", showarrow=False, x=0.5, y=0.5, xref="paper", yref="paper")
         return fig
     t, a_g, _ = head
-    fig.add_trace(_gl(t, a_g, name="head resultant (CFC 1000)", color=MEASURED_COLOR, max_points=max_points))
     for i, key in enumerate(("hic36", "hic15")):
         c = dummy.get(key)
         if c is not None and c.value is not None and c.window_s is not None:
@@ -106,14 +118,12 @@ def chest_figure(dummy: DummySeverity, *, height: int = 380, max_points: int = D
     height : figure height [px]
     max_points : points of the trace [-]
     """
-    fig = go.Figure(layout=_layout(x_title="time [s] (file time base)", y_title="chest resultant [g]", height=height,
-                                   title=f"Chest, {dummy.position}: 3 ms clip"))
     chest = None if dummy.inputs is None else chest_resultant(dummy.inputs.chest)
+    fig = _resultant_figure(dummy, "chest", None if chest is None else (chest[0], chest[1] / G_MPS2), cfc=180,
+                            title="3 ms clip", height=height, max_points=max_points)
     if chest is None:
-        fig.add_annotation(text="no chest accelerometers", showarrow=False, x=0.5, y=0.5, xref="paper", yref="paper")
         return fig
-    t, a, _ = chest
-    fig.add_trace(_gl(t, a / G_MPS2, name="chest resultant (CFC 180)", color=MEASURED_COLOR, max_points=max_points))
+    t = chest[0]
     c = dummy.get("chest_3ms_g")
     if c is not None and c.value is not None:
         _level(fig, t, c.value, label=f"3 ms clip = {c.value:.1f} g (shaded: 3 ms above it)", color=MODEL_COLORS[0],
