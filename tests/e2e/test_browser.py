@@ -84,7 +84,8 @@ def test_a_bad_file_shows_an_error_and_the_app_keeps_working(app_url, page, tmp_
 
 def test_a_file_named_like_html_shows_its_name_as_text_and_no_iframe_or_image(app_url, page, tmp_path):
     # Seen: the sidebar drew the active test's label as HTML, so this upload put a live iframe in the sidebar.
-    name = '<iframe srcdoc="evil"></iframe><img src="evil.png" onerror="alert(1)">.csv'  # no "/": a name, not a path
+    # no "/" (a name, not a path) and no '"' (the browser sends it as %22)
+    name = "<iframe srcdoc=evil></iframe><img src=evil.png onerror=alert(1)>.csv"
     hostile = tmp_path / "hostile.csv"
     hostile.write_text(kelvin_test_file(seed=12).replace("accel_y_g", "<img src=evil-channel.png>_g", 1))
     open_app(page, app_url)
