@@ -14,6 +14,7 @@ Stacked panels share one x axis (no ``make_subplots``: building the layout direc
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import plotly.graph_objects as go
@@ -50,22 +51,26 @@ def _same_length(**arrays: np.ndarray) -> None:
         raise CrashDataError(f"Figure arrays must have the same length, got {lengths}.")
 
 
+def _arrays(**named: ArrayLike) -> tuple[np.ndarray, ...]:
+    """Each input as a one-dimensional float array, all of one length (in order; the message names the input)."""
+    out = {name: _arr(values, name) for name, values in named.items()}
+    _same_length(**out)
+    return tuple(out.values())
+
+
 def _gl(x, y, *, name: str, color: str, max_points: int, yaxis: str = "y", width: float = 1.6,
         dash: str | None = None, showlegend: bool = True, legendgroup: str | None = None,
-        hover: str = "%{y:.3g}") -> go.Scattergl:
+        hover: str = "%{y:.3g}", svg: bool = False) -> go.Scattergl | go.Scatter:
+    """A min/max-downsampled line: WebGL, or SVG with ``svg`` (see :func:`_svg`)."""
     xs, ys = minmax_downsample(x, y, max_points=max_points)
-    return go.Scattergl(x=xs, y=ys, name=name, mode="lines", yaxis=yaxis, legendgroup=legendgroup or name,
-                        showlegend=showlegend, line=dict(color=color, width=width, dash=dash),
-                        hovertemplate=f"{name}: {hover}<extra></extra>")
+    return (go.Scatter if svg else go.Scattergl)(
+        x=xs, y=ys, name=name, mode="lines", yaxis=yaxis, legendgroup=legendgroup or name, showlegend=showlegend,
+        line=dict(color=color, width=width, dash=dash), hovertemplate=f"{name}: {hover}<extra></extra>")
 
 
-def _svg(x, y, *, name: str, color: str, max_points: int, yaxis: str = "y", width: float = 2.0,
-         dash: str | None = None, showlegend: bool = True, legendgroup: str | None = None,
-         hover: str = "%{y:.3g}") -> go.Scatter:
-    xs, ys = minmax_downsample(x, y, max_points=max_points)
-    return go.Scatter(x=xs, y=ys, name=name, mode="lines", yaxis=yaxis, legendgroup=legendgroup or name,
-                      showlegend=showlegend, line=dict(color=color, width=width, dash=dash),
-                      hovertemplate=f"{name}: {hover}<extra></extra>")
+def _svg(x, y, *, width: float = 2.0, **options: Any) -> go.Scatter:
+    """:func:`_gl` as an SVG trace, 2 px wide by default (a page has room for four WebGL traces at most)."""
+    return _gl(x, y, width=width, svg=True, **options)
 
 
 def _base_layout(*, height: int, title: str | None = None) -> dict:
@@ -171,10 +176,8 @@ def pulse_figure(
     max_points : points per trace sent to the browser [-]
     height : figure height [px]
     """
-    t = _arr(time_s, "time_s")
-    raw, acc = _arr(raw_accel_mps2, "raw_accel_mps2"), _arr(accel_mps2, "accel_mps2")
-    vel, crush = _arr(velocity_mps, "velocity_mps"), _arr(crush_m, "crush_m")
-    _same_length(time_s=t, raw_accel_mps2=raw, accel_mps2=acc, velocity_mps=vel, crush_m=crush)
+    t, raw, acc, vel, crush = _arrays(
+        time_s=time_s, raw_accel_mps2=raw_accel_mps2, accel_mps2=accel_mps2, velocity_mps=velocity_mps, crush_m=crush_m)
     if time_range_s is not None:
         shown = (t >= time_range_s[0]) & (t <= time_range_s[1])
         if np.count_nonzero(shown) >= 2:
@@ -217,8 +220,7 @@ def force_deflection_figure(
     height : figure height [px]
     """
     require_positive(mass_kg=mass_kg)
-    x, a = _arr(crush_m, "crush_m"), _arr(accel_mps2, "accel_mps2")
-    _same_length(crush_m=x, accel_mps2=a)
+    x, a = _arrays(crush_m=crush_m, accel_mps2=accel_mps2)
     force_kn = -mass_kg * a / 1000.0
     layout = _base_layout(height=height)
     layout.update(xaxis=dict(title=dict(text="crush x [m]")), yaxis=dict(title=dict(text="force −m·a [kN]")),
@@ -269,9 +271,7 @@ def model_comparison_figure(
         has no GPU (headless Chromium: ~0.2 s against 2 × ~0.5 s per redraw, ``benchmarks/bench_app.py``)
     height : figure height [px]
     """
-    t = _arr(time_s, "time_s")
-    acc, vel, crush = _arr(accel_mps2, "accel_mps2"), _arr(velocity_mps, "velocity_mps"), _arr(crush_m, "crush_m")
-    _same_length(time_s=t, accel_mps2=acc, velocity_mps=vel, crush_m=crush)
+    t, acc, vel, crush = _arrays(time_s=time_s, accel_mps2=accel_mps2, velocity_mps=velocity_mps, crush_m=crush_m)
     if len(models) > len(MODEL_COLORS):
         raise CrashDataError(f"At most {len(MODEL_COLORS)} models fit in one comparison figure, got {len(models)}.")
     fig = _fast_fig(layout=_stacked_layout(["a [g]", "v [m/s]", "x [m]"], x_title="time since contact [s]",
@@ -298,6 +298,12 @@ def _chart_layout(*, x_title: str, y_title: str, height: int, title: str | None 
                   showlegend=True, legend=dict(orientation="h", yanchor="top", y=-0.2, xanchor="left", x=0.0))
     layout["margin"] = dict(layout["margin"], b=95)
     return layout
+
+
+def _curve(x: np.ndarray, y: np.ndarray, *, name: str, color: str, hover: str) -> go.Scatter:
+    """A chart's 2 px model curve, hover text ``hover`` (a Plotly template without ``<extra>``)."""
+    return go.Scatter(x=x, y=y, mode="lines", name=name, line=dict(color=color, width=2),
+                      hovertemplate=f"{hover}<extra></extra>")
 
 
 def _point(x: float, y: float, *, name: str, color: str, symbol: str = "circle") -> go.Scatter:
@@ -327,13 +333,12 @@ def centroid_chart_figure(
     marked_label : legend name of that mark (e.g. ``"method 1 ζ"`` when it is not a slider's value)
     height : figure height [px]
     """
-    z, r = _arr(zeta, "zeta"), _arr(tc_over_tm, "tc_over_tm")
-    _same_length(zeta=z, tc_over_tm=r)
+    z, r = _arrays(zeta=zeta, tc_over_tm=tc_over_tm)
     fig = _fast_fig(layout=_chart_layout(x_title="relative centroid location t_c/t_m [-]",
                                          y_title="damping ratio ζ [-]", height=height,
                                          title="Fig. 10 — ζ against t_c/t_m"))
-    fig.add_trace(go.Scatter(x=r, y=z, mode="lines", name="Kelvin", line=dict(color=MODEL_COLORS[0], width=2),
-                             hovertemplate="t_c/t_m = %{x:.4f}<br>ζ = %{y:.3f}<extra></extra>"))
+    fig.add_trace(_curve(r, z, name="Kelvin", color=MODEL_COLORS[0],
+                         hover="t_c/t_m = %{x:.4f}<br>ζ = %{y:.3f}"))
     if measured_tc_over_tm is not None:
         _vline(fig, measured_tc_over_tm, label=f"this test: {measured_tc_over_tm:.3f}", color=MEASURED_COLOR)
     if zeta_marked is not None and z.size > 1:
@@ -361,12 +366,11 @@ def frequency_chart_figure(
     f_tm_marked : the current f·t_m [-]; together with ``zeta_marked`` drawn as this test's point
     height : figure height [px]
     """
-    z, ft = _arr(zeta, "zeta"), _arr(f_tm, "f_tm")
-    _same_length(zeta=z, f_tm=ft)
+    z, ft = _arrays(zeta=zeta, f_tm=f_tm)
     fig = _fast_fig(layout=_chart_layout(x_title="damping ratio ζ [-]", y_title="f·t_m [Hz·s]", height=height,
                                          title="Fig. 11 — f·t_m against ζ"))
-    fig.add_trace(go.Scatter(x=z, y=ft, mode="lines", name="Kelvin", line=dict(color=MODEL_COLORS[0], width=2),
-                             hovertemplate="ζ = %{x:.3f}<br>f·t_m = %{y:.4f}<extra></extra>"))
+    fig.add_trace(_curve(z, ft, name="Kelvin", color=MODEL_COLORS[0],
+                         hover="ζ = %{x:.3f}<br>f·t_m = %{y:.4f}"))
     if zeta_marked is not None and f_tm_marked is not None:
         fig.add_trace(_point(zeta_marked, f_tm_marked, name="this test", color=MEASURED_COLOR))
     return fig
@@ -390,12 +394,11 @@ def restitution_chart_figure(
     measured_restitution : this test's measured COR [-], drawn as a horizontal line
     height : figure height [px]
     """
-    z, e = _arr(zeta, "zeta"), _arr(restitution, "restitution")
-    _same_length(zeta=z, restitution=e)
+    z, e = _arrays(zeta=zeta, restitution=restitution)
     fig = _fast_fig(layout=_chart_layout(x_title="damping ratio ζ [-]", y_title="coefficient of restitution [-]",
                                          height=height, title="Fig. 4 — COR against ζ"))
-    fig.add_trace(go.Scatter(x=z, y=e, mode="lines", name="Kelvin COR", line=dict(color=MODEL_COLORS[0], width=2),
-                             hovertemplate="ζ = %{x:.3f}<br>COR = %{y:.3f}<extra></extra>"))
+    fig.add_trace(_curve(z, e, name="Kelvin COR", color=MODEL_COLORS[0],
+                         hover="ζ = %{x:.3f}<br>COR = %{y:.3f}"))
     if measured_restitution is not None:
         _hline(fig, measured_restitution, yref="y", label=f"measured COR = {measured_restitution:.3f}",
                color=MEASURED_COLOR)
@@ -430,9 +433,7 @@ def kelvin_principle_figure(
     zeta : damping ratio the curves are for [-] (title only)
     height : figure height [px]
     """
-    t = _arr(tau, "tau")
-    a, v, x = _arr(accel_norm, "accel_norm"), _arr(velocity_norm, "velocity_norm"), _arr(crush_norm, "crush_norm")
-    _same_length(tau=t, accel_norm=a, velocity_norm=v, crush_norm=x)
+    t, a, v, x = _arrays(tau=tau, accel_norm=accel_norm, velocity_norm=velocity_norm, crush_norm=crush_norm)
     fig = _fast_fig(layout=_chart_layout(x_title="normalised time ω·t [-]", y_title="normalised [-]", height=height,
                                          title=f"Fig. 2 — t_m, t_f and the Kelvin response (ζ = {zeta:.3g})"))
     for values, name, color in ((a, "acceleration / peak", MODEL_COLORS[0]), (v, "velocity / v0", MEASURED_COLOR),
@@ -548,9 +549,7 @@ def occupant_response_figure(
     max_points : points per trace [-]
     height : figure height [px]
     """
-    t = _arr(time_s, "time_s")
-    veh, occ = _arr(vehicle_accel_mps2, "vehicle_accel_mps2"), _arr(occupant_accel_mps2, "occupant_accel_mps2")
-    _same_length(time_s=t, vehicle_accel_mps2=veh, occupant_accel_mps2=occ)
+    t, veh, occ = _arrays(time_s=time_s, vehicle_accel_mps2=vehicle_accel_mps2, occupant_accel_mps2=occupant_accel_mps2)
     layout = _chart_layout(x_title="time since contact [s]", y_title="acceleration [g]", height=height)
     layout["hovermode"] = "x unified"
     fig = _fast_fig(layout=layout)
@@ -588,15 +587,14 @@ def transition_damping_figure(
     height : figure height [px]
     """
     require_positive(transition_c_ns_per_m=transition_c_ns_per_m)
-    c, tm = _arr(c_ns_per_m, "c_ns_per_m"), _arr(time_of_max_crush_s, "time_of_max_crush_s")
-    _same_length(c_ns_per_m=c, time_of_max_crush_s=tm)
+    c, tm = _arrays(c_ns_per_m=c_ns_per_m, time_of_max_crush_s=time_of_max_crush_s)
     tm = np.where(np.isfinite(tm), tm, np.nan)
     layout = _chart_layout(x_title="damping c [N·s/m] (log scale)", y_title="t_m [s]", height=height,
                            title="Maxwell: t_m against damping (transition damping marked)")
     layout["xaxis"]["type"] = "log"
     fig = _fast_fig(layout=layout)
-    fig.add_trace(go.Scatter(x=c, y=tm, mode="lines", name="Maxwell t_m", line=dict(color=MODEL_COLORS[1], width=2),
-                             hovertemplate="c = %{x:.4g} N·s/m<br>t_m = %{y:.4f} s<extra></extra>"))
+    fig.add_trace(_curve(c, tm, name="Maxwell t_m", color=MODEL_COLORS[1],
+                         hover="c = %{x:.4g} N·s/m<br>t_m = %{y:.4f} s"))
     fig.add_shape(type="line", xref="x", yref="paper", x0=transition_c_ns_per_m, x1=transition_c_ns_per_m, y0=0,
                   y1=1, line=dict(color=MARK_COLOR, width=1.5, dash="dash"))
     fig.add_annotation(x=np.log10(transition_c_ns_per_m), y=1.0, xref="x", yref="paper", showarrow=False,
@@ -632,8 +630,7 @@ def channel_figure(
     max_points : points sent to the browser [-]
     height : figure height [px]
     """
-    t, a = _arr(time_s, "time_s"), _arr(accel_mps2, "accel_mps2")
-    _same_length(time_s=t, accel_mps2=a)
+    t, a = _arrays(time_s=time_s, accel_mps2=accel_mps2)
     layout = _chart_layout(x_title="time in the file [s]", y_title="a [g] (sign as in the file)", height=height)
     layout["hovermode"] = "x unified"
     fig = _fast_fig(layout=layout)
@@ -676,8 +673,7 @@ def channel_overlay_figure(
     max_points : points per trace [-] (SVG traces: the Pulse page's WebGL budget is spent on its main figure)
     height : figure height [px]
     """
-    tm, am = _arr(mean_time_s, "mean_time_s"), _arr(mean_accel_mps2, "mean_accel_mps2")
-    _same_length(mean_time_s=tm, mean_accel_mps2=am)
+    tm, am = _arrays(mean_time_s=mean_time_s, mean_accel_mps2=mean_accel_mps2)
     fig = _fast_fig(layout=_chart_layout(x_title="time since contact [s]", y_title="a [g]", height=height))
     fig.update_layout(hovermode="x unified")
     for i, (name, (t_raw, a_raw)) in enumerate(channels.items()):
@@ -715,8 +711,7 @@ def barrier_force_deflection_figure(
     height : figure height [px]
     """
     require_positive(mass_kg=mass_kg)
-    x, a, f = _arr(crush_m, "crush_m"), _arr(accel_mps2, "accel_mps2"), _arr(barrier_force_n, "barrier_force_n")
-    _same_length(crush_m=x, accel_mps2=a, barrier_force_n=f)
+    x, a, f = _arrays(crush_m=crush_m, accel_mps2=accel_mps2, barrier_force_n=barrier_force_n)
     barrier_kn, inertia_kn = f / 1000.0, -mass_kg * a / 1000.0
     top = float(max(np.max(barrier_kn, initial=0.0), np.max(inertia_kn, initial=0.0))) * 1.05 or 1.0
     bottom = float(min(np.min(barrier_kn, initial=0.0), np.min(inertia_kn, initial=0.0)))
@@ -767,9 +762,7 @@ def engine_figure(
     max_points : points per trace [-]
     height : figure height [px]
     """
-    t, body, engine = (_arr(time_s, "time_s"), _arr(body_accel_mps2, "body_accel_mps2"),
-                       _arr(engine_accel_mps2, "engine_accel_mps2"))
-    _same_length(time_s=t, body_accel_mps2=body, engine_accel_mps2=engine)
+    t, body, engine = _arrays(time_s=time_s, body_accel_mps2=body_accel_mps2, engine_accel_mps2=engine_accel_mps2)
     shown = _in_range(t, time_range_s)
     fig = _fast_fig(layout=_chart_layout(x_title="time since contact [s]", y_title="a [g]", height=height))
     fig.update_layout(hovermode="x unified")
