@@ -667,6 +667,9 @@ def run_batch(
 ) -> BatchResult:
     """Analyse every test named by INPUTS; one row per test, in input order.
 
+    Length: most of it is the numpydoc list of the batch options; the code is about 45 lines, one pass over the
+    files.
+
     Parameters
     ----------
     inputs : files and folders (an EV5 folder is one test); empty = the files the manifest lists

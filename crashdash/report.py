@@ -1228,6 +1228,9 @@ def build_report(
 ) -> str:
     """The HTML report of one analysed test, as one self-contained string.
 
+    Length: the parameter documentation takes a third; the code (about 70 lines) gathers the analysis, the lab
+    and the diagnosis and fills the one page template with them.
+
     Parameters
     ----------
     analysis : :class:`crashdash.analysis.Analysis` of the test

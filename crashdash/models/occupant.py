@@ -248,6 +248,9 @@ def simulate_occupant(
     d'' = a_occupant − a_vehicle with a_occupant = −(2πf)² · max(d − δ, 0): the restraint pulls only when stretched
     beyond the slack (no rebound contact with the seat back).
 
+    Length: the parameter documentation takes a third; the code (about 60 lines) is the free flight and the
+    restrained phase of one simulation.
+
     Parameters
     ----------
     t_s : sample times [s], strictly increasing (the integration starts at t_s[0])

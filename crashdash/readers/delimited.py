@@ -591,6 +591,9 @@ def read_delimited_text(text: str | bytes, *, label: str, time_unit: str | None 
     """Read delimited text, decoded or as the file's bytes (see :func:`read_delimited`).
 
     ``label`` names the file in messages; ``source`` (default ``label``) becomes :attr:`CrashRecord.source`.
+
+    Length: one read of one file in order (unit options, table, column names and units, time column, metadata,
+    channels, default channel), each step using the one before.
     """
     if time_unit is not None:
         parse_time_unit(time_unit)

@@ -255,6 +255,9 @@ def occupant_vs_dummy(t_s: NDArray[np.float64], vehicle_accel_mps2: NDArray[np.f
                       start_s: float = 0.0) -> OccupantVsDummy:
     """Compare the paper's occupant model with a dummy's chest X, identify the restraint and rank the effects.
 
+    Length: one fit loop (the paper model at its defaults, the fitted restraint, then the effects added one at a
+    time while they pay) whose steps share the windowed problem and the running fit.
+
     Parameters
     ----------
     t_s, vehicle_accel_mps2 : the vehicle pulse driving the model, file time base [s], SAE sign [m/s²]

@@ -299,6 +299,9 @@ def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = N
                         published: dict[tuple[str, str], Published] | None = None) -> SeverityReport:
     """Every severity and injury criterion the record's channels allow.
 
+    Length: the parameter documentation takes a fifth; the code (about 70 lines) computes the vehicle criteria, then
+    each dummy's, in the order of the report.
+
     Parameters
     ----------
     record : the test as read (any reader) [-]
