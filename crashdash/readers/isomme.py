@@ -21,18 +21,17 @@ force X channels are the barrier cells, except a channel whose fine location say
 
 from __future__ import annotations
 
-import io
 import re
 from pathlib import PurePosixPath
 
 import numpy as np
-import pandas as pd
 
 from crashdash.errors import CrashDataError
 from crashdash.readers._choice import location_rank
-from crashdash.readers._files import FileSet, decode_text
+from crashdash.readers._files import FileSet, decode_text, refuse_not_text
 from crashdash.readers._registry import register_reader
 from crashdash.readers._signal import build_series, build_signal
+from crashdash.readers.delimited import _parse_body  # the delimited reader's bounded, chunked bytes parser
 from crashdash.record import ChannelInfo, CrashRecord, Series, Signal, TestMetadata
 from crashdash.units import KMH_PER_MPS, canonical_accel_unit, parse_accel_unit
 
@@ -52,6 +51,40 @@ def _header(text: str) -> tuple[dict[str, str], int]:
         if m:
             values.setdefault(m.group(1).strip().lower(), m.group(2).strip())
     return values, len(lines)
+
+
+MAX_HEADER_LINE_BYTES = 4096
+"""Longest header line of a channel file [bytes] (ISO-MME header lines are short ``key :value`` pairs)."""
+
+
+def _split_channel_file(raw: bytes, label: str) -> tuple[dict[str, str], int, int]:
+    """The header of a channel file's bytes, the byte offset of its first data line and that line's index.
+
+    Only the header lines are decoded (UTF-8, else Windows-1252); the values stay bytes for the parser. A file with
+    no data line gives the offset ``len(raw)``.
+    """
+    pos = 3 if raw.startswith(b"\xef\xbb\xbf") else 0
+    lines: list[str] = []
+    n = len(raw)
+    while pos < n:
+        nl = raw.find(b"\n", pos, pos + MAX_HEADER_LINE_BYTES + 2)
+        if nl < 0 and n - pos > MAX_HEADER_LINE_BYTES + 1:
+            raise CrashDataError(f"{label}: line {len(lines) + 1} is longer than {MAX_HEADER_LINE_BYTES} "
+                                 "characters; an ISO-MME channel file has short header lines, then one value per "
+                                 "line.")
+        end = n if nl < 0 else nl
+        piece = raw[pos:end].rstrip(b"\r")
+        try:
+            line = piece.decode("utf-8")
+        except UnicodeDecodeError:
+            line = piece.decode("cp1252", errors="replace")
+        if _NUMBER.fullmatch(line):
+            values, _ = _header("\n".join(lines))
+            return values, pos, len(lines)
+        lines.append(line)
+        pos = n if nl < 0 else nl + 1
+    values, _ = _header("\n".join(lines))
+    return values, n, len(lines)
 
 
 def _float(values: dict[str, str], key: str) -> float | None:
@@ -192,19 +225,21 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
 
     def samples(key: str) -> tuple[str, np.ndarray, np.ndarray, list[str]]:
         file_label = present[int(key)]
-        text = decode_text(files.read(file_label), label=file_label)
-        head, first = _header(text)
+        raw = files.take(file_label)
+        refuse_not_text(raw, label=file_label)
+        if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):  # UTF-16 (rare): re-encoded once as UTF-8
+            raw = decode_text(raw, label=file_label).encode("utf-8")
+        head, offset, first = _split_channel_file(raw, file_label)
         dt = _float(head, "sampling interval")
         t0 = _float(head, "time of first sample")
         if dt is None or not dt > 0 or t0 is None:
             raise CrashDataError(f"{file_label}: needs 'Sampling interval' > 0 and 'Time of first sample' header "
                                  "lines.")
-        body = "\n".join(text.splitlines()[first:])
-        try:
-            y = pd.read_csv(io.StringIO(body), header=None, dtype=np.float64, usecols=[0], sep=r"\s+",
-                            engine="c").to_numpy()[:, 0] if body.strip() else np.empty(0)
-        except (ValueError, pd.errors.ParserError) as exc:
-            raise CrashDataError(f"{file_label}: the values do not parse ({str(exc)[:60]}).") from None
+        # the values as bytes through the bounded parser: one float64 array, no decoded copy of the file
+        y = (np.ascontiguousarray(_parse_body(memoryview(raw)[offset:], " ", ".", file_label, first_line=first + 1,
+                                              encoding="latin-1", rows_bound=raw.count(b"\n", offset) + 1)[:, 0])
+             if offset < len(raw) else np.empty(0))  # one column: a view, not a copy
+        del raw
         notes = []
         n_said = _float(head, "number of samples")
         if n_said is not None and int(n_said) != y.size:
