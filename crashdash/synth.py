@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from crashdash.errors import CrashDataError, require_nonnegative, require_positive
 from crashdash.models.kelvin import kelvin_parameters, kelvin_response
+from crashdash.models.response import Response
 from crashdash.units import G_MPS2, KMH_PER_MPS
 
 TimeUnit = Literal["s", "ms"]
@@ -241,6 +242,14 @@ def synthetic_truth(
     return SyntheticTruth(t, float(contact_delay_s), accel, velocity, crush)
 
 
+def _kelvin_motion(*, mass_kg: float, impact_speed_kmh: float, zeta: float,
+                   f_hz: float) -> Callable[[NDArray[np.float64]], Response]:
+    """The Kelvin test's response as a function of the time since contact [s] (k, c and v0 worked out once)."""
+    k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass_kg)
+    v0 = impact_speed_kmh / KMH_PER_MPS
+    return lambda t_s: kelvin_response(t_s, v0_mps=v0, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg)
+
+
 def kelvin_truth(
     *,
     mass_kg: float = 873.0,
@@ -256,21 +265,14 @@ def kelvin_truth(
 
     Parameters
     ----------
-    mass_kg : vehicle mass [kg], > 0
-    impact_speed_kmh : impact speed [km/h], > 0
-    zeta : Kelvin damping ratio [-], ≥ 0
-    f_hz : Kelvin undamped natural frequency [Hz], > 0
-    fs_hz : sample rate [Hz], > 0
-    duration_s : record length after contact [s], > 0
-    pre_trigger_s : pre-trigger length [s], ≥ 0
-    contact_delay_s : contact instant after the trigger [s], ≥ 0
+    mass_kg, impact_speed_kmh, zeta, f_hz, fs_hz, duration_s, pre_trigger_s, contact_delay_s : as for
+        :func:`kelvin_test_file` [kg, km/h, -, Hz, Hz, s, s, s]
     """
     require_positive(impact_speed_kmh=impact_speed_kmh, fs_hz=fs_hz, duration_s=duration_s)
     require_nonnegative(pre_trigger_s=pre_trigger_s, contact_delay_s=contact_delay_s)
-    k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass_kg)
-    v0 = impact_speed_kmh / KMH_PER_MPS
+    motion = _kelvin_motion(mass_kg=mass_kg, impact_speed_kmh=impact_speed_kmh, zeta=zeta, f_hz=f_hz)
     t = _grid(fs_hz, pre_trigger_s, contact_delay_s, duration_s)
-    r = kelvin_response(t - contact_delay_s, v0_mps=v0, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg)
+    r = motion(t - contact_delay_s)
     return SyntheticTruth(t, float(contact_delay_s), r.accel_mps2, r.velocity_mps, r.crush_m)
 
 
@@ -323,11 +325,10 @@ def kelvin_test_file(
         The file text (see :func:`synthesize_test`); the truth is :func:`kelvin_truth` with the same arguments.
     """
     require_positive(impact_speed_kmh=impact_speed_kmh, duration_s=duration_s)
-    k, c = kelvin_parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass_kg)
-    v0 = impact_speed_kmh / KMH_PER_MPS
+    motion = _kelvin_motion(mass_kg=mass_kg, impact_speed_kmh=impact_speed_kmh, zeta=zeta, f_hz=f_hz)
 
     def accel(t_s: NDArray[np.float64]) -> NDArray[np.float64]:
-        return kelvin_response(t_s, v0_mps=v0, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg).accel_mps2
+        return motion(t_s).accel_mps2
 
     title = (f"SYNTHETIC Kelvin pole test (not measured): m = {mass_kg:g} kg, v0 = {impact_speed_kmh:g} km/h, "
              f"zeta = {zeta:g}, f = {f_hz:g} Hz")
