@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from crashdash.cli import add_analysis_arguments, analysis_from_args, print_json, print_result, record_from_args
+from crashdash.cli import format_value as _fmt
 from crashdash.units import G_MPS2, KMH_PER_MPS
 
 
@@ -29,16 +30,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _analyze(args: argparse.Namespace) -> int:
     _, result = analysis_from_args(args)
     return print_result(result.to_dict(), as_json=args.json, format_text=format_analysis)
-
-
-def _fmt(value, spec: str = ".4g", scale: float = 1.0, unit: str = "") -> str:
-    if value is None:
-        return "—"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, (int, float)):
-        return f"{value * scale:{spec}}{(' ' + unit) if unit else ''}"
-    return str(value)
 
 
 _CONTACT_SOURCES = {"file": "t = 0 of the file", "metadata": "t = 0 of the file, as its metadata say",

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
 from crashdash.cli import add_occupant_arguments, print_result, record_from_args
+from crashdash.cli import format_value as _fmt
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,16 +34,8 @@ def _severity(args: argparse.Namespace) -> int:
     return print_result(report.to_dict(), as_json=args.json, format_text=format_severity)
 
 
-def _fmt(value: Any, spec: str = ".4g", unit: str = "") -> str:
-    if value is None:
-        return "—"
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return f"{value:{spec}}{(' ' + unit) if unit else ''}"
-    return str(value)
-
-
 def _criterion_line(c: dict) -> str:
-    value = "—" if c["value"] is None else _fmt(c["value"], ".4g", "" if c["unit"] == "-" else c["unit"])
+    value = "—" if c["value"] is None else _fmt(c["value"], ".4g", unit="" if c["unit"] == "-" else c["unit"])
     parts = [value]
     if c["classification"]:
         parts.append(f"[{c['classification']}]")
@@ -72,8 +64,9 @@ def format_severity(d: dict) -> str:
             rows.append(("published by the lab", f"HIC {_fmt(pub['hic'])} "
                          f"({_fmt(pub['hic_t1_s'] and pub['hic_t1_s'] * 1000, '.2f')}–"
                          f"{_fmt(pub['hic_t2_s'] and pub['hic_t2_s'] * 1000, '.2f')} ms), chest 3 ms "
-                         f"{_fmt(pub['chest_3ms_g'], '.3g', 'g')}, femur L {_fmt(pub['femur_left_n'], '.5g', 'N')}, "
-                         f"R {_fmt(pub['femur_right_n'], '.5g', 'N')} ({pub['source']})"))
+                         f"{_fmt(pub['chest_3ms_g'], '.3g', unit='g')}, "
+                         f"femur L {_fmt(pub['femur_left_n'], '.5g', unit='N')}, "
+                         f"R {_fmt(pub['femur_right_n'], '.5g', unit='N')} ({pub['source']})"))
     for o in d["occupant_vs_dummy"]:
         rows.append((f"— occupant model vs {o['position']} chest X", f"channels {o['chest_channel']} (driven by "
                      f"{o['pulse_channel']})"))
@@ -85,8 +78,9 @@ def format_severity(d: dict) -> str:
         for c in o["candidates"]:
             rows.append((f"+ {c['effect']}", f"nrmse {c['nrmse'] * 100:.1f} %, ΔBIC {c['delta_bic']:.3g} "
                          f"({'pays' if c['pays'] else 'does not pay'})"))
-        rows.append(("a0 paper / fitted / measured", f"{_fmt(o['a0_paper_g'], '.3g', 'g')} / "
-                     f"{_fmt(o['a0_fitted_g'], '.3g', 'g')} / {_fmt(o['chest_3ms_g'], '.3g', 'g')} (chest 3 ms)"))
+        rows.append(("a0 paper / fitted / measured", f"{_fmt(o['a0_paper_g'], '.3g', unit='g')} / "
+                     f"{_fmt(o['a0_fitted_g'], '.3g', unit='g')} / "
+                     f"{_fmt(o['chest_3ms_g'], '.3g', unit='g')} (chest 3 ms)"))
     width = max(len(k) for k, _ in rows) if rows else 0
     lines += [f"{k:<{width}}  {v}".rstrip() for k, v in rows]
     lines += [f"note: {n}" for n in d["notes"]]
