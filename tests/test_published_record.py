@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import zipfile
 from pathlib import Path
 
@@ -79,3 +80,15 @@ def test_severity_cli_on_a_zip_of_the_set_shows_the_published_values(tmp_path, c
     assert main(["severity", str(archive), "--no-occupant"]) == 0
     text = capsys.readouterr().out
     assert "HIC 1114 (84.72–106.72 ms)" in text and "chest 3 ms 59.3 g" in text and "femur L -1789 N" in text
+
+
+def test_the_html_report_of_an_upload_shows_the_published_values():
+    from crashdash.analysis import analyze_record
+    from crashdash.report import build_report
+
+    files = _set_bytes()
+    record = read_crash_bytes(files)  # bytes only: no EV5 path on disk to re-read
+    html = build_report(analyze_record(record, fit_models=False), record=record, files=files)
+    # the driver's line as the report prints it (tests/test_report.py reads the same set from its folder)
+    words = " ".join(re.sub(r"<[^>]+>", " ", html).split())  # the report's text without its tags
+    assert "driver 50M, published (NHTSA EV5 OCCUPANT line) 1114 59.3 -1789 -5790" in words
