@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -176,3 +177,20 @@ def daq_1200kg() -> Callable[..., SyntheticPulse]:
 @pytest.fixture(scope="session")
 def kelvin_daq_1200kg(daq_1200kg) -> SyntheticPulse:
     return daq_1200kg("kelvin", 0.2, 5.0)
+
+
+@pytest.fixture(scope="session")
+def hidden_case_file(tmp_path_factory: pytest.TempPathFactory) -> Callable[[str], Path]:
+    """The CSV file of one of :func:`crashdash.lab.hidden.standard_cases` by name, written once per session."""
+    from crashdash.lab.hidden import case_file_text, standard_cases
+
+    cases = {case.name: case for case in standard_cases()}
+    root = tmp_path_factory.mktemp("hidden_cases")
+
+    def path(name: str) -> Path:
+        out = root / f"{name}.csv"
+        if not out.exists():
+            out.write_text(case_file_text(cases[name]))
+        return out
+
+    return path

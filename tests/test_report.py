@@ -300,14 +300,11 @@ def test_results_and_signals_downloads(sample: Path, cli_runs):
         np.testing.assert_array_equal(back[col], getattr(analysis.pulse, col))
 
 
-def test_report_with_a_model_lab_model_shows_final_model_parameters_and_error_history(tmp_path: Path, capsys):
-    from crashdash.lab.hidden import case_file_text, standard_cases
-
+def test_report_with_a_model_lab_model_shows_final_model_parameters_and_error_history(tmp_path: Path, capsys,
+                                                                                       hidden_case_file):
     # A synthetic test whose truth hides elasto-plastic unloading (unloading 8x stiffer than loading,
     # crashdash.lab.hidden): Kelvin alone misses the fast collapse after t_m, adding the effect must lower the error.
-    [case] = [c for c in standard_cases() if c.name == "plastic_unloading"]
-    path = tmp_path / "hidden_plastic.csv"
-    path.write_text(case_file_text(case))
+    path = hidden_case_file("plastic_unloading")
     out = tmp_path / "lab.html"
     assert main(["report", str(path), "--model", "kelvin+plastic_unloading", "-o", str(out), "--json"]) == 0
     lab = json.loads(capsys.readouterr().out)["model_lab"]
@@ -562,14 +559,10 @@ def test_page_header_title_is_a_css_escaped_string():
     assert decoded == NASTY_TITLE
 
 
-def test_summary_shows_the_lab_verdict_when_diagnosed(tmp_path: Path, capsys):
-    from crashdash.lab.hidden import case_file_text, standard_cases
-
+def test_summary_shows_the_lab_verdict_when_diagnosed(tmp_path: Path, capsys, hidden_case_file):
     # A synthetic test hiding elasto-plastic unloading (crashdash.lab.hidden): the diagnosis must find Kelvin
     # missing it, and page 1 must say so with the effect to add.
-    [case] = [c for c in standard_cases() if c.name == "plastic_unloading"]
-    path = tmp_path / "hidden_plastic.csv"
-    path.write_text(case_file_text(case))
+    path = hidden_case_file("plastic_unloading")
     out = tmp_path / "diag.html"
     assert main(["report", str(path), "--no-fit", "--diagnose", "-o", str(out), "--json"]) == 0
     diagnosis = json.loads(capsys.readouterr().out)["diagnosis"]
