@@ -1,4 +1,4 @@
-"""Median wall time of a call, shared by the benchmarks (run as scripts: ``benchmarks/`` is on ``sys.path``)."""
+"""Timing shared by the benchmarks: median wall and CPU time of repeated calls."""
 
 from __future__ import annotations
 
@@ -7,17 +7,13 @@ import time
 from collections.abc import Callable
 
 
-def median_ms(fn: Callable[[], object], repeat: int) -> float:
-    """Median wall time of ``fn()`` over ``repeat`` calls [ms].
-
-    Parameters
-    ----------
-    fn : the call to time [-]
-    repeat : number of calls [-], ≥ 1
-    """
-    times = []
+def wall_and_cpu_medians(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
+    """Median wall time and median CPU time of this process over ``repeat`` calls of ``fn`` [s, s] (on a machine
+    shared with others the CPU time is what the code costs, the wall time what a user waits)."""
+    wall, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu)

@@ -15,14 +15,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
-import statistics
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run from a source checkout without installing
 
+from _timing import wall_and_cpu_medians  # noqa: E402
 from crashdash.lab.fitting import fit_stepwise  # noqa: E402
 from crashdash.lab.diagnose import diagnose  # noqa: E402
 from crashdash.lab.effects import EFFECTS  # noqa: E402
@@ -34,13 +33,8 @@ from crashdash.readers import read_crash_bytes  # noqa: E402
 
 def median_time(fn, repeat: int) -> str:
     """Median wall time and median CPU time of ``fn`` (CPU time shows the cost on a machine shared with others)."""
-    wall, cpu = [], []
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        wall.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
-    return f"{statistics.median(wall):.3f} s wall, {statistics.median(cpu):.3f} s CPU"
+    wall, cpu = wall_and_cpu_medians(fn, repeat)
+    return f"{wall:.3f} s wall, {cpu:.3f} s CPU"
 
 
 def main() -> None:

@@ -14,15 +14,15 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run from a source checkout without installing
 
 import numpy as np  # noqa: E402
+
+from _timing import wall_and_cpu_medians  # noqa: E402
 
 from crashdash.record import ChannelInfo, CrashRecord, Series, Signal, TestMetadata  # noqa: E402
 from crashdash.filters import cfc_filter  # noqa: E402
@@ -87,14 +87,9 @@ def median_s(fn, repeat: int) -> float:
     """Median wall time of ``fn`` [s]; its median CPU time of this process is appended to :data:`CPU` (on a loaded
     machine the CPU time is what the code costs, the wall time what a user waits)."""
     fn()  # warm-up (imports, first calls)
-    times, cpu = [], []
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        times.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
-    CPU.append(statistics.median(cpu))
-    return statistics.median(times)
+    wall, cpu = wall_and_cpu_medians(fn, repeat)
+    CPU.append(cpu)
+    return wall
 
 
 CPU: list[float] = []
