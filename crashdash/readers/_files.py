@@ -417,15 +417,7 @@ def refuse_not_text(data: bytes, *, label: str) -> None:
 def decode_text(data: bytes, *, label: str) -> str:
     """Decode a text file: UTF-8 (with or without BOM), UTF-16 with BOM, else Windows-1252.
 
-    Parameters
-    ----------
-    data : file content [-]
-    label : file name, for messages [-]
-
-    Raises
-    ------
-    CrashDataError
-        For an empty file or one that is not text (spreadsheet, zip, NUL bytes …), naming the fix.
+    ``data`` and ``label`` as for :func:`refuse_not_text`, which it calls first (and whose error it raises).
     """
     refuse_not_text(data, label=label)
     if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
