@@ -306,18 +306,9 @@ def kelvin_test_file(
     impact_speed_kmh : impact speed [km/h], > 0
     zeta : damping ratio [-], ≥ 0
     f_hz : undamped natural frequency [Hz], > 0
-    fs_hz : sample rate [Hz], > 0
     duration_s : record length after contact [s], > 0
-    pre_trigger_s : pre-trigger length [s], ≥ 0
-    noise_g : sensor noise RMS [g], ≥ 0
-    ringing_g : ringing amplitude [g], ≥ 0
-    ringing_hz : ringing frequency [Hz], > 0
-    offset_g : sensor offset [g]
-    sign : ``"sae"`` or ``"decel_positive"`` [-]
-    time_unit : ``"s"`` or ``"ms"`` [-]
-    accel_unit : ``"g"`` or ``"mps2"`` [-]
-    contact_delay_s : contact instant after the trigger [s], ≥ 0
-    seed : random seed [-]
+    fs_hz, pre_trigger_s, noise_g, ringing_g, ringing_hz, offset_g : as for :func:`synthesize_test` [Hz, s, g, g, Hz, g]
+    sign, time_unit, accel_unit, contact_delay_s, seed : as for :func:`synthesize_test` [-, -, -, s, -]
 
     Returns
     -------
