@@ -140,7 +140,7 @@ def test_model_lab_shows_the_window_nrmse_its_verdict_quotes():
 
 def test_model_lab_figures_keep_legends_off_the_titles_and_within_four_webgl_traces():
     from crashdash.lab import figures as lf
-    from crashdash.lab.composite import predict
+    from crashdash.lab import predict
     from crashdash.lab.diagnose import diagnose
     from crashdash.pulse import process_pulse
     from crashdash.readers import read_crash_bytes
