@@ -402,6 +402,8 @@ def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 1200, hei
     """
     import plotly.graph_objects as go  # Plotly's import (~1 s) is paid only when a figure is drawn
 
+    from crashdash.figures import _template_text, plain_text
+
     drawable = [t for t in tests if t.has_signals]
     if not drawable:
         raise CrashDataError("None of the chosen tests has processed signals to overlay; add the batch's "
@@ -422,13 +424,14 @@ def overlay_figure(tests: Sequence[ComparedTest], *, max_points: int = 1200, hei
     for test, color in zip(drawable, _PALETTE):
         time_s = test.time_s
         assert time_s is not None  # has_signals
+        label = plain_text(test.name)  # a file's name, shown as text (Plotly reads a little HTML in names)
         for i, (values, scale) in enumerate(((test.accel_mps2, 1.0 / G_MPS2), (test.velocity_mps, 1.0),
                                              (test.crush_m, 1.0))):
             xs, ys = minmax_downsample(time_s, np.asarray(values) * scale, max_points=max_points)
-            fig.add_trace(go.Scatter(x=xs, y=ys, mode="lines", name=test.name, legendgroup=test.name,
+            fig.add_trace(go.Scatter(x=xs, y=ys, mode="lines", name=label, legendgroup=label,
                                        showlegend=i == 0, yaxis="y" if i == 0 else f"y{i + 1}",
                                        line=dict(color=color, width=1.6),
-                                       hovertemplate=f"{test.name}: %{{y:.3g}}<extra></extra>"))
+                                       hovertemplate=f"{_template_text(test.name)}: %{{y:.3g}}<extra></extra>"))
     return fig
 
 

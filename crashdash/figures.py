@@ -9,10 +9,13 @@ Long measured traces are WebGL (``go.Scattergl``) and decimated with min–max (
 WebGL traces. Closed-form model curves are smooth, so they are decimated harder (``model_points``) and drawn as
 ordinary SVG traces, and so are the figures redrawn on every slider move (see ``model_comparison_figure(webgl=...)``).
 Stacked panels share one x axis (no ``make_subplots``: building the layout directly keeps a redraw fast).
+Text a file or a user supplies (channel, file, test and model names, titles) is passed in as typed: the figure
+functions escape it with :func:`plain_text`, so Plotly shows it as text, never as its HTML subset.
 """
 
 from __future__ import annotations
 
+import html
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -36,6 +39,23 @@ MODEL_POINTS: int = 500
 """Points per closed-form model curve."""
 
 _FONT = dict(family="Inter, Segoe UI, Helvetica, Arial, sans-serif", size=13)
+
+
+def plain_text(label: str) -> str:
+    """``label`` (a channel, file, test or model name, a title from a file) as Plotly text, never markup.
+
+    Plotly draws trace names, legend entries, titles, annotations, tick labels and hover text as a small HTML subset
+    (``<a href>``, ``<b>``, ``<br>``, ``<span style>`` …) and decodes ``&amp;``, ``&lt;``, ``&gt;`` and numeric
+    entities in it, so ``<``, ``>`` and ``&`` are escaped: the text shows exactly as typed (``a&b`` shows as ``a&b``).
+    Every figure function of crashdash applies it to the text it is given; callers pass names unescaped.
+    """
+    return html.escape(str(label), quote=False)
+
+
+def _template_text(label: str) -> str:
+    """:func:`plain_text` for a hovertemplate, where ``%{…}`` would also be read as a field: ``%`` before ``{``
+    goes in as ``&#37;`` (decoded after the fields are filled in)."""
+    return plain_text(label).replace("%{", "&#37;{")
 
 
 def _arr(values: ArrayLike, name: str) -> np.ndarray:
@@ -64,8 +84,9 @@ def _gl(x, y, *, name: str, color: str, max_points: int, yaxis: str = "y", width
     """A min/max-downsampled line: WebGL, or SVG with ``svg`` (see :func:`_svg`)."""
     xs, ys = minmax_downsample(x, y, max_points=max_points)
     return (go.Scatter if svg else go.Scattergl)(
-        x=xs, y=ys, name=name, mode="lines", yaxis=yaxis, legendgroup=legendgroup or name, showlegend=showlegend,
-        line=dict(color=color, width=width, dash=dash), hovertemplate=f"{name}: {hover}<extra></extra>")
+        x=xs, y=ys, name=plain_text(name), mode="lines", yaxis=yaxis, legendgroup=plain_text(legendgroup or name),
+        showlegend=showlegend, line=dict(color=color, width=width, dash=dash),
+        hovertemplate=f"{_template_text(name)}: {hover}<extra></extra>")
 
 
 def _svg(x, y, *, width: float = 2.0, **options: Any) -> go.Scatter:
@@ -76,7 +97,7 @@ def _svg(x, y, *, width: float = 2.0, **options: Any) -> go.Scatter:
 def _base_layout(*, height: int, title: str | None = None) -> dict:
     return dict(
         height=height,
-        title=dict(text=title, x=0.0, xanchor="left", font=dict(size=15)) if title else None,
+        title=dict(text=plain_text(title), x=0.0, xanchor="left", font=dict(size=15)) if title else None,
         font=_FONT,
         template="plotly_white",
         margin=dict(l=70, r=20, t=50 if title else 25, b=50),
@@ -132,14 +153,14 @@ def _vline(fig: go.Figure, x: float, *, label: str, color: str = MARK_COLOR, das
     fig.add_shape(type="line", xref="x", yref="paper", x0=x, x1=x, y0=0.0, y1=1.0,
                   line=dict(color=color, width=1.2, dash=dash))
     anchor = {"center": "center", "left": "right", "right": "left"}[side]
-    fig.add_annotation(x=x, y=1.0, xref="x", yref="paper", text=label, showarrow=False, yanchor="bottom",
+    fig.add_annotation(x=x, y=1.0, xref="x", yref="paper", text=plain_text(label), showarrow=False, yanchor="bottom",
                        xanchor=anchor, font=dict(color=color, size=12))
 
 
 def _hline(fig: go.Figure, y: float, *, yref: str, label: str, color: str = MARK_COLOR, dash: str = "dot") -> None:
     fig.add_shape(type="line", xref="paper", yref=yref, x0=0.0, x1=1.0, y0=y, y1=y,
                   line=dict(color=color, width=1.2, dash=dash))
-    fig.add_annotation(x=0.0, y=y, xref="paper", yref=yref, text=label, showarrow=False, xanchor="left",
+    fig.add_annotation(x=0.0, y=y, xref="paper", yref=yref, text=plain_text(label), showarrow=False, xanchor="left",
                        yanchor="bottom", font=dict(color=color, size=12))
 
 
@@ -302,14 +323,14 @@ def _chart_layout(*, x_title: str, y_title: str, height: int, title: str | None 
 
 def _curve(x: np.ndarray, y: np.ndarray, *, name: str, color: str, hover: str) -> go.Scatter:
     """A chart's 2 px model curve, hover text ``hover`` (a Plotly template without ``<extra>``)."""
-    return go.Scatter(x=x, y=y, mode="lines", name=name, line=dict(color=color, width=2),
+    return go.Scatter(x=x, y=y, mode="lines", name=plain_text(name), line=dict(color=color, width=2),
                       hovertemplate=f"{hover}<extra></extra>")
 
 
 def _point(x: float, y: float, *, name: str, color: str, symbol: str = "circle") -> go.Scatter:
-    return go.Scatter(x=[x], y=[y], mode="markers", name=name,
+    return go.Scatter(x=[x], y=[y], mode="markers", name=plain_text(name),
                       marker=dict(color=color, size=11, symbol=symbol, line=dict(color="white", width=1)),
-                      hovertemplate=f"{name}: (%{{x:.3g}}, %{{y:.3g}})<extra></extra>")
+                      hovertemplate=f"{_template_text(name)}: (%{{x:.3g}}, %{{y:.3g}})<extra></extra>")
 
 
 def centroid_chart_figure(

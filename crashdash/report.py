@@ -411,8 +411,8 @@ def _figures_pulse(analysis, data: Mapping[str, Any]) -> str:
     engine = getattr(p, "engine_accel_mps2", None)
     if engine is not None:
         name = str(getattr(p, "engine_channel", None) or "engine X")
-        # Plotly draws trace names as its small HTML subset (<a href>, <b> …): a file's channel name goes in escaped
-        fig = figures.engine_figure(p.time_s, p.accel_mps2, engine, engine_label=_e(f"engine X ({name})"),
+        # the figure layer escapes the channel name for Plotly (figures.plain_text): it goes in as read
+        fig = figures.engine_figure(p.time_s, p.accel_mps2, engine, engine_label=f"engine X ({name})",
                                     max_points=2000, height=320)
         out += _figure_html(fig, "fig-engine", "The engine X acceleration beside the vehicle pulse (same grid, "
                                                "filter and sign): a second measurement of the engine strike.")
@@ -573,7 +573,7 @@ def _lab_section(lab_result: Any, analysis) -> str:
 
         p = analysis.pulse
         fig = figures.model_comparison_figure(p.time_s, p.accel_mps2, p.velocity_mps, p.crush_m,
-                                              models={_e(data.get("model", "lab model")): response},
+                                              models={str(data.get("model", "lab model")): response},
                                               time_of_max_crush_s=analysis.metrics.time_of_max_crush_s, height=560)
         out += _figure_html(fig, "fig-model-lab", "The model lab's final model against the measurement (model "
                                                   "acceleration as the sensor reads it after the same processing).")

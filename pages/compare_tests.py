@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-import html
 from collections.abc import Mapping
 
 import pandas as pd
@@ -203,9 +201,7 @@ comparison = compare_metrics(tests, reference=reference, threshold=threshold_pct
 drawable = [t for t in tests if t.has_signals]
 if drawable:
     try:
-        # Plotly reads a little HTML in trace names: file names go in as escaped text
-        shown = [dataclasses.replace(t, name=html.escape(t.name)) for t in drawable[:10]]
-        st.plotly_chart(overlay_figure(shown), width="stretch", config=_widgets.PLOTLY_CONFIG, key="compare_overlay")
+        st.plotly_chart(overlay_figure(drawable[:10]), width="stretch", config=_widgets.PLOTLY_CONFIG, key="compare_overlay")
     except CrashDataError as exc:
         st.error(_cache.app_message(str(exc)))
     if len(drawable) > 10:

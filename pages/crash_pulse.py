@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import html
 
 import numpy as np
 import pandas as pd
@@ -88,8 +87,8 @@ if spread is not None:
     st.caption("Each channel processed alone (same filter, offset rule and contact instant) under their mean, the "
                "pulse used. A large spread means pitch, yaw or local deformation at a sensor.")
     st.plotly_chart(figures.channel_overlay_figure(
-        {html.escape(n): tr for n, tr in zip(spread.channels, spread.traces)}, pulse.time_s, pulse.accel_mps2,
-        mean_label=html.escape(analysis.channel), time_range_s=view), width="stretch", config=_widgets.PLOTLY_CONFIG)
+        dict(zip(spread.channels, spread.traces)), pulse.time_s, pulse.accel_mps2,
+        mean_label=analysis.channel, time_range_s=view), width="stretch", config=_widgets.PLOTLY_CONFIG)
 
 st.subheader("Force–deflection")
 t_end = m.separation_time_s if m.separation_time_s is not None else float(pulse.time_s[-1])
@@ -111,7 +110,7 @@ if pulse.engine_accel_mps2 is not None and pulse.engine_channel is not None:
     st.caption("The engine X accelerometer beside the vehicle pulse (same filter, offset rule and sign): a second "
                "measurement of the front structure, where the engine strikes the barrier.")
     st.plotly_chart(figures.engine_figure(pulse.time_s, pulse.accel_mps2, pulse.engine_accel_mps2,
-                                          engine_label=html.escape(f"engine X ({pulse.engine_channel})"),
+                                          engine_label=f"engine X ({pulse.engine_channel})",
                                           time_range_s=view), width="stretch", config=_widgets.PLOTLY_CONFIG)
 
 if analysis.warnings:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import html
 
 import pandas as pd
 import streamlit as st
@@ -156,6 +155,6 @@ if analysis is not None:
         with st.expander("What the processing did"):
             st.markdown("\n".join(f"1. {_cache.md_text(step)}" for step in pulse.steps))
 
-st.plotly_chart(figures.channel_figure(signal.time_s, signal.accel_mps2, name=html.escape(signal.name),
+st.plotly_chart(figures.channel_figure(signal.time_s, signal.accel_mps2, name=signal.name,
                                        contact_time_s=contact),
                 width="stretch", config=_widgets.PLOTLY_CONFIG)

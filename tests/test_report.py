@@ -639,7 +639,8 @@ def test_a_channel_name_reaches_plotly_only_escaped(sample: Path):
     [script] = [t for _, t in _check(html).scripts if '"fig-engine"' in t]
     traces, _ = _plot_arguments(script)
     names = [t.get("name", "") for t in traces]
-    assert any("&lt;a href=&quot;javascript:alert(1)&quot;&gt;" in n for n in names), names
+    # Plotly decodes &lt; &gt; &amp; (not &quot;): the quotes go in as typed, so they show as typed
+    assert any('&lt;a href="javascript:alert(1)"&gt;' in n for n in names), names
     assert not any("<a" in n for n in names)
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import plotly.graph_objects as go
 
 from crashdash.downsample import minmax_downsample
-from crashdash.figures import MARK_COLOR, MEASURED_COLOR, MODEL_COLORS
+from crashdash.figures import MARK_COLOR, MEASURED_COLOR, MODEL_COLORS, _template_text, plain_text
 from crashdash.lab.checks import SecondMeasurement
 from crashdash.lab.diagnose import Candidate, Evidence
 from crashdash.lab.fitting import LabFit
@@ -31,8 +31,8 @@ _FONT = dict(family="Inter, Segoe UI, Helvetica, Arial, sans-serif", size=13)
 
 def _layout(*, x_title: str, y_title: str, height: int = 360, title: str | None = None) -> dict:
     return dict(height=height, margin=dict(l=60, r=20, t=40 if title else 20, b=80), font=_FONT,
-                title=dict(text=title) if title else None, template="plotly_white",
-                xaxis=dict(title=x_title), yaxis=dict(title=y_title),
+                title=dict(text=plain_text(title)) if title else None, template="plotly_white",
+                xaxis=dict(title=plain_text(x_title)), yaxis=dict(title=plain_text(y_title)),
                 legend=dict(orientation="h", yanchor="top", y=-0.2, xanchor="left", x=0.0))
 
 
@@ -40,8 +40,8 @@ def _line(x, y, *, name: str, color: str, gl: bool = True, dash: str | None = No
           mode: str = "lines"):
     xs, ys = minmax_downsample(np.asarray(x, float), np.asarray(y, float), max_points=MAX_POINTS)
     cls = go.Scattergl if gl else go.Scatter
-    return cls(x=xs, y=ys, name=name, mode=mode, line=dict(color=color, width=width, dash=dash),
-               hovertemplate=f"{name}: %{{y:.3g}}<extra></extra>")
+    return cls(x=xs, y=ys, name=plain_text(name), mode=mode, line=dict(color=color, width=width, dash=dash),
+               hovertemplate=f"{_template_text(name)}: %{{y:.3g}}<extra></extra>")
 
 
 def residual_figure(evidence: Evidence) -> go.Figure:
@@ -98,7 +98,7 @@ def error_history_figure(models: Sequence[str], nrmse: Sequence[float], *, floor
     positions = ["top center" if len(steps) == 1 else "top right" if i == 0 else
                  "top left" if i == len(steps) - 1 else "top center" for i in range(len(steps))]
     fig = go.Figure(go.Scatter(x=steps, y=[100.0 * e for e in nrmse], mode="lines+markers+text", name="nrmse",
-                               text=list(models), textposition=positions, line=dict(color=MODEL_COLORS[0]),
+                               text=[plain_text(m) for m in models], textposition=positions, line=dict(color=MODEL_COLORS[0]),
                                hovertemplate="%{text}: %{y:.2f} %<extra></extra>"))
     fig.add_hline(y=100.0 * floor, line=dict(color=MARK_COLOR, dash="dot"), annotation_text="noise floor")
     fig.update_layout(**_layout(x_title="step", y_title="nrmse [%]", height=320, title="Error history"))
@@ -110,7 +110,7 @@ def error_history_figure(models: Sequence[str], nrmse: Sequence[float], *, floor
 
 def candidates_figure(candidates: Sequence[Candidate]) -> go.Figure:
     """How much of the misfit each candidate explains [%], paying ones highlighted."""
-    names = [c.effect for c in candidates][::-1]
+    names = [plain_text(c.effect) for c in candidates][::-1]
     values = [100.0 * max(c.improvement, 0.0) for c in candidates][::-1]
     colors = [MODEL_COLORS[1] if c.pays else "#bbbbbb" for c in candidates][::-1]
     fig = go.Figure(go.Bar(x=values, y=names, orientation="h", marker_color=colors,

@@ -10,7 +10,8 @@ import numpy as np
 import plotly.graph_objects as go
 
 from crashdash.downsample import DEFAULT_MAX_POINTS
-from crashdash.figures import MARK_COLOR, MEASURED_COLOR, MODEL_COLORS, _base_layout, _gl, _hline, _svg
+from crashdash.figures import (MARK_COLOR, MEASURED_COLOR, MODEL_COLORS, _base_layout, _gl, _hline, _svg,
+                               _template_text, plain_text)
 from crashdash.severity.asi import CLASSES
 from crashdash.severity.chest import chest_resultant
 from crashdash.severity.hic import head_resultant
@@ -31,14 +32,15 @@ def _layout(*, x_title: str, y_title: str, height: int, title: str | None) -> di
 def _band(fig: go.Figure, t1: float, t2: float, *, color: str, label: str) -> None:
     """A shaded window, named in the legend (annotations of overlapping windows would collide)."""
     fig.add_vrect(x0=t1, x1=t2, fillcolor=color, line_width=0, layer="below")
-    fig.add_trace(go.Scatter(x=[None], y=[None], mode="markers", name=label, hoverinfo="skip",
+    fig.add_trace(go.Scatter(x=[None], y=[None], mode="markers", name=plain_text(label), hoverinfo="skip",
                              marker=dict(symbol="square", size=14, color=color.replace("0.16", "0.5"))))
 
 
 def _level(fig: go.Figure, t: np.ndarray, y: float, *, label: str, color: str, dash: str) -> None:
     """A horizontal level across the record, named in the legend."""
-    fig.add_trace(go.Scatter(x=[float(t[0]), float(t[-1])], y=[y, y], mode="lines", name=label,
-                             line=dict(color=color, width=1.4, dash=dash), hovertemplate=f"{label}<extra></extra>"))
+    fig.add_trace(go.Scatter(x=[float(t[0]), float(t[-1])], y=[y, y], mode="lines", name=plain_text(label),
+                             line=dict(color=color, width=1.4, dash=dash),
+                             hovertemplate=f"{_template_text(label)}<extra></extra>"))
 
 
 def _resultant_figure(dummy: DummySeverity, part: str, series_g: tuple[np.ndarray, np.ndarray] | None, *, cfc: int,
