@@ -22,6 +22,15 @@ def _run(at: AppTest) -> AppTest:
     return at
 
 
+def _taurus_uploaded() -> AppTest:
+    """A fresh app session with the NHTSA 7292 set uploaded as files (as a lab would drop them in the uploader)."""
+    at = _run(AppTest.from_file(str(APP), default_timeout=240))
+    files = [TAURUS / "v07292.EV5", *sorted((TAURUS / "channels").iterdir())]
+    at.file_uploader(key="uploader").set_value([(p.name, p.read_bytes(), "application/octet-stream")
+                                                for p in files])
+    return _run(at)
+
+
 def test_severity_page_on_the_sample():
     at = _run(AppTest.from_file(str(APP), default_timeout=180))
     _run(at.switch_page(PAGE))
@@ -33,11 +42,7 @@ def test_severity_page_on_the_sample():
 
 
 def test_severity_page_on_nhtsa_7292_uploaded():
-    at = _run(AppTest.from_file(str(APP), default_timeout=240))
-    files = [TAURUS / "v07292.EV5", *sorted((TAURUS / "channels").iterdir())]
-    at.file_uploader(key="uploader").set_value([(p.name, p.read_bytes(), "application/octet-stream")
-                                                for p in files])
-    _run(at)
+    at = _taurus_uploaded()
     assert at.session_state["test"]["label"].startswith("v07292.EV5")
     _run(at.switch_page(PAGE))
     assert not at.error, [e.value for e in at.error]
@@ -49,11 +54,7 @@ def test_severity_page_on_nhtsa_7292_uploaded():
 
 
 def test_occupant_page_draws_the_dummy_when_the_test_has_one():
-    at = _run(AppTest.from_file(str(APP), default_timeout=240))
-    files = [TAURUS / "v07292.EV5", *sorted((TAURUS / "channels").iterdir())]
-    at.file_uploader(key="uploader").set_value([(p.name, p.read_bytes(), "application/octet-stream")
-                                                for p in files])
-    _run(at)
+    at = _taurus_uploaded()
     _run(at.switch_page("pages/occupant_model.py"))
     assert not at.error, [e.value for e in at.error]
     metrics = {m.label: m.value for m in at.metric}
