@@ -86,8 +86,8 @@ def severity_cases() -> dict[str, Callable[[str], go.Figure]]:
     femur = Channel(name="", t_s=_T, values=-_A * 30.0, cfc=600, si_unit="N")
 
     def loads(n: str) -> go.Figure:
-        fig = sfig.loads_figure(dataclasses.replace(
-            driver, position=n, inputs=dataclasses.replace(driver.inputs, femur_left=dataclasses.replace(femur, name=n))))
+        inputs = dataclasses.replace(driver.inputs, femur_left=dataclasses.replace(femur, name=n))
+        fig = sfig.loads_figure(dataclasses.replace(driver, position=n, inputs=inputs))
         assert fig is not None
         return fig
 
@@ -138,7 +138,7 @@ _LAB = ["lab force_deflection_lab_figure", "lab lab_fit_figure", "lab error_hist
 
 
 @pytest.fixture
-def build(request, severity_cases, lab_cases) -> Callable[[str, str], go.Figure]:
+def build(severity_cases, lab_cases) -> Callable[[str, str], go.Figure]:
     cases = {**_core_cases(), **severity_cases, **lab_cases}
     return lambda case, name: cases[case](name)
 
