@@ -82,6 +82,17 @@ def trial_metrics(trial: Any, *, c_help: str | None = None) -> None:
                    else f"model t_m = {e.model_tm_s * 1000:.1f} ms")
 
 
+def occupant_misfit_metrics(comparison: Any, columns: list[Any]) -> None:
+    """The paper occupant model's and the fitted restraint's misfit against a dummy's chest X, in two columns.
+
+    ``comparison`` is one entry of ``SeverityReport.occupant_vs_dummy``; the Occupant and Severity pages both show it.
+    """
+    columns[0].metric("misfit, paper model (NRMSE)", f"{comparison.paper_model_nrmse * 100:.1f} %",
+                      help=f"δ = {comparison.default_slack_m:g} m, f = {comparison.default_restraint_hz:g} Hz")
+    columns[1].metric("misfit, fitted δ and f", f"{comparison.fitted['nrmse'] * 100:.1f} %",
+                      help=f"δ = {comparison.fitted['slack_m']:.3g} m, f = {comparison.fitted['restraint_hz']:.3g} Hz")
+
+
 def warn_unstated_inputs(*, key: str) -> None:
     """An ``st.warning`` (and a confirm button, widget key ``key``) when the file does not give the mass or speed."""
     missing = _state.unstated_inputs()

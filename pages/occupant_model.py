@@ -29,10 +29,7 @@ def against_dummy() -> None:
     for o in () if analysis.severity is None else analysis.severity.occupant_vs_dummy:
         st.markdown(f"**Against the measured dummy: {_cache.md_text(o.position)}**")
         cols = st.columns(4)
-        cols[0].metric("misfit, paper model (NRMSE)", f"{o.paper_model_nrmse * 100:.1f} %",
-                       help=f"δ = {o.default_slack_m:g} m, f = {o.default_restraint_hz:g} Hz")
-        cols[1].metric("misfit, fitted δ and f", f"{o.fitted['nrmse'] * 100:.1f} %",
-                       help=f"δ = {o.fitted['slack_m']:.3g} m, f = {o.fitted['restraint_hz']:.3g} Hz")
+        _widgets.occupant_misfit_metrics(o, cols)
         best = o.steps[-1]
         cols[2].metric("misfit, best model", f"{best['nrmse'] * 100:.1f} %", help=_cache.md_text(best["model"]))
         cols[3].metric("a0 fitted / chest 3 ms", f"{o.a0_fitted_g:.1f} g / {_widgets.fmt(o.chest_3ms_g, 'g')}")

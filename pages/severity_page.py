@@ -87,10 +87,7 @@ for d in report.dummies:
 for o in report.occupant_vs_dummy:
     st.subheader(f"The paper's occupant model against the {o.position} dummy")
     c = st.columns(5)
-    c[0].metric("paper model NRMSE", f"{o.paper_model_nrmse * 100:.1f} %",
-                help=f"δ = {o.default_slack_m:g} m, f = {o.default_restraint_hz:g} Hz")
-    c[1].metric("fitted restraint NRMSE", f"{o.fitted['nrmse'] * 100:.1f} %",
-                help=f"δ = {o.fitted['slack_m']:.3g} m, f = {o.fitted['restraint_hz']:.3g} Hz")
+    _widgets.occupant_misfit_metrics(o, c)
     c[2].metric("a0 paper formula", _widgets.fmt(o.a0_paper_g, "g"))
     c[3].metric("a0 fitted model", _widgets.fmt(o.a0_fitted_g, "g"))
     c[4].metric("chest 3 ms (measured)", _widgets.fmt(o.chest_3ms_g, "g"))
