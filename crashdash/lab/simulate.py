@@ -94,6 +94,12 @@ def simulate_batch(
     gain = -inv_m1 * np.ones(b)
     spring_force, deriv = _rate_functions(mech, lambda: gain)
     h = float(dt_s)
+    # the loop keeps each step's state, rates and contact force; the outputs are computed from them after the loop
+    # in a few whole-history operations (the same elementwise arithmetic as per step, less Python per step)
+    states = np.empty((n,) + state.shape)
+    rates = np.empty((n,) + state.shape)
+    forces = np.empty((n, b))
+    n_done = n  # steps recorded here; from n_done on the bodies fly free (:func:`_fly_free`)
     for j in range(n):
         fs = spring_force(state)
         force = fs + c * state[1]
@@ -102,15 +108,11 @@ def simulate_batch(
             gain = gain * (force > 0.0)
         if mech.free_flight_is_final and not gain.any():  # all flying free: a = 0, v constant from here on
             _fly_free(out, touching, state, j, h)
+            n_done = j
             break
         k1 = deriv(state, fs, force)
-        out[0, j], out[1, j], out[2, j] = state[0], state[1], k1[1]
+        states[j], rates[j], forces[j] = state, k1, force
         touching[j] = gain != 0.0
-        out[3, j] = np.where(touching[j], np.maximum(force, 0.0), 0.0)
-        for pressing in mech.barrier_terms:
-            out[3, j] += pressing(state)
-        for q, name in enumerate(names, start=4):
-            out[q, j] = mech.outputs[name](k1, state)
         if j == n - 1:
             break
         k2 = deriv(state + (0.5 * h) * k1)
@@ -119,6 +121,14 @@ def simulate_batch(
         state = state + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
         for after in mech.after_step:
             state = after(state)
+    st_all = states[:n_done].transpose(1, 0, 2)  # (state, step, batch), as a state with a step axis
+    d_all = rates[:n_done].transpose(1, 0, 2)
+    out[0, :n_done], out[1, :n_done], out[2, :n_done] = st_all[0], st_all[1], d_all[1]
+    out[3, :n_done] = np.where(touching[:n_done], np.maximum(forces[:n_done], 0.0), 0.0)
+    for pressing in mech.barrier_terms:
+        out[3, :n_done] += pressing(st_all)
+    for q, name in enumerate(names, start=4):
+        out[q, :n_done] = mech.outputs[name](d_all, st_all)
     extra = {name: out[q].T.copy() for q, name in enumerate(names, start=4)}
     return ModelHistory(t_s=np.arange(n, dtype=np.float64) * h, crush_m=out[0].T.copy(),
                         velocity_mps=out[1].T.copy(), accel_mps2=out[2].T.copy(), touching=touching.T.copy(),
