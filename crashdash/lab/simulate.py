@@ -143,6 +143,7 @@ def _rate_functions(mech: Mechanics, gain: Callable[[], NDArray[np.float64]]) ->
     """The spring force ``state -> F_s`` and the state derivative ``(state, F_s?, F?) -> dstate/dt`` of the assembled
     equations; ``gain()`` gives the current −1/m₁ per row (0 once a row flies free)."""
     i_s, spring, limits, terms, c = mech.deflection_index, mech.spring, mech.limits, mech.terms, mech.c
+    zero = np.zeros(mech.batch)  # np.maximum against an array of zeros: the same result, less call overhead
 
     def spring_force(st: NDArray[np.float64]) -> NDArray[np.float64]:
         sd = st[i_s]
@@ -157,7 +158,7 @@ def _rate_functions(mech: Mechanics, gain: Callable[[], NDArray[np.float64]]) ->
         if fs is None or force is None:
             fs = spring_force(st)
             force = fs + c * st[1]
-        a1 = np.maximum(force, 0.0) * gain()
+        a1 = np.maximum(force, zero) * gain()
         d[0] = st[1]
         for term in terms:
             a1 = term(st, d, fs, a1)
@@ -217,16 +218,23 @@ def simulate(effects: Sequence[str], params: Params, *, dt_s: float, n_steps: in
                          mass_kg=mass_kg)
 
 
-def _read(values: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Rows of ``values`` (sampled at j·dt, j ≥ 0) read at fractional indices ``u`` ≥ 0 (linear interpolation; held
-    at the last sample beyond the end)."""
-    bsz, n = values.shape
+def _reader(u: NDArray[np.float64], n: int) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """``read(values)``: rows of ``values`` (B, n) (sampled at j·dt, j ≥ 0) read at fractional indices ``u`` (B, m)
+    ≥ 0 (linear interpolation; held at the last sample beyond the end). The indices and weights are worked out once
+    for all the histories read at the same ``u``."""
     j = np.floor(u).astype(np.int64)
     f = u - j
+    g = 1.0 - f
     jc = np.clip(j, 0, n - 2)
-    rows = np.arange(bsz)[:, None]
-    out = values[rows, jc] * (1.0 - f) + values[rows, jc + 1] * f
-    return np.where(j >= n - 1, values[rows, n - 1], out)
+    jc1 = jc + 1
+    beyond = j >= n - 1
+    rows = np.arange(u.shape[0])[:, None]
+
+    def read(values: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = values[rows, jc] * g + values[rows, jc1] * f
+        return np.where(beyond, values[rows, n - 1], out)
+
+    return read
 
 
 def model_measurement(
@@ -265,9 +273,10 @@ def model_measurement(
     u = np.arange(n_out)[None, :] - shift_steps[:, None]  # model time in grid steps; < 0 before the model's contact
     before = u < 0.0
     up = np.maximum(u, 0.0) / stride
-    a_after = _read(sim.accel_mps2, up)
+    read = _reader(up, sim.accel_mps2.shape[1])
+    a_after = read(sim.accel_mps2)
     # before the model's contact everything moves at v0: travel grows as the crush does, no acceleration
-    extra = {name: np.where(before, v0_mps * u * dt_s if name.endswith("_m") else 0.0, _read(getattr(sim, name), up))
+    extra = {name: np.where(before, v0_mps * u * dt_s if name.endswith("_m") else 0.0, read(getattr(sim, name)))
              for name in OPTIONAL_OUTPUTS if getattr(sim, name) is not None}
     # The contact is a step. A point sample at the first grid point after it would place the step half a sample
     # early (a 0.5 ms lead at 1 kHz, several per cent of the peak after CFC 60), so the grid cell that contains the
@@ -282,12 +291,12 @@ def model_measurement(
         meas = filter_rows(meas, dt_s=dt_s, cfc=cfc)
     return ModelHistory(
         t_s=np.arange(n_out, dtype=np.float64) * dt_s,
-        crush_m=np.where(before, v0_mps * u * dt_s, _read(sim.crush_m, up)),
-        velocity_mps=np.where(before, v0_mps, _read(sim.velocity_mps, up)),
+        crush_m=np.where(before, v0_mps * u * dt_s, read(sim.crush_m)),
+        velocity_mps=np.where(before, v0_mps, read(sim.velocity_mps)),
         accel_mps2=np.where(before, 0.0, a_after),
-        touching=np.where(before, True, _read(sim.touching.astype(np.float64), up) > 0.5),
+        touching=np.where(before, True, read(sim.touching.astype(np.float64)) > 0.5),
         v0_mps=float(v0_mps), measured_model_mps2=meas,
-        contact_force_n=None if sim.contact_force_n is None else np.where(before, 0.0, _read(sim.contact_force_n, up)),
+        contact_force_n=None if sim.contact_force_n is None else np.where(before, 0.0, read(sim.contact_force_n)),
         **extra,
     )
 

@@ -64,17 +64,19 @@ class SecondMass(Effect):
         cm = 2.0 * params["mount_damping_ratio"] * np.sqrt(km * m2)
         ke = (2.0 * math.pi * params["strike_hz"]) ** 2 * m2
         gap = params["gap_m"]
-        inv_m1, inv_m2 = 1.0 / m1, 1.0 / m2
+        inv_m1, minus_inv_m2 = 1.0 / m1, -1.0 / m2
+        zero = np.zeros_like(gap)  # np.maximum against an array of zeros: the same result, less call overhead
         mech.body_mass_kg = m1
         i = mech.add_states(0.0, mech.v0_mps)  # engine travel and velocity
 
         def strike(st: Array) -> Array:  # force of the barrier on the engine, through the stack [N]
-            return ke * np.maximum(st[i] - gap, 0.0)
+            return ke * np.maximum(st[i] - gap, zero)
 
         def term(st: Array, d: Array, fs: Array, a1: Array) -> Array:
-            fm = km * (st[i] - st[0]) + cm * (st[i + 1] - st[1])  # force of the engine on the body, forward positive
+            rel = st[i : i + 2] - st[0:2]  # engine travel and velocity relative to the body
+            fm = km * rel[0] + cm * rel[1]  # force of the engine on the body, forward positive
             d[i] = st[i + 1]
-            d[i + 1] = -(fm + strike(st)) * inv_m2
+            d[i + 1] = (fm + strike(st)) * minus_inv_m2
             return a1 + fm * inv_m1
 
         mech.terms.append(term)
