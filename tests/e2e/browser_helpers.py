@@ -63,3 +63,22 @@ def plotly_rendered(page: Page) -> Locator:
 def assert_no_exception(page: Page) -> None:
     """No ``st.exception`` box anywhere on the page."""
     expect(page.locator(EXCEPTION)).to_have_count(0)
+
+
+def choose_option(page: Page, label: str, option: str, *, attempts: int = 3) -> None:
+    """Pick ``option`` in the selectbox labelled ``label``, as a user does: open its list, click the option.
+
+    The list is opened again when it did not open: a click that lands while the page is still laying out (a table or
+    chart above it finishing its render) can miss the box, which a person would simply repeat.
+    """
+    combo = page.get_by_role("combobox", name=label)
+    choice = page.get_by_role("option", name=option, exact=True)
+    for _ in range(attempts):
+        combo.click()
+        try:
+            expect(choice).to_be_visible(timeout=5_000)
+            break
+        except AssertionError:
+            page.keyboard.press("Escape")
+    choice.click()
+

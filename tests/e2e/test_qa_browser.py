@@ -11,7 +11,7 @@ pytestmark = pytest.mark.e2e
 playwright_sync = require_playwright()
 expect = playwright_sync.expect
 
-from tests.e2e.browser_helpers import assert_no_exception, go_to, open_app, wait_idle  # noqa: E402
+from tests.e2e.browser_helpers import assert_no_exception, choose_option, go_to, open_app, wait_idle  # noqa: E402
 
 ERROR = '[data-testid="stAlertContentError"]'
 
@@ -32,8 +32,7 @@ def test_a_headerless_file_asks_for_its_unit_and_reads_once_it_is_chosen(app_url
     expect(error).to_be_visible()
     expect(page.locator(ERROR).filter(has_text="--accel-unit")).to_have_count(0)
     expect(page.get_by_text("does not state its test mass").first).to_be_visible()
-    page.locator('[data-testid="stSelectbox"]').filter(has_text="Acceleration unit if the file").click()
-    page.get_by_role("option", name="g", exact=True).click()
+    choose_option(page, "Acceleration unit if the file does not say", "g")
     wait_idle(page)
     expect(page.locator(ERROR)).to_have_count(0)
     expect(page.get_by_text("not stated: g chosen")).to_be_visible()
