@@ -48,6 +48,8 @@ def golden_runs(folder: Path) -> dict[str, list[str]]:
 def main_write() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         golden = {name: run_json(argv) for name, argv in golden_runs(Path(tmp)).items()}
+    for run in golden.values():
+        run.pop("source", None)  # a file path of the machine that wrote it; the test ignores it
     (HERE / "golden.json").write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n", encoding="utf-8")
 
 
