@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from crashdash.errors import CrashDataError
 from crashdash.filters import cfc_filter
+from crashdash.preprocess import remove_offset
 from crashdash.pulse import (ProcessedPulse, PulseSettings, balance_warnings, process_pulse, pulse_metrics)
 from crashdash.record import ChannelInfo, CrashRecord, Signal
 from crashdash.units import G_MPS2
@@ -281,11 +282,6 @@ def engine_channel(record: CrashRecord, vehicle: str = "1") -> ChannelInfo | Non
     return min(hits, key=lambda c: not c.primary) if hits else None
 
 
-def _pre_contact_mean(t: NDArray[np.float64], y: NDArray[np.float64], contact_s: float) -> float:
-    pre = t < contact_s - 0.0005
-    return float(y[pre].mean()) if pre.sum() >= 2 else 0.0
-
-
 def _filtered(y: NDArray[np.float64], fs_hz: float, settings: PulseSettings) -> NDArray[np.float64]:
     cfc = settings.cfc if settings.cfc is not None else None
     if settings.route == "gaussian":
@@ -332,7 +328,7 @@ def barrier_force(record: CrashRecord, pulse: ProcessedPulse) -> tuple[NDArray[n
             dead += 1
             continue
         if pulse.settings.remove_offset:
-            y = y - _pre_contact_mean(t, y, pulse.contact_time_s)
+            y = remove_offset(t, y, contact_time_s=pulse.contact_time_s).accel_mps2
         total += y
     if dead == len(cells):
         return None, (), (f"All {len(cells)} barrier load cells are constant (no signal): no barrier force.",)
@@ -375,7 +371,7 @@ def engine_accel(record: CrashRecord, pulse: ProcessedPulse, vehicle: str = "1")
         return None, None, (f"Engine channel {info.name} not used: {exc}",)
     y = sig.accel_mps2
     if pulse.settings.remove_offset:
-        y = y - _pre_contact_mean(sig.time_s, y, pulse.contact_time_s)
+        y = remove_offset(sig.time_s, y, contact_time_s=pulse.contact_time_s).accel_mps2
     if pulse.sign_flipped:
         y = -y
     y = _filtered(y, sig.sample_rate_hz, pulse.settings)

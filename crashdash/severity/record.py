@@ -22,6 +22,7 @@ import numpy as np
 
 from crashdash.errors import CrashDataError
 from crashdash.filters import CFC_CLASSES, MIN_SAMPLES_PER_3DB, cfc_filter
+from crashdash.preprocess import remove_offset
 from crashdash.record import ChannelInfo, CrashRecord
 from crashdash.severity._inputs import Channel, DummyInputs, VehicleInputs
 
@@ -64,9 +65,9 @@ class ChannelLoader:
         try:
             s = self.record.series(info.name)
             values = np.asarray(s.values, dtype=np.float64)
-            pre = s.time_s < self.time_zero_s
-            if int(pre.sum()) >= MIN_OFFSET_SAMPLES:
-                values = values - float(values[pre].mean())
+            offset = remove_offset(s.time_s, values, contact_time_s=self.time_zero_s, guard_s=0.0)
+            if offset.n_samples >= MIN_OFFSET_SAMPLES:
+                values = offset.accel_mps2
             used = cfc
             if cfc is not None:
                 allowed = [c for c in CFC_CLASSES if s.sample_rate_hz >= MIN_SAMPLES_PER_3DB * 1.65 * c and c <= cfc]
