@@ -25,7 +25,8 @@ if pulse.settings.route != "cfc":
     st.warning("The model lab compares with the CFC-filtered pulse; switch the Pulse page back to the CFC route.")
     st.stop()
 
-# Page state (own keys): the current model's effects, the fits of every model tried and the diagnoses, per test.
+# Page state (own keys): the current model's effects, the fits and diagnoses kept (bounded: crashdash.lab.session
+# MAX_FITS, MAX_DIAGNOSES; an evicted fit is refitted on demand) and the history of models tried, per test.
 key = _state.analysis_key()
 if st.session_state.get("lab_for") != key:
     st.session_state["lab_for"] = key
@@ -33,15 +34,16 @@ if st.session_state.get("lab_for") != key:
     st.session_state["lab_fits"] = {}
     st.session_state["lab_diagnoses"] = {}
     st.session_state["lab_history"] = []
+    st.session_state["lab_entries"] = {}
 
 try:  # the session keeps its fits, diagnoses and history in the page's state
     lab = LabSession(pulse, fits=st.session_state["lab_fits"], diagnoses=st.session_state["lab_diagnoses"],
-                     history=st.session_state["lab_history"])
+                     history=st.session_state["lab_history"],
+                     entries=st.session_state.setdefault("lab_entries", {}))
 except CrashDataError as exc:
     st.error(str(exc))
     st.stop()
 data = lab.data
-fits = lab.fits
 effects: list[str] = st.session_state["lab_effects"]
 current = model_name(effects)
 
@@ -65,7 +67,7 @@ if current not in lab.diagnoses:
         status.update(label=f"Diagnosed {current}", state="complete", expanded=False)
 diagnosis = lab.diagnose(effects)
 lab.visit(effects)
-history = lab.history
+history = lab.history_entries()  # nrmse and parameters of every visit, kept when an old fit was evicted
 
 # ---------------------------------------------------------------------------------------------------------------------
 st.markdown(f"**Current model:** `{current}`")
@@ -128,16 +130,10 @@ if effects:
                    args=([e for e in effects if e != name],), width="stretch")
 
 st.subheader("Error history")
-errors = [fits[m].nrmse for m in history if m in fits]
-st.plotly_chart(lab_figures.error_history_figure([m for m in history if m in fits], errors,
+st.plotly_chart(lab_figures.error_history_figure([h.model for h in history], [h.nrmse for h in history],
                                                  floor=diagnosis.noise_floor_nrmse), width="stretch", config=_widgets.PLOTLY_CONFIG)
-rows = []
-for step, name in enumerate(history, start=1):
-    fit = fits.get(name)
-    if fit is None:
-        continue
-    rows.append({"step": step, "model": name, "nrmse [%]": round(fit.nrmse * 100, 3),
-                 **{p: f"{v:.4g}" for p, v in fit.parameters.items()}})
+rows = [{"step": step, "model": h.model, "nrmse [%]": round(h.nrmse * 100, 3),
+         **{p: f"{v:.4g}" for p, v in h.parameters.items()}} for step, h in enumerate(history, start=1)]
 st.dataframe(pd.DataFrame(rows).fillna("—"), hide_index=True, width="stretch")  # "—": not in that model
 
 

@@ -2,11 +2,19 @@
 
 The Model lab page, ``crashdash fit`` / ``crashdash diagnose`` and the report share it, so a model gets the same
 numbers wherever it is fitted: Kelvin first, then each effect added to the fit of the model without it (warm start).
+
+Memory is bounded (the app keeps a session per user for as long as the browser tab lives): besides the current model
+the session keeps the :data:`MAX_FITS` most recently used fits and :data:`MAX_DIAGNOSES` diagnoses, and a history of
+at most :data:`MAX_HISTORY` visits. An evicted fit is refitted on demand (the same warm-start chain, so the same
+numbers); the history keeps each visited model's nrmse and parameters (a few numbers) so it can be shown without the
+fit.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, TypeVar
 
 from crashdash.lab.diagnose import Diagnosis, diagnose_data
 from crashdash.lab.effects import model_name, parse_model
@@ -14,6 +22,50 @@ from crashdash.lab.fitting import LabFit, ProgressCallback, extend_fit, fit_comp
 from crashdash.lab.measured import LabData, prepare
 from crashdash.lab.whatif import Prediction, predict
 from crashdash.pulse import ProcessedPulse
+
+MAX_FITS = 24
+"""Fits kept besides the current model's: four diagnoses' worth of candidates (six effects each). A fit of a 20 kHz
+record is tens of kB (its model history on the lab grid)."""
+MAX_DIAGNOSES = 4
+"""Diagnoses kept besides the current model's (each holds its candidates' fits and evidence: a few hundred kB)."""
+MAX_HISTORY = 200
+"""Visits kept in the history (oldest dropped first); each entry is a model string and a :class:`HistoryEntry`."""
+
+_V = TypeVar("_V")
+
+
+@dataclass(frozen=True)
+class HistoryEntry:
+    """What the error history shows of a visited model, kept when its fit is evicted.
+
+    Attributes
+    ----------
+    model : model string
+    nrmse : the fit's nrmse over [contact, measured separation] [-]
+    parameters : the fitted parameters (name → value, SI units as :class:`~crashdash.lab.fitting.LabFit`)
+    """
+
+    model: str
+    nrmse: float
+    parameters: Mapping[str, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Builtins for JSON output."""
+        return {"model": self.model, "nrmse": float(self.nrmse),
+                "parameters": {k: float(v) for k, v in self.parameters.items()}}
+
+
+def _touch(cache: dict[str, _V], key: str, value: _V) -> None:
+    """Store ``value`` under ``key`` as the most recently used entry (a dict keeps insertion order)."""
+    cache.pop(key, None)
+    cache[key] = value
+
+
+def _evict(cache: dict[str, Any], keep: int, pinned: set[str]) -> None:
+    """Drop the least recently used entries of ``cache`` until at most ``keep`` remain besides ``pinned`` keys."""
+    excess = sum(1 for k in cache if k not in pinned) - keep
+    for k in [k for k in cache if k not in pinned][:max(excess, 0)]:
+        del cache[k]
 
 
 class LabSession:
@@ -23,16 +75,20 @@ class LabSession:
     ----------
     pulse : processed pulse (CFC route)
     mass_kg : test mass [kg]; default ``pulse.mass_kg``
-    fits, diagnoses, history : containers to keep the session in (e.g. an app's per-user state, so the session
-        survives reruns); default new ones
+    fits, diagnoses, history, entries : containers to keep the session in (e.g. an app's per-user state, so the
+        session survives reruns); default new ones
+    max_fits, max_diagnoses, max_history : bounds (default :data:`MAX_FITS`, :data:`MAX_DIAGNOSES`,
+        :data:`MAX_HISTORY`); the current model's fit and diagnosis are kept beyond them
 
     Attributes
     ----------
     pulse : the processed pulse
     data : the pulse on the lab grid (:func:`crashdash.lab.measured.prepare`)
-    fits : model string → its fit (every model fitted so far, candidates included)
-    diagnoses : model string → its diagnosis
-    history : model strings in the order they were visited (no immediate repeats)
+    fits : model string → its fit (the most recently used ones, candidates included)
+    diagnoses : model string → its diagnosis (the most recently used ones)
+    history : model strings in the order they were visited (no immediate repeats; the last ``max_history``)
+    entries : model string → :class:`HistoryEntry` of every model in ``history``
+    current : the model string last visited, fitted or diagnosed (never evicted)
 
     Raises
     ------
@@ -42,12 +98,21 @@ class LabSession:
 
     def __init__(self, pulse: ProcessedPulse, *, mass_kg: float | None = None,
                  fits: dict[str, LabFit] | None = None, diagnoses: dict[str, Diagnosis] | None = None,
-                 history: list[str] | None = None):
+                 history: list[str] | None = None, entries: dict[str, HistoryEntry] | None = None,
+                 max_fits: int | None = None, max_diagnoses: int | None = None, max_history: int | None = None):
         self.pulse = pulse
         self.data: LabData = prepare(pulse, mass_kg=mass_kg)
         self.fits: dict[str, LabFit] = {} if fits is None else fits
         self.diagnoses: dict[str, Diagnosis] = {} if diagnoses is None else diagnoses
         self.history: list[str] = [] if history is None else history
+        self.entries: dict[str, HistoryEntry] = {} if entries is None else entries
+        self.max_fits = MAX_FITS if max_fits is None else max(int(max_fits), 0)
+        self.max_diagnoses = MAX_DIAGNOSES if max_diagnoses is None else max(int(max_diagnoses), 0)
+        self.max_history = MAX_HISTORY if max_history is None else max(int(max_history), 1)
+        self.current: str | None = self.history[-1] if self.history else None
+
+    def _pinned(self, *names: str) -> set[str]:
+        return {n for n in (self.current, *names) if n is not None}
 
     def fit(self, effects: Sequence[str] | str = ()) -> LabFit:
         """The fit of Kelvin plus ``effects`` added in the given order (a model string: library order); cached.
@@ -59,11 +124,11 @@ class LabSession:
         order = list(parse_model(effects)) if isinstance(effects, str) else [str(e) for e in effects]
         name = model_name(order)
         found = self.fits.get(name)
-        if found is not None:
-            return found
-        fit = extend_fit(self.data, self.fit(order[:-1]), order[-1]) if order else fit_composite(self.data, ())
-        self.fits[name] = fit
-        return fit
+        if found is None:  # an evicted fit is refitted through the same chain: the same numbers
+            found = extend_fit(self.data, self.fit(order[:-1]), order[-1]) if order else fit_composite(self.data, ())
+        _touch(self.fits, name, found)
+        _evict(self.fits, self.max_fits, self._pinned(name))
+        return found
 
     def steps(self, effects: Sequence[str] | str = ()) -> tuple[LabFit, ...]:
         """Kelvin, then each effect added in library order: the fit after every step.
@@ -88,27 +153,49 @@ class LabSession:
         order = list(parse_model(effects)) if isinstance(effects, str) else [str(e) for e in effects]
         name = model_name(order)
         key = name if candidates is None else f"{name}|{','.join(candidates)}"
-        if key not in self.diagnoses:
+        found = self.diagnoses.get(key)
+        if found is None:
             if progress and name not in self.fits:
                 progress(f"fitting {name}", 0.0)
             base = self.fit(order)
             found = diagnose_data(self.data, self.pulse, base=order, base_fit=base, candidates=candidates,
                                   progress=progress)
             for cand in found.candidates:
-                self.fits.setdefault(cand.model, cand.fit)
-            self.diagnoses[key] = found
-        return self.diagnoses[key]
+                if cand.model not in self.fits:
+                    self.fits[cand.model] = cand.fit
+            _evict(self.fits, self.max_fits, self._pinned(name))
+        _touch(self.diagnoses, key, found)
+        _evict(self.diagnoses, self.max_diagnoses, self._pinned(key))
+        return found
 
     def visit(self, effects: Sequence[str] | str) -> str:
-        """Record a model as the current one in the history (once per visit); its model string."""
-        name = model_name(list(parse_model(effects)) if isinstance(effects, str) else list(effects))
+        """Record a model as the current one in the history (once per visit; fitted on demand); its model string.
+
+        Parameters
+        ----------
+        effects : effect names in the order they were added, or a model string
+        """
+        order = list(parse_model(effects)) if isinstance(effects, str) else [str(e) for e in effects]
+        name = model_name(order)
+        self.current = name
+        fit = self.fit(order)
+        self.entries[name] = HistoryEntry(model=name, nrmse=float(fit.nrmse), parameters=dict(fit.parameters))
         if not self.history or self.history[-1] != name:
             self.history.append(name)
+        del self.history[:max(len(self.history) - self.max_history, 0)]
+        for gone in set(self.entries) - set(self.history):
+            del self.entries[gone]
+        _evict(self.fits, self.max_fits, {name})  # the model left behind is no longer pinned
+        _evict(self.diagnoses, self.max_diagnoses, {name})
         return name
 
+    def history_entries(self) -> list[HistoryEntry]:
+        """The :class:`HistoryEntry` of every visit, in visiting order (whether or not its fit is still kept)."""
+        return [self.entries[m] for m in self.history if m in self.entries]
+
     def error_history(self) -> list[tuple[str, float]]:
-        """(model, nrmse) of every visited model that has been fitted, in visiting order."""
-        return [(m, self.fits[m].nrmse) for m in self.history if m in self.fits]
+        """(model, nrmse) of every visit, in visiting order."""
+        return [(e.model, e.nrmse) for e in self.history_entries()]
 
     def predict(self, effects: Sequence[str] | str, *, v0_mps: float, mass_kg: float, slack_m: float = 0.3,
                 restraint_hz: float = 7.0) -> Prediction:
