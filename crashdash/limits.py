@@ -19,8 +19,87 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import dataclass
 
 from crashdash.errors import CrashDataError
+
+MIB: int = 1024 * 1024
+"""Bytes in one MiB, the unit of the size settings (as Streamlit's ``server.maxUploadSize``) [bytes]."""
+
+
+@dataclass(frozen=True)
+class Limit:
+    """The accepted range of one physical input, and how a refusal names the value and its fix.
+
+    Attributes
+    ----------
+    lo, hi : smallest and largest accepted value [unit], both accepted
+    unit : the value's unit as messages show it [-]
+    what : how a message names the value when the caller does not (the caller may give a flag, ``"--mass"``) [-]
+    fix : the end of a refusal: what to give instead [-]
+    """
+
+    lo: float
+    hi: float
+    unit: str
+    what: str
+    fix: str
+
+    def check(self, value: float, *, what: str | None = None) -> float:
+        """``value`` as a float when it is a finite number in ``[lo, hi]``, else a one-line refusal.
+
+        Parameters
+        ----------
+        value : the input [unit]
+        what : how to name the value in the message [-]; :attr:`what` when ``None``
+
+        Raises
+        ------
+        CrashDataError
+            For a value that is not a number, not finite or outside ``[lo, hi]``.
+        """
+        name = self.what if what is None else what
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            raise CrashDataError(f"{name} must be a number [{self.unit}], got {type(value).__name__}.")
+        value = float(value)
+        if not math.isfinite(value) or not self.lo <= value <= self.hi:
+            raise CrashDataError(f"{name} {value:.4g} {self.unit} is outside the accepted {self.lo:g}–{self.hi:g} "
+                                 f"{self.unit}; {self.fix}.")
+        return value
+
+
+@dataclass(frozen=True)
+class SizeSetting:
+    """A size limit that an environment variable sets in MiB (read on every call, so a server sets it at start-up).
+
+    Attributes
+    ----------
+    env : the environment variable [-]
+    default_mb : the limit when the variable is unset or empty [MiB]
+    """
+
+    env: str
+    default_mb: float
+
+    def bytes(self) -> int:
+        """The limit [bytes].
+
+        Raises
+        ------
+        CrashDataError
+            When the setting is not a positive number.
+        """
+        text = os.environ.get(self.env, "").strip()
+        if not text:
+            return int(self.default_mb * MIB)
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not math.isfinite(value) or value <= 0:
+            raise CrashDataError(f"The setting {self.env}={text[:40]!r} is not a positive number of MB; fix or unset it.")
+        return int(value * MIB)
+
 
 MASS_RANGE_KG: tuple[float, float] = (1.0, 100_000.0)
 """Accepted test mass [kg]: from a sled or component test to the heaviest truck of a roadside-barrier test (MASH
@@ -32,8 +111,18 @@ V0_RANGE_KMH: tuple[float, float] = (0.1, 400.0)
 V0_RANGE_MPS: tuple[float, float] = (V0_RANGE_KMH[0] / 3.6, V0_RANGE_KMH[1] / 3.6)
 """:data:`V0_RANGE_KMH` in m/s [m/s] (1 km/h = 1/3.6 m/s exactly)."""
 
-MIB: int = 1024 * 1024
-"""Bytes in one MiB, the unit of the size settings (as Streamlit's ``server.maxUploadSize``) [bytes]."""
+MASS_LIMIT = Limit(*MASS_RANGE_KG, unit="kg", what="test mass", fix="give the test mass in kg")
+V0_MPS_LIMIT = Limit(*V0_RANGE_MPS, unit="m/s", what="impact speed",
+                     fix=f"give the impact speed in m/s ({V0_RANGE_KMH[0]:g}–{V0_RANGE_KMH[1]:g} km/h)")
+V0_KMH_LIMIT = Limit(*V0_RANGE_KMH, unit="km/h", what="impact speed", fix="give the impact speed in km/h")
+
+check_mass_kg = MASS_LIMIT.check
+"""``check_mass_kg(mass_kg, *, what="test mass") -> float``: the test mass [kg] in :data:`MASS_RANGE_KG`."""
+check_v0_mps = V0_MPS_LIMIT.check
+"""``check_v0_mps(v0_mps, *, what="impact speed") -> float``: the impact speed [m/s] in :data:`V0_RANGE_MPS`
+(the message shows the bounds in km/h too)."""
+check_v0_kmh = V0_KMH_LIMIT.check
+"""``check_v0_kmh(v0_kmh, *, what="impact speed") -> float``: the impact speed [km/h] in :data:`V0_RANGE_KMH`."""
 
 MAX_FILE_MB_ENV = "CRASHDASH_MAX_FILE_MB"
 """Environment variable: largest single file read [MiB]."""
@@ -47,101 +136,12 @@ DEFAULT_MAX_FILE_MB: float = 200.0
 DEFAULT_MAX_UPLOAD_MB: float = 200.0
 """Default of :data:`MAX_UPLOAD_MB_ENV` [MiB]."""
 
-
-def _setting_mb(name: str, default: float) -> int:
-    text = os.environ.get(name, "").strip()
-    if not text:
-        return int(default * MIB)
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value) or value <= 0:
-        raise CrashDataError(f"The setting {name}={text[:40]!r} is not a positive number of MB; fix or unset it.")
-    return int(value * MIB)
-
-
-def max_file_bytes() -> int:
-    """Largest single file (or zip member) crashdash reads [bytes]: ``CRASHDASH_MAX_FILE_MB``, default 200 MiB.
-
-    Raises
-    ------
-    CrashDataError
-        When the setting is not a positive number.
-    """
-    return _setting_mb(MAX_FILE_MB_ENV, DEFAULT_MAX_FILE_MB)
-
-
-def max_upload_bytes() -> int:
-    """Largest total of one input [bytes]: ``CRASHDASH_MAX_UPLOAD_MB``, default 200 MiB.
-
-    Raises
-    ------
-    CrashDataError
-        When the setting is not a positive number.
-    """
-    return _setting_mb(MAX_UPLOAD_MB_ENV, DEFAULT_MAX_UPLOAD_MB)
+max_file_bytes = SizeSetting(MAX_FILE_MB_ENV, DEFAULT_MAX_FILE_MB).bytes
+"""``max_file_bytes() -> int``: largest single file (or zip member) crashdash reads [bytes]."""
+max_upload_bytes = SizeSetting(MAX_UPLOAD_MB_ENV, DEFAULT_MAX_UPLOAD_MB).bytes
+"""``max_upload_bytes() -> int``: largest total of one input [bytes]."""
 
 
 def format_mb(n_bytes: float) -> str:
     """A byte count as a short MB figure for messages (``"200 MB"``, ``"0.5 MB"``) [-]."""
     return f"{n_bytes / MIB:.3g} MB"
-
-
-def _check(value: float, lo: float, hi: float, *, what: str, unit: str, fix: str) -> float:
-    if not isinstance(value, (int, float)) or isinstance(value, bool):
-        raise CrashDataError(f"{what} must be a number [{unit}], got {type(value).__name__}.")
-    value = float(value)
-    if not math.isfinite(value) or not lo <= value <= hi:
-        raise CrashDataError(f"{what} {value:.4g} {unit} is outside the accepted {lo:g}–{hi:g} {unit}; {fix}.")
-    return value
-
-
-def check_mass_kg(mass_kg: float, *, what: str = "test mass") -> float:
-    """The test mass when it lies in :data:`MASS_RANGE_KG`, else a one-line refusal.
-
-    Parameters
-    ----------
-    mass_kg : test mass [kg]
-    what : how to name the value in the message (a flag such as ``"--mass"``, or ``"test mass"``) [-]
-
-    Raises
-    ------
-    CrashDataError
-        For a non-finite mass or one outside :data:`MASS_RANGE_KG`.
-    """
-    return _check(mass_kg, *MASS_RANGE_KG, what=what, unit="kg", fix="give the test mass in kg")
-
-
-def check_v0_mps(v0_mps: float, *, what: str = "impact speed") -> float:
-    """The impact speed when it lies in :data:`V0_RANGE_MPS`, else a one-line refusal (bounds shown in km/h too).
-
-    Parameters
-    ----------
-    v0_mps : impact speed [m/s]
-    what : how to name the value in the message [-]
-
-    Raises
-    ------
-    CrashDataError
-        For a non-finite speed or one outside :data:`V0_RANGE_MPS`.
-    """
-    lo, hi = V0_RANGE_MPS
-    return _check(v0_mps, lo, hi, what=what, unit="m/s",
-                  fix=f"give the impact speed in m/s ({V0_RANGE_KMH[0]:g}–{V0_RANGE_KMH[1]:g} km/h)")
-
-
-def check_v0_kmh(v0_kmh: float, *, what: str = "impact speed") -> float:
-    """The impact speed when it lies in :data:`V0_RANGE_KMH`, else a one-line refusal.
-
-    Parameters
-    ----------
-    v0_kmh : impact speed [km/h]
-    what : how to name the value in the message [-]
-
-    Raises
-    ------
-    CrashDataError
-        For a non-finite speed or one outside :data:`V0_RANGE_KMH`.
-    """
-    return _check(v0_kmh, *V0_RANGE_KMH, what=what, unit="km/h", fix="give the impact speed in km/h")
