@@ -82,16 +82,13 @@ class ChannelInfo:
 
 @dataclass(frozen=True)
 class Signal:
-    """One channel's samples, converted to SI. Sign is as in the file (no sign correction yet).
+    """An acceleration channel's samples in SI (m/s²), sign as in the file (no sign correction yet): a
+    :class:`Series` of an acceleration, with ``values`` named ``accel_mps2`` and no ``si_unit`` (always m/s²).
 
     Attributes
     ----------
-    name : channel key
-    time_s : sample times in the file's time base [s], strictly increasing, uniform
+    name, time_s, sample_rate_hz, unit_in_file, warnings : as for :class:`Series`
     accel_mps2 : acceleration [m/s²], as signed in the file
-    sample_rate_hz : 1 / sample period [Hz]
-    unit_in_file : the unit the values had in the file
-    warnings : what the reader did to the data (resampling, gap interpolation …), one line each
     """
 
     name: str
@@ -101,10 +98,18 @@ class Signal:
     unit_in_file: str
     warnings: tuple[str, ...] = ()
 
+    def as_series(self) -> Series:
+        """The same samples as a :class:`Series` (``si_unit="m/s^2"``)."""
+        return Series(name=self.name, time_s=self.time_s, values=self.accel_mps2, si_unit="m/s^2",
+                      sample_rate_hz=self.sample_rate_hz, unit_in_file=self.unit_in_file, warnings=self.warnings)
+
 
 @dataclass(frozen=True)
 class Series:
     """Any channel's samples in SI (force, moment, displacement … as well as acceleration). Sign as in the file.
+
+    An acceleration channel is also loaded as a :class:`Signal`, the same samples with ``values`` named
+    ``accel_mps2`` (the name the pulse pipeline reads); :meth:`Signal.as_series` gives its :class:`Series`.
 
     Attributes
     ----------
@@ -267,9 +272,7 @@ class CrashRecord:
         if not info.is_acceleration:
             raise CrashDataError(f"{self.display_name}: channel {name!r} ({info.unit or 'no unit'}) cannot be loaded in SI "
                                  "by this reader; only its acceleration channels can.")
-        sig = self.loader(name)
-        return Series(name=sig.name, time_s=sig.time_s, values=sig.accel_mps2, si_unit="m/s^2",
-                      sample_rate_hz=sig.sample_rate_hz, unit_in_file=sig.unit_in_file, warnings=sig.warnings)
+        return self.loader(name).as_series()
 
     def find(self, **criteria: object) -> tuple[ChannelInfo, ...]:
         """The channels whose taxonomy fields equal every criterion, in file order.

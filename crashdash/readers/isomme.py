@@ -265,9 +265,7 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
     def load_series(key: str) -> Series:
         c = by_key[key]
         if c.is_acceleration:
-            sig = load(key)
-            return Series(name=key, time_s=sig.time_s, values=sig.accel_mps2, si_unit="m/s^2",
-                          sample_rate_hz=sig.sample_rate_hz, unit_in_file=sig.unit_in_file, warnings=sig.warnings)
+            return load(key).as_series()
         file_label, t_s, y, notes = samples(key)
         return build_series(key, t_s, y, unit_in_file=c.unit, label=file_label, warnings=tuple(notes))
 
