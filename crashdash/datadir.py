@@ -3,7 +3,7 @@
 Every path is resolved (symbolic links followed) and must land inside the folder: a link out of it (to ``/etc``, to
 a user's home) is neither listed nor read, and an entry that is not a regular file or a folder (a device such as
 ``/dev/zero``, a pipe, a socket) is never opened. The app's Test data page lists and reads the folder through these
-functions only.
+functions only, and the Report page hashes a folder test's files through :func:`data_entry_files`.
 """
 
 from __future__ import annotations
@@ -11,12 +11,14 @@ from __future__ import annotations
 import os
 import stat
 from collections.abc import Mapping
+from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
 
 from crashdash.errors import CrashDataError
 from crashdash.readers import read_crash_file
-from crashdash.readers._files import file_kind, is_inside
+from crashdash.limits import format_mb, max_upload_bytes
+from crashdash.readers._files import MAX_FOLDER_ENTRIES, file_kind, is_inside, read_regular_file
 from crashdash.record import CrashRecord
 
 DATA_DIR_ENV = "CRASHDASH_DATA_DIR"
@@ -125,3 +127,87 @@ def read_data_entry(folder: str | PathLike[str], entry: str | PathLike[str], *, 
     """
     path = resolve_in_data_folder(folder, entry)
     return read_crash_file(path, time_unit=time_unit, accel_unit=accel_unit, within=folder)
+
+
+
+@dataclass(frozen=True)
+class EntryFiles:
+    """The bytes of a data-folder test and what was left out of it.
+
+    Attributes
+    ----------
+    files : file name (relative to the test folder, with ``/``) → its bytes, sorted by name
+    left_out : one line per file of the test folder not read: a link out of the data folder, a device, a pipe …
+        (the readers leave them out too)
+    """
+
+    files: Mapping[str, bytes]
+    left_out: tuple[str, ...] = ()
+
+
+def data_entry_files(folder: str | PathLike[str], entry: str | PathLike[str]) -> EntryFiles:
+    """The bytes of a data-folder test, for its SHA-256: the file, or every file of the test folder and its
+    sub-folders (two levels deep, as the readers look; hidden entries skipped), every one confined to the data folder.
+
+    The entry itself is refused when it points outside the folder or is not a regular file or folder. Inside a test
+    folder, a file that resolves outside the data folder or is not a regular file is never opened: it is left out
+    with a one-line reason, as the readers leave it out of the test. Each file is held to
+    :func:`crashdash.limits.max_file_bytes` on the bytes actually read, and the whole test to
+    :func:`crashdash.limits.max_upload_bytes` (what an upload of the same test may hold).
+
+    Parameters
+    ----------
+    folder : the data folder [-]
+    entry : a name listed by :func:`list_data_folder`, or a path inside the folder [-]
+
+    Raises
+    ------
+    CrashDataError
+        As :func:`resolve_in_data_folder`; for a test over the size or entry-count limits or an unreadable file.
+    """
+    root = Path(folder).resolve()
+    path = resolve_in_data_folder(root, entry)
+    if not path.is_dir():
+        return EntryFiles({path.name: read_regular_file(path, label=path.name)})
+    limit = max_upload_bytes()
+    out: dict[str, bytes] = {}
+    left_out: list[str] = []
+    total = 0
+    budget = MAX_FOLDER_ENTRIES
+
+    def walk(here: Path, prefix: str, depth: int) -> None:
+        nonlocal total, budget
+        for child in sorted(here.iterdir(), key=lambda c: c.name):
+            if child.name.startswith("."):
+                continue
+            budget -= 1
+            if budget < 0:
+                raise CrashDataError(f"{path.name} holds more than {MAX_FOLDER_ENTRIES} entries; it is not read.")
+            shown = f"{path.name}/{prefix}{child.name}"
+            if not is_inside(child, root):
+                left_out.append(f"{shown} points outside the data folder; it is not read.")
+                continue
+            try:
+                mode = os.stat(child).st_mode
+            except OSError:
+                left_out.append(f"{shown} is a broken link; it is not read.")
+                continue
+            if stat.S_ISDIR(mode):
+                if depth < 2:
+                    walk(child, f"{prefix}{child.name}/", depth + 1)
+                continue
+            if not stat.S_ISREG(mode):
+                left_out.append(f"{shown} is {file_kind(mode)}, not a test file; it is not read.")
+                continue
+            data = read_regular_file(child, label=shown)
+            total += len(data)
+            if total > limit:
+                raise CrashDataError(f"{path.name} holds more than {format_mb(limit)} of files, over the limit of "
+                                     "one test (setting CRASHDASH_MAX_UPLOAD_MB).")
+            out[prefix + child.name] = data
+
+    try:
+        walk(path, "", 0)
+    except OSError as exc:
+        raise CrashDataError(f"Cannot read {path.name}: {exc.strerror or exc}.") from None
+    return EntryFiles(dict(sorted(out.items())), tuple(left_out))

@@ -352,6 +352,15 @@ def data_dir() -> Path | None:
     return datadir.data_folder()
 
 
+def folder_entry_files(name: str) -> datadir.EntryFiles:
+    """The bytes of a data-folder test by its name, every file confined to the folder
+    (:func:`crashdash.datadir.data_entry_files`; links out of it and devices are refused with one line)."""
+    folder = data_dir()
+    if folder is None:
+        raise CrashDataError(f"The server's data folder ({datadir.DATA_DIR_ENV}) is gone; load another test.")
+    return datadir.data_entry_files(folder, name)
+
+
 def list_data_dir() -> list[Path]:
     """The test files and folders the server data folder lets users read (one level, by name): links out of the
     folder and anything that is not a regular file or a folder are left out (:mod:`crashdash.datadir`)."""

@@ -24,10 +24,21 @@ active = _cache.active_record()
 if active is None:
     st.stop()
 record, test = active.record, active.test
-try:
-    files = dict(test["files"]) if test.get("files") else read_test_files(test["path"])
+try:  # a server data-folder test is hashed through crashdash.datadir, confined to the folder
+    if test.get("files"):
+        files = dict(test["files"])
+    elif test.get("kind") == "folder":
+        found = _cache.folder_entry_files(str(test["entry"]))
+        files = dict(found.files)
+        for reason in found.left_out:
+            st.warning(reason)
+    else:  # a bundled sample
+        files = read_test_files(test["path"])
+except CrashDataError as exc:
+    st.error(f"The input files are not hashed: {exc}")
+    files = {}
 except OSError as exc:
-    st.error(f"Cannot read the input files for their SHA-256: {exc}")
+    st.error(f"Cannot read the input files for their SHA-256: {exc.strerror or exc}.")
     files = {}
 label = str(test.get("label") or analysis.source)
 stem = "".join(ch if ch.isalnum() or ch in "._-" else "_" for ch in label).strip("._") or "test"
