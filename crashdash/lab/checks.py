@@ -3,7 +3,7 @@
 The fit sees only the body accelerometer. Where the test also measured the total barrier force (load-cell wall) or
 the engine's X acceleration, the fitted model predicts both without having seen them: its contact force (front plus
 engine stack, :attr:`~crashdash.lab.history.ModelHistory.contact_force_n`) and, with ``second_mass``, its engine
-acceleration. Each is filtered with the test's CFC class, like the measurement, and compared over the Core II window
+acceleration. Each is filtered with the test's CFC class, like the measurement, and compared over the contact window
 [contact, measured separation]: ``nrmse`` = RMS(model − measured) / max|measured|. A good body fit with a poor
 engine match says the mass fraction, gap or mount the fit found are not the car's.
 """

@@ -2,9 +2,12 @@
 
 The measurement is CFC-filtered, so a fit sends the modelled acceleration through the same filter before the
 residual is taken (:func:`crashdash.lab.simulate.model_measurement`). The residual is compared over the *lab window*
-[0, t_f + max(0.3·t_f, 30 ms)] (t_f: measured separation; the record end when there is none), which includes some
-free flight after separation where a sensor offset or a late bump shows. ``nrmse`` is reported with the Core II
-definition: RMS(model − measured) / max|measured| over [contact, measured separation].
+[0, t_f + max(0.3·t_f, 30 ms)] (t_f: measured separation; without one [0, 2.5·t_m + 30 ms], at most the record end),
+which includes some free flight after separation where a sensor offset or a late bump shows. ``nrmse`` is reported
+over the contact window [contact, measured separation] (the record end when there is none) with the one error
+measure of crashdash: RMS(model − measured) / max|measured|. Both windows are the closed-form models' own
+(:func:`crashdash.models.scoring.window_end_s`, :data:`~crashdash.models.scoring.LAB_FREE_FLIGHT`,
+:func:`~crashdash.models.scoring.contact_window`), so the window rule lives in one place.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from numpy.typing import NDArray
 
 from crashdash.errors import CrashDataError, require_positive
 from crashdash.filters import cfc_filter, cfc_frequency_response
-from crashdash.models.scoring import nrmse
+from crashdash.models.scoring import LAB_FREE_FLIGHT, contact_window, nrmse, window_end_s
 from crashdash.pulse import ProcessedPulse, pulse_metrics
 
 MIN_SIM_RATE_HZ: float = 1000.0
@@ -25,6 +28,8 @@ MIN_SIM_RATE_HZ: float = 1000.0
 filter's −3 dB frequency; CFC 180 → 2.16 kHz)."""
 NOISE_GUARD_S: float = 0.002
 """Pre-trigger samples this close to the detected contact are left out of the noise estimate (detector lag) [s]."""
+GRID_TOLERANCE_S: float = 1e-12
+"""Lab-grid samples this little past the contact window's end still count as inside it [s] (grid rounding)."""
 
 
 @dataclass(frozen=True)
@@ -39,7 +44,7 @@ class LabData:
     cfc : CFC class of the measurement (``None``: unfiltered)
     v0_mps, mass_kg : impact speed [m/s], test mass [kg]
     separation_time_s : measured separation t_f [s], ``None`` when the record has none
-    core_end_s : end of the Core II nrmse window [s] (t_f, or the record end)
+    core_end_s : end of the contact window, where ``nrmse`` is taken [s] (t_f, or the record end)
     max_crush_m, time_of_max_crush_s : measured C [m] and t_m [s] (``None`` when v never reaches 0)
     peak_mps2 : max |measured| over the lab window [m/s²] (the nrmse normaliser)
     noise_sigma_mps2 : standard deviation of the processed pre-trigger [m/s²] (0 when there is no pre-trigger)
@@ -79,8 +84,8 @@ class LabData:
 
     @property
     def core_mask(self) -> NDArray[np.bool_]:
-        """Grid samples inside the Core II nrmse window [0, t_f]."""
-        return self.t_s <= self.core_end_s + 1e-12
+        """Grid samples inside the contact window [0, t_f] (:func:`crashdash.models.scoring.contact_window`)."""
+        return contact_window(self.t_s, end_s=self.core_end_s, tolerance_s=GRID_TOLERANCE_S)
 
     @property
     def noise_floor_nrmse(self) -> float:
@@ -187,13 +192,8 @@ def prepare(pulse: ProcessedPulse, *, mass_kg: float | None = None) -> LabData:
     metrics = pulse_metrics(pulse)
     t_end_rec = float(t[-1])
     t_f = metrics.separation_time_s
-    if t_f is not None and t_f > 0:
-        core_end = float(t_f)
-        win_end = min(t_end_rec, t_f + max(0.3 * t_f, 0.030))
-    else:
-        core_end = t_end_rec
-        t_m = metrics.time_of_max_crush_s
-        win_end = t_end_rec if t_m is None else min(t_end_rec, 2.5 * t_m + 0.03)
+    core_end = window_end_s(t, t_f)
+    win_end = window_end_s(t, t_f, free_flight=LAB_FREE_FLIGHT, time_of_max_crush_s=metrics.time_of_max_crush_s)
     cfc = pulse.settings.cfc
     fs = sim_rate_hz(cfc, pulse.sample_rate_hz)
     dt = 1.0 / fs
@@ -206,7 +206,7 @@ def prepare(pulse: ProcessedPulse, *, mass_kg: float | None = None) -> LabData:
     sigma, n_noise = pretrigger_noise(pulse)
     enbw = effective_bandwidth_hz(cfc, fs)
     n_eff = float(min(grid.size, max(2.0, 2.0 * enbw * grid[-1])))
-    keep = (t >= 0.0) & (t <= win_end)
+    keep = contact_window(t, end_s=win_end)
     return LabData(
         t_s=grid, accel_mps2=meas, dt_s=dt, cfc=cfc, v0_mps=float(pulse.v0_mps), mass_kg=float(mass),
         separation_time_s=None if t_f is None else float(t_f), core_end_s=core_end,
@@ -229,13 +229,13 @@ def _on_grid(pulse: ProcessedPulse, name: str, grid: NDArray[np.float64]) -> NDA
 
 
 def nrmse_on_window(data: LabData, model_mps2: NDArray[np.float64], mask: NDArray[np.bool_] | None = None) -> float:
-    """RMS(model − measured) / max|measured| over the masked grid samples (Core II window by default) [-].
+    """RMS(model − measured) / max|measured| over the masked grid samples (the contact window by default) [-].
 
     Parameters
     ----------
     data : the measured pulse on the lab grid
     model_mps2 : modelled measurement on the same grid [m/s²]
-    mask : samples to use; default the Core II window [contact, measured separation]
+    mask : samples to use; default the contact window [contact, measured separation]
     """
     m = data.core_mask if mask is None else mask
     return nrmse(model_mps2[m], data.accel_mps2[m])

@@ -60,7 +60,8 @@ SHIFT_BOUND_S: float = 0.005
 
 @dataclass(frozen=True)
 class ModelFit:
-    """A Kelvin or Maxwell model fitted to a measured pulse.
+    """A Kelvin or Maxwell model fitted to a measured pulse; a :class:`~crashdash.models.result.FitResult` (with the
+    properties ``parameters`` and ``n_evaluations``), as the model lab's ``LabFit`` is.
 
     Attributes
     ----------
@@ -108,6 +109,17 @@ class ModelFit:
     contact_shift_s: float
     response: Response = field(repr=False, compare=False)
     compared_accel_mps2: NDArray[np.float64] = field(repr=False, compare=False)
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """The fitted values, name → SI value: ``k_n_per_m``, ``c_ns_per_m``, ``contact_shift_s``
+        (:class:`~crashdash.models.result.FitResult`)."""
+        return {"k_n_per_m": self.k_n_per_m, "c_ns_per_m": self.c_ns_per_m, "contact_shift_s": self.contact_shift_s}
+
+    @property
+    def n_evaluations(self) -> int:
+        """Residual evaluations the fit used (``nfev``, :class:`~crashdash.models.result.FitResult`'s name)."""
+        return self.nfev
 
     def to_dict(self) -> dict:
         """JSON-able scalars (``inf`` → None): every field but the histories, the start label and the cost."""

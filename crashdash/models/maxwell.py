@@ -36,6 +36,25 @@ MAXWELL_TC_OVER_TM_MAX: float = 2.0 / math.pi
 """Largest t_c/t_m of a Maxwell response (ζ → 0: an undamped spring, like Kelvin at ζ = 0) [-]."""
 
 
+def maxwell_element_rate(velocity_mps: ArrayLike, spring_force_n: ArrayLike,
+                         inverse_damping_m_per_ns: ArrayLike) -> NDArray[np.float64]:
+    """Rate of the spring deflection s of a Maxwell element: ṡ = ẋ − F_s/c [m/s] (the one statement of its law).
+
+    A spring in series with a damper c, joined by a massless node (the zero-mass method of section 3.2): the node
+    carries one force, F_s = c (ẋ − ṡ), so the spring deflects at ṡ = ẋ − F_s/c while the element presses on the mass
+    with F_s. For a linear spring F_s = k·s this is the Maxwell model above (eq. 14, :func:`maxwell_response`); the
+    model lab's ``series_damping`` effect integrates the same law with its spring characteristic F_s(s) and
+    c = τ·k.
+
+    Parameters
+    ----------
+    velocity_mps : crush rate ẋ of the element's end on the mass [m/s]
+    spring_force_n : spring force F_s at the current deflection [N]
+    inverse_damping_m_per_ns : 1/c of the series damper [m/(N·s)] (0: a rigid damper, the spring alone)
+    """
+    return velocity_mps - spring_force_n * inverse_damping_m_per_ns
+
+
 def maxwell_damping_ratio(*, k_n_per_m: float, c_ns_per_m: float, mass_kg: float) -> float:
     """Damping ratio of the Maxwell model ζ = k/(2cω), ω = √(k/m) [-] (large c → small ζ).
 

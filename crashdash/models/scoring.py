@@ -5,7 +5,9 @@ Used by the least-squares fits (:mod:`crashdash.models.fit`), the live slider tr
 through them the report, so a trial at a fit's parameters shows the fit's own NRMSE.
 
 - Window: the contact phase [contact, end], end = the measured separation t_f, or the end of the record when the
-  pulse does not separate in it (:func:`window_end_s`, :func:`contact_window`).
+  pulse does not separate in it (:func:`window_end_s`, :func:`contact_window`). The model lab compares over the same
+  window extended into free flight (``window_end_s(..., free_flight=LAB_FREE_FLIGHT)``), where a sensor offset or a
+  late bump shows, and reports its NRMSE over the contact window itself.
 - The measurement is CFC filtered, which rounds the step a damped Kelvin pulse has at contact and spreads it a few ms
   ahead of contact. The model acceleration is therefore passed through the same filter
   (:func:`crashdash.filters.cfc_filter`, same class and sample rate), evaluated over the window widened by
@@ -28,27 +30,66 @@ FILTER_MARGIN_S: float = 0.030
 """The model is evaluated and filtered from this long before contact to this long after the window [s]."""
 
 
-def window_end_s(t_s: ArrayLike, separation_time_s: float | None) -> float:
-    """End of the contact window [s]: the measured separation t_f, or the last sample time when there is none.
+@dataclass(frozen=True)
+class FreeFlight:
+    """How far a comparison window reaches past the contact phase into free flight.
+
+    With a measured separation t_f the window ends at t_f + max(``fraction``·t_f, ``minimum_s``); without one (the
+    pulse does not separate in the record) at ``tm_factor``·t_m + ``minimum_s`` (t_m: measured time of maximum
+    crush), or at the end of the record when there is no t_m either. Never past the end of the record.
+
+    Attributes
+    ----------
+    fraction : margin after t_f as a fraction of t_f [-]
+    minimum_s : the smallest margin after t_f, and the margin after ``tm_factor``·t_m [s]
+    tm_factor : without a separation, the window reaches this many times t_m [-]
+    """
+
+    fraction: float
+    minimum_s: float
+    tm_factor: float
+
+
+LAB_FREE_FLIGHT: FreeFlight = FreeFlight(fraction=0.3, minimum_s=0.030, tm_factor=2.5)
+"""The model lab's window: [0, t_f + max(0.3·t_f, 30 ms)], or [0, 2.5·t_m + 30 ms] without a separation."""
+
+
+def window_end_s(t_s: ArrayLike, separation_time_s: float | None, *, free_flight: FreeFlight | None = None,
+                 time_of_max_crush_s: float | None = None) -> float:
+    """End of the comparison window [s]: the measured separation t_f (or the last sample time when there is none),
+    extended into free flight by ``free_flight`` when given.
 
     Parameters
     ----------
     t_s : sample times relative to contact [s], increasing
     separation_time_s : measured t_f [s], or None when the pulse does not separate in the record
+    free_flight : how far past the contact phase the window reaches (:class:`FreeFlight`, e.g.
+        :data:`LAB_FREE_FLIGHT`); None: the contact window [0, t_f]
+    time_of_max_crush_s : measured t_m [s], or None; used with ``free_flight`` when there is no separation
     """
-    return float(separation_time_s) if separation_time_s is not None else float(np.asarray(t_s)[-1])
+    t_end = float(np.asarray(t_s)[-1])
+    if free_flight is None:
+        return float(separation_time_s) if separation_time_s is not None else t_end
+    if separation_time_s is not None:
+        t_f = separation_time_s
+        return min(t_end, t_f + max(free_flight.fraction * t_f, free_flight.minimum_s))
+    if time_of_max_crush_s is None:
+        return t_end
+    return min(t_end, free_flight.tm_factor * time_of_max_crush_s + free_flight.minimum_s)
 
 
-def contact_window(t_s: ArrayLike, *, end_s: float) -> NDArray[np.bool_]:
-    """Samples of the contact window: 0 ≤ t ≤ ``end_s`` (times relative to contact).
+def contact_window(t_s: ArrayLike, *, end_s: float, tolerance_s: float = 0.0) -> NDArray[np.bool_]:
+    """Samples of the window: 0 ≤ t ≤ ``end_s`` + ``tolerance_s`` (times relative to contact).
 
     Parameters
     ----------
     t_s : sample times relative to contact [s]
     end_s : end of the window [s] (:func:`window_end_s`)
+    tolerance_s : samples this little past ``end_s`` still count [s], ≥ 0 (a grid built by steps of dt can land a
+        rounding error beyond an end that lies on it; the model lab's grid uses 1e-12 s)
     """
     t = np.asarray(t_s, dtype=np.float64)
-    return (t >= 0.0) & (t <= end_s)
+    return (t >= 0.0) & (t <= end_s + tolerance_s)
 
 
 def nrmse(model: ArrayLike, measured: ArrayLike) -> float:
@@ -156,5 +197,5 @@ def score_model(t_s: ArrayLike, accel_mps2: ArrayLike, model_fn: ModelFn, *, end
                       nrmse_accel=nrmse(acc[window[segment]], a[window]))
 
 
-__all__ = ["FILTER_MARGIN_S", "ModelFn", "ModelScore", "contact_window", "model_accel_as_measured", "nrmse",
-           "score_model", "window_end_s"]
+__all__ = ["FILTER_MARGIN_S", "LAB_FREE_FLIGHT", "FreeFlight", "ModelFn", "ModelScore", "contact_window",
+           "model_accel_as_measured", "nrmse", "score_model", "window_end_s"]

@@ -8,8 +8,8 @@ by one line in that package's ``REGISTRY``. It owns everything about itself:
 - the terms it adds to the equations of motion (:meth:`Effect.configure` on a :class:`Mechanics`), or what it adds to
   the modelled measurement (:meth:`Effect.measurement_offset`, for effects of the sensor, not the car);
 - its starting values for a fit (:meth:`Effect.starts`), from the measured pulse and the current fit;
-- the parameter values at which it (nearly) vanishes (:attr:`Effect.near_neutral`), so an extended fit can always
-  restart from the model it extends;
+- the parameter values at which it (nearly) vanishes (each :attr:`Parameter.neutral`, gathered as
+  :attr:`Effect.near_neutral`), so an extended fit can always restart from the model it extends;
 - its explanation in plain words, tied to the evidence (:meth:`Effect.explain`).
 
 Every effect nests the Kelvin model: at its neutral values the composite is exactly the model it extends, so adding an
@@ -45,7 +45,10 @@ class Parameter:
     unit : unit for display (``"N/m"``, ``"-"``)
     lower, upper : SI bounds of the fit
     default : starting value when nothing better is known
-    neutral : value at which the effect vanishes (the composite is Kelvin); ``None`` when no single value does
+    neutral : the parameter's value in the effect's (near-)neutral set, where the composite reproduces the model it
+        extends (:attr:`Effect.near_neutral`): the value at which the effect vanishes, the bound nearest to
+        vanishing when it only vanishes in a limit (τ → ∞), or the value the parameter keeps while the others switch
+        the effect off (an exponent at zero stiffening); ``None`` for the Kelvin base's own parameters
     scale : ``"log"`` fits the logarithm (positive quantities spanning decades), ``"linear"`` the value itself
     description : one line
     step : the optimiser's step scale in internal units (its ``x_scale``; finite-difference steps are 1e-3 × it);
@@ -175,7 +178,6 @@ class Effect:
     parameters : the effect's extra parameters
     in_the_car : what the mechanism is in a real vehicle
     in_the_data : how it shows in the measured pulse (the evidence the diagnosis looks for)
-    near_neutral : parameter values at which it (nearly) vanishes and the composite reproduces the model it extends
     excludes : effects it cannot be combined with (two descriptions of one thing)
     integrated : whether it needs the ODE integrator (False: the closed-form Kelvin path still applies)
     """
@@ -185,9 +187,14 @@ class Effect:
     parameters: ClassVar[tuple[Parameter, ...]]
     in_the_car: ClassVar[str]
     in_the_data: ClassVar[str]
-    near_neutral: ClassVar[Mapping[str, float]]
     excludes: ClassVar[tuple[str, ...]] = ()
     integrated: ClassVar[bool] = True
+
+    @property
+    def near_neutral(self) -> dict[str, float]:
+        """Parameter values at which the effect (nearly) vanishes and the composite reproduces the model it extends:
+        each parameter's :attr:`Parameter.neutral` [SI]."""
+        return {p.name: p.neutral for p in self.parameters if p.neutral is not None}
 
     @property
     def n_parameters(self) -> int:

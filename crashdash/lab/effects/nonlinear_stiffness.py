@@ -23,7 +23,7 @@ class NonlinearStiffness(Effect):
         Parameter("beta_per_m_n", "m⁻ⁿ", -0.9, 50.0, 1.0, 0.0, "linear",
                   "stiffening coefficient β in F = k·x·(1 + β·xⁿ), x in m (β < 0 softens)",
                   step_floor=0.5, step_form="scaled_floor"),
-        Parameter("exponent_n", "-", 1.0, 4.0, 2.0, None, "linear", "exponent n of the stiffening term", step=0.5),
+        Parameter("exponent_n", "-", 1.0, 4.0, 2.0, 2.0, "linear", "exponent n of the stiffening term", step=0.5),
     )
     in_the_car = ("The crush force grows faster than linearly with crush as stiffer structure engages (rails after "
                   "the bumper beam, then the subframe and the engine block), or slower when the structure buckles "
@@ -31,7 +31,6 @@ class NonlinearStiffness(Effect):
     in_the_data = ("The measured force–deflection curve bends upward (downward) away from the model's straight line; "
                    "the residual is small early and grows with crush, the measured peak is later and higher than the "
                    "model's.")
-    near_neutral = {"beta_per_m_n": 0.0, "exponent_n": 2.0}
 
     def configure(self, mech: Mechanics, params: Params) -> None:
         k, beta, expo = mech.k, params["beta_per_m_n"], params["exponent_n"]

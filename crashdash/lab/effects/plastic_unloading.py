@@ -33,7 +33,6 @@ class PlasticUnloading(Effect):
     in_the_data = ("A Kelvin-like loading phase, then the acceleration collapses quickly after maximum crush; low COR "
                    "and early separation; in the force–deflection plot a hysteresis loop that returns to a permanent "
                    "crush close to the maximum.")
-    near_neutral = {"unloading_ratio": 1.0}
 
     def configure(self, mech: Mechanics, params: Params) -> None:
         ratio = params["unloading_ratio"]

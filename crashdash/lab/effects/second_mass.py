@@ -36,14 +36,14 @@ class SecondMass(Effect):
     name = "second_mass"
     title = "Second mass (engine/powertrain)"
     parameters = (
-        Parameter("mass_fraction", "-", 0.02, 0.4, 0.2, None, "linear",
+        Parameter("mass_fraction", "-", 0.02, 0.4, 0.2, 0.02, "linear",
                   "engine/powertrain mass / test mass (the body carries the rest and the sensor)", step=0.05),
-        Parameter("gap_m", "m", 0.01, 2.0, 0.3, None, "linear", "engine travel until it strikes the barrier",
+        Parameter("gap_m", "m", 0.01, 2.0, 0.3, 2.0, "linear", "engine travel until it strikes the barrier",
                   step=0.05),
-        Parameter("mount_hz", "Hz", 2.0, 60.0, 12.0, None, "log", "engine-mount natural frequency √(k_m/m₂)/2π"),
-        Parameter("strike_hz", "Hz", 5.0, 60.0, 30.0, None, "log",
+        Parameter("mount_hz", "Hz", 2.0, 60.0, 12.0, 60.0, "log", "engine-mount natural frequency √(k_m/m₂)/2π"),
+        Parameter("strike_hz", "Hz", 5.0, 60.0, 30.0, 30.0, "log",
                   "engine-strike stiffness as the engine's frequency on its stack √(k_e/m₂)/2π"),
-        Parameter("mount_damping_ratio", "-", 0.0, 1.0, 0.3, None, "linear",
+        Parameter("mount_damping_ratio", "-", 0.0, 1.0, 0.3, 0.3, "linear",
                   "damping ratio ζ_m of the engine mounts", step=0.1),
     )
     in_the_car = ("The engine and powertrain are a second lumped mass on compliant mounts. After the front has "
@@ -53,8 +53,6 @@ class SecondMass(Effect):
     in_the_data = ("A second peak or shoulder in the pulse once the crush reaches the gap; before it the body is "
                    "lighter (a steeper start) and the mount rings; the residual is a bump that begins at a fixed "
                    "crush. An engine accelerometer shows the strike directly.")
-    near_neutral = {"mass_fraction": 0.02, "gap_m": 2.0, "mount_hz": 60.0, "strike_hz": 30.0,
-                    "mount_damping_ratio": 0.3}
 
     def configure(self, mech: Mechanics, params: Params) -> None:
         mu = params["mass_fraction"]

@@ -29,7 +29,6 @@ class SensorOffset(Effect):
                   "pre-trigger offset removal cannot see it.")
     in_the_data = ("After separation the acceleration does not return to zero and the integrated velocity keeps "
                    "drifting; the residual is a step at contact that stays constant through the pulse and after it.")
-    near_neutral = {"bias_mps2": 0.0}
     integrated = False
 
     def measurement_offset(self, params: Params) -> Array | None:

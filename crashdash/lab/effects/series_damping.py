@@ -1,4 +1,9 @@
-"""Series damping (Maxwell branch): a damper c_s = τ·k in series with the crush spring."""
+"""Series damping (Maxwell branch): a damper c_s = τ·k in series with the crush spring.
+
+The element's law is the closed-form Maxwell model's (:func:`crashdash.models.maxwell.maxwell_element_rate`); with
+the Kelvin base's damper at c = 0 the composite is the Maxwell model of :mod:`crashdash.models.maxwell` with damping
+c_s = τ·k (``tests/test_series_damping_maxwell.py`` holds the two to the ODE's accuracy).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from crashdash.lab.effects.base import Array, Effect, Mechanics, Parameter, Params
+from crashdash.models.maxwell import maxwell_element_rate
 
 if TYPE_CHECKING:  # pragma: no cover
     from crashdash.lab.diagnose import Evidence
@@ -15,12 +21,13 @@ if TYPE_CHECKING:  # pragma: no cover
 
 
 class SeriesDamping(Effect):
-    """The spring's own deflection s is a state: ṡ = ẋ − F_s/c_s with c_s = τ·k (τ → ∞ is Kelvin)."""
+    """The spring's own deflection s is a state: ṡ = ẋ − F_s/c_s with c_s = τ·k (τ → ∞ is Kelvin), the Maxwell
+    element's law (:func:`~crashdash.models.maxwell.maxwell_element_rate`)."""
 
     name = "series_damping"
     title = "Series damping (Maxwell branch)"
     parameters = (
-        Parameter("relaxation_time_s", "s", 1.0e-3, 10.0, 0.2, None, "log",
+        Parameter("relaxation_time_s", "s", 1.0e-3, 10.0, 0.2, 10.0, "log",
                   "τ = c_s / k of the damper c_s in series with the spring (∞ = Kelvin)"),
     )
     in_the_car = ("A damper in series with the crush spring: the spring force relaxes while the structure keeps "
@@ -28,7 +35,6 @@ class SeriesDamping(Effect):
                   "Maxwell element of the paper's pole-impact model and of the viscoelastic hybrid models.")
     in_the_data = ("The force peaks early and decays while the crush still grows: a front-loaded pulse, long time of "
                    "maximum crush, little elastic rebound; the model's force–deflection curve leans over.")
-    near_neutral = {"relaxation_time_s": 10.0}
 
     def configure(self, mech: Mechanics, params: Params) -> None:
         inv_cs = 1.0 / (params["relaxation_time_s"] * mech.k)
@@ -36,7 +42,7 @@ class SeriesDamping(Effect):
         mech.deflection_index = i_s
 
         def term(st: Array, d: Array, fs: Array, a1: Array) -> Array:
-            d[i_s] = st[1] - fs * inv_cs
+            d[i_s] = maxwell_element_rate(st[1], fs, inv_cs)
             return a1
 
         mech.terms.append(term)

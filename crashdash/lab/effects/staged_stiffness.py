@@ -29,12 +29,12 @@ class StagedStiffness(Effect):
     name = "staged_stiffness"
     title = "Staged stiffness (load paths)"
     parameters = (
-        Parameter("stage1_crush_m", "m", 0.01, 1.5, 0.15, None, "linear",
+        Parameter("stage1_crush_m", "m", 0.01, 1.5, 0.15, 0.15, "linear",
                   "crush d₁ at which the second load path (the rails) engages", step=0.03),
         Parameter("stage1_ratio", "-", 0.0, 30.0, 1.0, 0.0, "linear",
                   "stiffness the second load path adds, as a multiple r₁ of the first stage's k",
                   step_floor=0.3, step_form="scaled_floor"),
-        Parameter("stage2_travel_m", "m", 0.01, 1.5, 0.15, None, "linear",
+        Parameter("stage2_travel_m", "m", 0.01, 1.5, 0.15, 0.15, "linear",
                   "further crush Δ = d₂ − d₁ until the third load path (engine block, firewall) engages", step=0.03),
         Parameter("stage2_ratio", "-", 0.0, 30.0, 1.0, 0.0, "linear",
                   "stiffness the third load path adds, as a multiple r₂ of k", step_floor=0.3,
@@ -47,7 +47,6 @@ class StagedStiffness(Effect):
     in_the_data = ("The measured force–deflection curve is straight, then bends upward at a kink, then again; the "
                    "residual is zero up to a crush, then grows; the pulse steepens at fixed crushes rather than "
                    "smoothly (a progressive power law bends gradually from the start).")
-    near_neutral = {"stage1_crush_m": 0.15, "stage1_ratio": 0.0, "stage2_travel_m": 0.15, "stage2_ratio": 0.0}
     excludes = ("nonlinear_stiffness",)
 
     def configure(self, mech: Mechanics, params: Params) -> None:
