@@ -149,12 +149,16 @@ def _axis_ref(i: int) -> str:
 
 
 def _vline(fig: go.Figure, x: float, *, label: str, color: str = MARK_COLOR, dash: str = "dash",
-           side: str = "center") -> None:
-    fig.add_shape(type="line", xref="x", yref="paper", x0=x, x1=x, y0=0.0, y1=1.0,
-                  line=dict(color=color, width=1.2, dash=dash))
+           side: str = "center", width: float = 1.2, xref: str = "x", yref: str = "paper",
+           log_x: bool = False) -> None:
+    """A vertical line at ``x`` over the height ``yref`` spans (the plot, or ``"y2 domain"`` for one panel), its
+    label above it on the ``side`` of the line; ``log_x`` for a log x axis (annotations take log10 positions there,
+    shapes data values)."""
+    fig.add_shape(type="line", xref=xref, yref=yref, x0=x, x1=x, y0=0.0, y1=1.0,
+                  line=dict(color=color, width=width, dash=dash))
     anchor = {"center": "center", "left": "right", "right": "left"}[side]
-    fig.add_annotation(x=x, y=1.0, xref="x", yref="paper", text=plain_text(label), showarrow=False, yanchor="bottom",
-                       xanchor=anchor, font=dict(color=color, size=12))
+    fig.add_annotation(x=float(np.log10(x)) if log_x else x, y=1.0, xref=xref, yref=yref, text=plain_text(label),
+                       showarrow=False, yanchor="bottom", xanchor=anchor, font=dict(color=color, size=12))
 
 
 def _hline(fig: go.Figure, y: float, *, yref: str, label: str, color: str = MARK_COLOR, dash: str = "dot") -> None:
@@ -162,6 +166,23 @@ def _hline(fig: go.Figure, y: float, *, yref: str, label: str, color: str = MARK
                   line=dict(color=color, width=1.2, dash=dash))
     fig.add_annotation(x=0.0, y=y, xref="paper", yref=yref, text=plain_text(label), showarrow=False, xanchor="left",
                        yanchor="bottom", font=dict(color=color, size=12))
+
+
+def _in_range(t: np.ndarray, time_range_s: tuple[float, float] | None) -> np.ndarray:
+    """The samples of ``t`` within ``time_range_s`` (all when ``None`` or when fewer than two fall in it)."""
+    if time_range_s is None:
+        return np.ones(t.size, dtype=bool)
+    shown = (t >= time_range_s[0]) & (t <= time_range_s[1])
+    return shown if np.count_nonzero(shown) >= 2 else np.ones(t.size, dtype=bool)
+
+
+def _path(x: np.ndarray, y: np.ndarray, *, name: str, color: str, hover: str, max_points: int,
+          xaxis: str | None = None, yaxis: str | None = None) -> go.Scatter:
+    """A curve in sample order (a force–deflection path: loading, then unloading), min–max decimated along the
+    sample index, not along x, as SVG; hover text ``hover`` (a Plotly template without ``<extra>``)."""
+    keep = minmax_indices(y, max_points=max_points)
+    return go.Scatter(x=x[keep], y=y[keep], mode="lines", name=plain_text(name), xaxis=xaxis, yaxis=yaxis,
+                      line=dict(color=color, width=1.6), hovertemplate=f"{hover}<extra></extra>")
 
 
 def pulse_figure(
@@ -199,10 +220,8 @@ def pulse_figure(
     """
     t, raw, acc, vel, crush = _arrays(
         time_s=time_s, raw_accel_mps2=raw_accel_mps2, accel_mps2=accel_mps2, velocity_mps=velocity_mps, crush_m=crush_m)
-    if time_range_s is not None:
-        shown = (t >= time_range_s[0]) & (t <= time_range_s[1])
-        if np.count_nonzero(shown) >= 2:
-            t, raw, acc, vel, crush = t[shown], raw[shown], acc[shown], vel[shown], crush[shown]
+    shown = _in_range(t, time_range_s)
+    t, raw, acc, vel, crush = t[shown], raw[shown], acc[shown], vel[shown], crush[shown]
     fig = _fast_fig(layout=_stacked_layout(["a [g]", "v [m/s]", "x [m]"], x_title="time since contact [s]",
                                            height=height))
     fig.add_trace(_gl(t, raw / G_MPS2, name="raw", color=RAW_COLOR, width=1.0, max_points=max_points))
@@ -247,17 +266,11 @@ def force_deflection_figure(
     layout.update(xaxis=dict(title=dict(text="crush x [m]")), yaxis=dict(title=dict(text="force −m·a [kN]")),
                   hovermode="closest")
     fig = _fast_fig(layout=layout)
-    # Keep the path order (loading then unloading): decimate along the sample index, not along x.
-    keep = minmax_indices(force_kn, max_points=max_points)
     # SVG: the Pulse page's four WebGL traces are in pulse_figure (at most four WebGL traces per page).
-    fig.add_trace(go.Scatter(x=x[keep], y=force_kn[keep], mode="lines", name="m·a",
-                               line=dict(color=MEASURED_COLOR, width=1.6),
-                               hovertemplate="x = %{x:.3f} m<br>F = %{y:.1f} kN<extra></extra>"))
+    fig.add_trace(_path(x, force_kn, name="m·a", color=MEASURED_COLOR, hover="x = %{x:.3f} m<br>F = %{y:.1f} kN",
+                        max_points=max_points))
     if max_crush_m is not None:
-        fig.add_shape(type="line", xref="x", yref="paper", x0=max_crush_m, x1=max_crush_m, y0=0, y1=1,
-                      line=dict(color=MARK_COLOR, width=1.2, dash="dash"))
-        fig.add_annotation(x=max_crush_m, y=1.0, xref="x", yref="paper", text=f"C = {max_crush_m:.3f} m",
-                           showarrow=False, yanchor="bottom", font=dict(color=MARK_COLOR, size=12))
+        _vline(fig, max_crush_m, label=f"C = {max_crush_m:.3f} m")
     return fig
 
 
@@ -312,10 +325,12 @@ def model_comparison_figure(
     return fig
 
 
-def _chart_layout(*, x_title: str, y_title: str, height: int, title: str | None = None) -> dict:
+def _chart_layout(*, x_title: str, y_title: str, height: int, title: str | None = None,
+                  hovermode: str = "closest") -> dict:
+    """One x and one y axis, the legend under the plot; ``hovermode="x unified"`` for traces against time."""
     layout = _base_layout(height=height, title=title)
     # The legend goes under the plot so it never covers the title or the marker labels at the top.
-    layout.update(xaxis=dict(title=dict(text=x_title)), yaxis=dict(title=dict(text=y_title)), hovermode="closest",
+    layout.update(xaxis=dict(title=dict(text=x_title)), yaxis=dict(title=dict(text=y_title)), hovermode=hovermode,
                   showlegend=True, legend=dict(orientation="h", yanchor="top", y=-0.2, xanchor="left", x=0.0))
     layout["margin"] = dict(layout["margin"], b=95)
     return layout
@@ -571,9 +586,8 @@ def occupant_response_figure(
     height : figure height [px]
     """
     t, veh, occ = _arrays(time_s=time_s, vehicle_accel_mps2=vehicle_accel_mps2, occupant_accel_mps2=occupant_accel_mps2)
-    layout = _chart_layout(x_title="time since contact [s]", y_title="acceleration [g]", height=height)
-    layout["hovermode"] = "x unified"
-    fig = _fast_fig(layout=layout)
+    fig = _fast_fig(layout=_chart_layout(x_title="time since contact [s]", y_title="acceleration [g]", height=height,
+                                         hovermode="x unified"))
     fig.add_trace(_gl(t, veh / G_MPS2, name="vehicle (measured)", color=MEASURED_COLOR, max_points=max_points))
     fig.add_trace(_gl(t, occ / G_MPS2, name="occupant (simulated)", color=MODEL_COLORS[0], max_points=max_points,
                       width=2.0))
@@ -616,11 +630,8 @@ def transition_damping_figure(
     fig = _fast_fig(layout=layout)
     fig.add_trace(_curve(c, tm, name="Maxwell t_m", color=MODEL_COLORS[1],
                          hover="c = %{x:.4g} N·s/m<br>t_m = %{y:.4f} s"))
-    fig.add_shape(type="line", xref="x", yref="paper", x0=transition_c_ns_per_m, x1=transition_c_ns_per_m, y0=0,
-                  y1=1, line=dict(color=MARK_COLOR, width=1.5, dash="dash"))
-    fig.add_annotation(x=np.log10(transition_c_ns_per_m), y=1.0, xref="x", yref="paper", showarrow=False,
-                       yanchor="bottom", text=f"transition c = {transition_c_ns_per_m / 1000:.4g} kN·s/m",
-                       font=dict(color=MARK_COLOR, size=12))
+    _vline(fig, transition_c_ns_per_m, label=f"transition c = {transition_c_ns_per_m / 1000:.4g} kN·s/m", width=1.5,
+           log_x=True)
     if measured_time_of_max_crush_s is not None:
         _hline(fig, measured_time_of_max_crush_s, yref="y",
                label=f"measured t_m = {measured_time_of_max_crush_s * 1000:.1f} ms", color=MEASURED_COLOR)
@@ -652,9 +663,8 @@ def channel_figure(
     height : figure height [px]
     """
     t, a = _arrays(time_s=time_s, accel_mps2=accel_mps2)
-    layout = _chart_layout(x_title="time in the file [s]", y_title="a [g] (sign as in the file)", height=height)
-    layout["hovermode"] = "x unified"
-    fig = _fast_fig(layout=layout)
+    fig = _fast_fig(layout=_chart_layout(x_title="time in the file [s]", y_title="a [g] (sign as in the file)",
+                                         height=height, hovermode="x unified"))
     fig.add_trace(_gl(t, a / G_MPS2, name=name, color=MEASURED_COLOR, max_points=max_points, width=1.2))
     if contact_time_s is not None:
         _vline(fig, contact_time_s, label=f"contact {contact_time_s * 1000:.2f} ms")
@@ -663,13 +673,6 @@ def channel_figure(
 
 OVERLAY_COLORS = ("#e377c2", "#17becf", "#bcbd22", "#8c564b", "#7f7f7f", "#ff7f0e")
 """Colours of the single channels drawn under their mean."""
-
-
-def _in_range(t: np.ndarray, time_range_s: tuple[float, float] | None) -> np.ndarray:
-    if time_range_s is None:
-        return np.ones(t.size, dtype=bool)
-    shown = (t >= time_range_s[0]) & (t <= time_range_s[1])
-    return shown if np.count_nonzero(shown) >= 2 else np.ones(t.size, dtype=bool)
 
 
 def channel_overlay_figure(
@@ -695,11 +698,10 @@ def channel_overlay_figure(
     height : figure height [px]
     """
     tm, am = _arrays(mean_time_s=mean_time_s, mean_accel_mps2=mean_accel_mps2)
-    fig = _fast_fig(layout=_chart_layout(x_title="time since contact [s]", y_title="a [g]", height=height))
-    fig.update_layout(hovermode="x unified")
+    fig = _fast_fig(layout=_chart_layout(x_title="time since contact [s]", y_title="a [g]", height=height,
+                                         hovermode="x unified"))
     for i, (name, (t_raw, a_raw)) in enumerate(channels.items()):
-        t, a = _arr(t_raw, f"{name} time"), _arr(a_raw, f"{name} acceleration")
-        _same_length(time=t, acceleration=a)
+        t, a = _arrays(**{f"{name} time": t_raw, f"{name} acceleration": a_raw})
         shown = _in_range(t, time_range_s)
         fig.add_trace(_svg(t[shown], a[shown] / G_MPS2, name=name, color=OVERLAY_COLORS[i % len(OVERLAY_COLORS)],
                            width=1.2, max_points=max_points))
@@ -747,16 +749,10 @@ def barrier_force_deflection_figure(
     fig = _fast_fig(layout=layout)
     for y, name, color, axes in ((barrier_kn, "barrier load cells", MODEL_COLORS[0], ("x", "y")),
                                  (inertia_kn, "−m·a", MEASURED_COLOR, ("x2", "y2"))):
-        keep = minmax_indices(y, max_points=max_points)  # path order kept: loading, then unloading
-        fig.add_trace(go.Scatter(x=x[keep], y=y[keep], mode="lines", name=name, xaxis=axes[0], yaxis=axes[1],
-                                 line=dict(color=color, width=1.6),
-                                 hovertemplate=f"{name}: x = %{{x:.3f}} m, F = %{{y:.1f}} kN<extra></extra>"))
+        fig.add_trace(_path(x, y, name=name, color=color, hover=f"{name}: x = %{{x:.3f}} m, F = %{{y:.1f}} kN",
+                            max_points=max_points, xaxis=axes[0], yaxis=axes[1]))
         if max_crush_m is not None:
-            fig.add_shape(type="line", xref=axes[0], yref=f"{axes[1]} domain", x0=max_crush_m, x1=max_crush_m, y0=0,
-                          y1=1, line=dict(color=MARK_COLOR, width=1.2, dash="dash"))
-            fig.add_annotation(x=max_crush_m, y=1.0, xref=axes[0], yref=f"{axes[1]} domain",
-                               text=f"C = {max_crush_m:.3f} m", showarrow=False, yanchor="bottom",
-                               font=dict(color=MARK_COLOR, size=12))
+            _vline(fig, max_crush_m, label=f"C = {max_crush_m:.3f} m", xref=axes[0], yref=f"{axes[1]} domain")
     return fig
 
 
@@ -785,8 +781,8 @@ def engine_figure(
     """
     t, body, engine = _arrays(time_s=time_s, body_accel_mps2=body_accel_mps2, engine_accel_mps2=engine_accel_mps2)
     shown = _in_range(t, time_range_s)
-    fig = _fast_fig(layout=_chart_layout(x_title="time since contact [s]", y_title="a [g]", height=height))
-    fig.update_layout(hovermode="x unified")
+    fig = _fast_fig(layout=_chart_layout(x_title="time since contact [s]", y_title="a [g]", height=height,
+                                         hovermode="x unified"))
     fig.add_trace(_svg(t[shown], body[shown] / G_MPS2, name=body_label, color=MEASURED_COLOR, width=1.8,
                        max_points=max_points))
     fig.add_trace(_svg(t[shown], engine[shown] / G_MPS2, name=engine_label, color=MODEL_COLORS[3], width=1.4,
