@@ -492,6 +492,9 @@ class ModelLabResult:
     error_history : one entry per step: ``{"model", "nrmse", "window_nrmse", "n_parameters"}``
     response : the final model's histories as a :class:`~crashdash.models.response.Response` (acceleration as the
         sensor would read it after the same processing), for the figure; None when not kept
+    separation_time_s : model separation [s] (None when not within the window)
+    n_evaluations : model evaluations the final fit used; with ``separation_time_s`` these make the result a
+        :class:`~crashdash.models.result.FitResult` like the fit it summarises
     """
 
     model: str
@@ -502,6 +505,8 @@ class ModelLabResult:
     restitution: float | None
     error_history: tuple[Mapping[str, Any], ...]
     response: Any = field(default=None, repr=False, compare=False)
+    separation_time_s: float | None = None
+    n_evaluations: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able dict (parameters sorted by name)."""
@@ -542,7 +547,8 @@ def model_lab_result(pulse: ProcessedPulse, model: str, *, mass_kg: float | None
                         separation_time_s=_math.inf if fit.separation_time_s is None else fit.separation_time_s)
     return ModelLabResult(model=fit.model, parameters=dict(fit.parameters), nrmse=fit.nrmse,
                           max_crush_m=fit.max_crush_m, time_of_max_crush_s=fit.time_of_max_crush_s,
-                          restitution=fit.restitution, error_history=history, response=response)
+                          restitution=fit.restitution, error_history=history, response=response,
+                          separation_time_s=fit.separation_time_s, n_evaluations=fit.n_evaluations)
 
 
 def _lab_section(lab_result: Any, analysis) -> str:

@@ -106,3 +106,14 @@ def test_a_maxwell_fit_is_a_fit_result_too(maxwell_pole_11mps):
     assert fit.parameters["contact_shift_s"] == fit.contact_shift_s
     assert fit.parameters["k_n_per_m"] == pytest.approx(maxwell_pole_11mps.k_n_per_m, rel=0.01)
     assert dict(fit_rows(fit))["model"] == "maxwell"
+
+
+def test_the_reports_model_lab_result_is_a_fit_result_of_the_same_fit(kelvin_fits):
+    # the report keeps the lab's final fit as a ModelLabResult: the same interface, the same summary as the LabFit
+    from crashdash.report import model_lab_result
+
+    _, pulse, _, lab = kelvin_fits
+    result = model_lab_result(pulse, "kelvin")
+    assert isinstance(result, FitResult)
+    assert fit_summary(result) == fit_summary(lab)
+    assert fit_rows(result) == fit_rows(lab)
