@@ -13,7 +13,7 @@ import io
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -282,23 +282,14 @@ def kelvin_test_file(
     impact_speed_kmh: float = 35.0,
     zeta: float = 0.2,
     f_hz: float = 5.0,
-    fs_hz: float = 20_000.0,
     duration_s: float = 0.35,
-    pre_trigger_s: float = 0.020,
-    noise_g: float = 0.3,
-    ringing_g: float = 2.0,
-    ringing_hz: float = 300.0,
-    offset_g: float = 0.0,
-    sign: SignConvention = "sae",
-    time_unit: TimeUnit = "s",
-    accel_unit: AccelUnit = "g",
-    contact_delay_s: float = 0.0,
-    seed: int = 0,
+    **daq: Any,
 ) -> str:
     """Text of a synthetic pole test whose X pulse is a Kelvin (spring ∥ damper) response.
 
-    Defaults: a 35 km/h, 873 kg test like the paper's Fiesta (Pawlus et al. section 6.1), ζ = 0.2, f = 5 Hz, sampled
-    at 20 kHz for 0.35 s after a 20 ms pre-trigger, 0.3 g noise and 2 g ringing at 300 Hz.
+    Defaults: a 35 km/h, 873 kg test like the paper's Fiesta (Pawlus et al. section 6.1), ζ = 0.2, f = 5 Hz, and
+    :func:`synthesize_test`'s recording: 20 kHz for 0.35 s after a 20 ms pre-trigger, 0.3 g noise and 2 g ringing at
+    300 Hz.
 
     Parameters
     ----------
@@ -307,13 +298,15 @@ def kelvin_test_file(
     zeta : damping ratio [-], ≥ 0
     f_hz : undamped natural frequency [Hz], > 0
     duration_s : record length after contact [s], > 0
-    fs_hz, pre_trigger_s, noise_g, ringing_g, ringing_hz, offset_g : as for :func:`synthesize_test` [Hz, s, g, g, Hz, g]
-    sign, time_unit, accel_unit, contact_delay_s, seed : as for :func:`synthesize_test` [-, -, -, s, -]
+    **daq : how the file is recorded, any keyword of :func:`synthesize_test` but the truth, the mass, speed and
+        title (``fs_hz``, ``pre_trigger_s``, ``noise_g``, ``ringing_g``, ``ringing_hz``, ``offset_g``, ``sign``,
+        ``time_unit``, ``accel_unit``, ``contact_delay_s``, ``seed`` …) [units as there]
 
     Returns
     -------
     str
-        The file text (see :func:`synthesize_test`); the truth is :func:`kelvin_truth` with the same arguments.
+        The file text (see :func:`synthesize_test`); the truth is :func:`kelvin_truth` with the same mass, speed,
+        ζ, f, duration, ``fs_hz``, ``pre_trigger_s`` and ``contact_delay_s``.
     """
     require_positive(impact_speed_kmh=impact_speed_kmh, duration_s=duration_s)
     motion = _kelvin_motion(mass_kg=mass_kg, impact_speed_kmh=impact_speed_kmh, zeta=zeta, f_hz=f_hz)
@@ -323,9 +316,5 @@ def kelvin_test_file(
 
     title = (f"SYNTHETIC Kelvin pole test (not measured): m = {mass_kg:g} kg, v0 = {impact_speed_kmh:g} km/h, "
              f"zeta = {zeta:g}, f = {f_hz:g} Hz")
-    return synthesize_test(
-        np.array([duration_s]), accel, fs_hz=fs_hz, pre_trigger_s=pre_trigger_s, noise_g=noise_g,
-        ringing_g=ringing_g, ringing_hz=ringing_hz, offset_g=offset_g, sign=sign, time_unit=time_unit,
-        accel_unit=accel_unit, contact_delay_s=contact_delay_s, mass_kg=mass_kg, impact_speed_kmh=impact_speed_kmh,
-        title=title, seed=seed,
-    )
+    return synthesize_test(np.array([duration_s]), accel, mass_kg=mass_kg, impact_speed_kmh=impact_speed_kmh,
+                           title=title, **daq)
