@@ -257,6 +257,8 @@ def time_zero_source(record: CrashRecord) -> str | None:
     """
     if record.metadata.time_zero != "contact":
         return None
+    if record.metadata.extra.get("time_zero_channel"):  # ISO-MME: a ZERO channel marks t = 0 (readers/isomme.py)
+        return "channel"
     return "metadata" if record.format == "delimited" else "file"
 
 

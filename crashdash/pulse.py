@@ -104,8 +104,8 @@ class ProcessedPulse:
     steps : what each processing step did, one human line each (in order)
     gaussian : the fitted Gaussian sum on the Gaussian route (times relative to contact), else ``None``
     contact_source : where t = 0 (contact) came from: ``"file"`` (the format defines it: EV5, ISO-MME, or detection
-        switched off), ``"metadata"`` (a ``# time_zero: contact`` line), ``"detected"`` (from the pulse) or
-        ``"manual"``
+        switched off), ``"metadata"`` (a ``# time_zero: contact`` line), ``"channel"`` (a channel of the file
+        marks t = 0: ISO-MME ``ZERO``), ``"detected"`` (from the pulse) or ``"manual"``
     onset_time_s : detected onset of deceleration in the file's time base [s] (:func:`detect_contact` on the pulse,
         whatever the contact source); ``None`` when no onset was found
     channels_used : the channel names whose mean is the pulse (one name for a single channel)
@@ -130,7 +130,7 @@ class ProcessedPulse:
     warnings: tuple[str, ...]
     steps: tuple[str, ...] = ()
     gaussian: GaussianSum | None = field(default=None, repr=False)
-    contact_source: Literal["file", "metadata", "detected", "manual"] = "detected"
+    contact_source: Literal["file", "metadata", "channel", "detected", "manual"] = "detected"
     onset_time_s: float | None = None
     channels_used: tuple[str, ...] = ()
     barrier_force_n: NDArray[np.float64] | None = field(default=None, repr=False)
@@ -259,12 +259,13 @@ def _integrate_from_contact(
     return v, x
 
 
-ContactSource = Literal["file", "metadata", "detected", "manual"]
+ContactSource = Literal["file", "metadata", "channel", "detected", "manual"]
 
 
 def process_pulse(
     signal: Signal, *, v0_mps: float, mass_kg: float | None = None, settings: PulseSettings = PulseSettings(),
-    time_zero_source: Literal["file", "metadata"] | None = None, channels_used: tuple[str, ...] | None = None,
+    time_zero_source: Literal["file", "metadata", "channel"] | None = None,
+    channels_used: tuple[str, ...] | None = None,
 ) -> ProcessedPulse:
     """Preprocess an acceleration channel and integrate it to velocity and crush from the contact instant.
 
@@ -279,7 +280,8 @@ def process_pulse(
     mass_kg : vehicle mass [kg], > 0, or ``None`` (only carried along)
     settings : processing choices [-]
     time_zero_source : ``"file"`` when the record's format defines t = 0 as first contact (EV5, ISO-MME),
-        ``"metadata"`` when the file says so (``# time_zero: contact``), ``None`` when nothing does; with
+        ``"metadata"`` when the file says so (``# time_zero: contact``), ``"channel"`` when a channel of the file
+        marks t = 0 (ISO-MME ``ZERO``, the reader's time base already shifted to it), ``None`` when nothing does; with
         ``settings.detect_contact=None`` it decides between the file's t = 0 and detection [-]
     channels_used : the channels averaged into ``signal`` [-]; default ``(signal.name,)``
 
@@ -313,8 +315,9 @@ def process_pulse(
     warnings: list[str] = []
     steps: list[str] = []
 
-    if time_zero_source not in (None, "file", "metadata"):
-        raise CrashDataError(f"time_zero_source must be 'file', 'metadata' or None, got {time_zero_source!r}.")
+    if time_zero_source not in (None, "file", "metadata", "channel"):
+        raise CrashDataError(f"time_zero_source must be 'file', 'metadata', 'channel' or None, got "
+                             f"{time_zero_source!r}.")
     found = detect_contact(t, a_file)
     onset = found.contact_time_s if found.detected else None
     source: ContactSource
@@ -341,6 +344,7 @@ def process_pulse(
         if t[0] <= 0.0 <= t[-1]:
             contact = 0.0
             why = {"metadata": "the file's metadata (time_zero: contact) says t = 0 is first contact",
+                   "channel": "the file's time-zero channel marks t = 0",
                    "file": "the format defines t = 0 as first contact" if time_zero_source and
                    settings.detect_contact is None else "detection off"}[source]
             steps.append(f"Contact instant taken at t = 0 of the file ({why}).")
@@ -603,6 +607,7 @@ def consistency_warnings(pulse: ProcessedPulse, metrics: PulseMetrics) -> tuple[
 CONTACT_SOURCE_LABELS: dict[str, str] = {
     "file": "the file's t = 0",
     "metadata": "the file's t = 0 (its metadata say time_zero: contact)",
+    "channel": "the file's time-zero channel (ISO-MME ZERO)",
     "detected": "detected from the pulse",
     "manual": "set by hand",
 }

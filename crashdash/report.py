@@ -233,6 +233,7 @@ def _settings(analysis) -> str:
         ("contact instant", f"{_num(p.contact_time_s, '.5f', unit='s')} in the file's time base "
                             + {"manual": "(set by the user)", "detected": "(detected)",
                                "metadata": "(stated in the file's metadata)",
+                               "channel": "(marked by the file's time-zero channel)",
                                "file": "(the file's t = 0)"}.get(_contact_source(analysis, analysis.to_dict()),
                                                                   "")),
         ("filter", "none (unfiltered)" if s.cfc is None else f"SAE J211-1 CFC {s.cfc}"),
@@ -618,6 +619,7 @@ def _t0_text(analysis, data: Mapping[str, Any]) -> str:
     at = _num(p.contact_time_s, ".4f", unit="s")
     text = {"file": "the file's t = 0 (first contact, as the format defines it)",
             "metadata": f"at {at}, stated in the file's metadata",
+            "channel": "the file's t = 0, marked by its time-zero channel (ISO-MME ZERO)",
             "detected": f"detected at {at} in the file's time base",
             "manual": f"set by the user at {at} in the file's time base"}.get(source, f"{_e(source)} at {at}")
     onset = data.get("onset_time_s", getattr(p, "onset_time_s", None))

@@ -33,6 +33,7 @@ def _analyze(args: argparse.Namespace) -> int:
 
 
 _CONTACT_SOURCES = {"file": "t = 0 of the file", "metadata": "t = 0 of the file, as its metadata say",
+                    "channel": "t = 0 marked by the file's time-zero channel",
                     "detected": "detected from the pulse", "manual": "set by hand"}
 
 

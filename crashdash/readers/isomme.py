@@ -8,7 +8,15 @@ header lines (``Name of the channel``, ``Unit``, ``Time of first sample`` [s], `
 The ``.mme`` gives ``Mass test object 1`` [kg] and ``Velocity test object 1`` (ISO/TS 13499 units: m/s).
 
 Time zero: ISO/TS 13499 channel time bases (``Time of first sample``) are referenced to T0, first contact, so the
-record says ``time_zero = "contact"``.
+record says ``time_zero = "contact"``. The format has no header field that states the T0 event itself (the ``.mme``
+carries test date and time, the channel files ``Time of first sample`` relative to T0, and ``Reference channel``
+``implicit``/``explicit`` with an explicit time axis in a ``TIRS`` "Time Reference Signal" channel); what it does
+carry is a channel that marks T0: main location ``ZERO`` ("Time Zero", ISO/TS 13499 RED B, e.g. a contact switch
+recorded as physical dimension ``EV``, event). When a test has one, the reader takes T0 from it: the instant its
+signal first crosses half-way from its first value to its farthest value (interpolated between samples). Every
+channel's time base is shifted so that instant is t = 0 (a warning says so when the shift exceeds one sample
+interval), and ``metadata.extra["time_zero_channel"]`` names the channel, so the pulse's ``contact_source`` reads
+``"channel"``.
 
 Channel taxonomy from the code (ISO/TS 13499 RED B): test object ``1`` … ``9`` a vehicle, ``B`` the fixed barrier
 (``D`` a dummy impactor); seat position ``0`` structure, else a dummy (``1`` driver, ``3`` front passenger unless the
@@ -142,6 +150,24 @@ def _taxonomy(code: str, *, key: str, description: str, unit: str, is_accel: boo
                        axis=axis)
 
 
+def _event_time(t_s: np.ndarray, y: np.ndarray) -> float | None:
+    """The instant a time-zero channel's signal first crosses half-way from its first value to its farthest one
+    (linear between samples) [s]; ``None`` for a flat or empty channel."""
+    finite = np.isfinite(y)
+    if y.size < 2 or not finite.all():
+        return None
+    step = y - y[0]
+    far = float(np.max(np.abs(step)))
+    if not far > 0.0:
+        return None
+    crossed = np.abs(step) >= 0.5 * far
+    i = int(np.argmax(crossed))
+    if i == 0:
+        return float(t_s[0])
+    a, b = abs(float(step[i - 1])), abs(float(step[i]))
+    return float(t_s[i - 1] + (t_s[i] - t_s[i - 1]) * (0.5 * far - a) / (b - a))
+
+
 def _sniff(files: FileSet) -> bool:
     return files.one_with_suffix(".mme", ".mme files") is not None
 
@@ -215,17 +241,16 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
                       0 if code[15:16] in ("0", "P", "") else 1, number)
     default = min(ranks, key=ranks.__getitem__)
 
+    zero_keys = [c.name for c in channels if c.location_code.upper() == "ZERO"]
+
     mass = _float(info, "mass test object 1")
     speed = _float(info, "velocity test object 1")
     if speed is not None and speed > 40:
         warnings.append(f"{label}: Velocity test object 1 = {speed:g} read as m/s (ISO/TS 13499); that is "
                         f"{speed * KMH_PER_MPS:.0f} km/h. If the file means km/h, pass the speed explicitly.")
-    metadata = TestMetadata(mass_kg=mass if mass and mass > 0 else None,
-                            impact_speed_mps=speed if speed and speed > 0 else None,
-                            title=info.get("title", "") or info.get("name of test object 1", ""),
-                            extra={k: v for k, v in info.items() if v}, time_zero="contact")
-
+    extra = {k: v for k, v in info.items() if v}
     by_key = {c.name: c for c in channels}
+    shift_s = 0.0  # subtracted from every channel's time base: the ZERO channel's event becomes t = 0
 
     def samples(key: str) -> tuple[str, np.ndarray, np.ndarray, list[str]]:
         file_label = present[int(key)]
@@ -248,7 +273,7 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
         n_said = _float(head, "number of samples")
         if n_said is not None and int(n_said) != y.size:
             notes.append(f"{key}: the header says {int(n_said)} samples, the file has {y.size}.")
-        return file_label, t0 + dt * np.arange(y.size), y, notes
+        return file_label, t0 + dt * np.arange(y.size) - shift_s, y, notes
 
     def load(key: str) -> Signal:
         c = by_key[key]
@@ -269,5 +294,23 @@ def read_isomme(files: FileSet, *, time_unit: str | None = None, accel_unit: str
         file_label, t_s, y, notes = samples(key)
         return build_series(key, t_s, y, unit_in_file=c.unit, label=file_label, warnings=tuple(notes))
 
+    if zero_keys:  # the channel that marks T0 (ISO/TS 13499 main location ZERO)
+        key = zero_keys[0]
+        file_label, t_s, y, _ = samples(key)
+        event = _event_time(t_s, y)
+        if event is None:
+            warnings.append(f"{label}: the time-zero channel {key} ({by_key[key].description}) never changes; "
+                            "t = 0 is the channel files' own.")
+        else:
+            shift_s = event
+            extra["time_zero_channel"] = key
+            dt = float(t_s[1] - t_s[0])
+            if abs(event) > dt:
+                warnings.append(f"{label}: the time-zero channel {key} marks T0 at {event * 1e3:.3f} ms of the "
+                                "channel files' time base; every channel is shifted so that instant is t = 0.")
+    metadata = TestMetadata(mass_kg=mass if mass and mass > 0 else None,
+                            impact_speed_mps=speed if speed and speed > 0 else None,
+                            title=info.get("title", "") or info.get("name of test object 1", ""),
+                            extra=extra, time_zero="contact")
     return CrashRecord(source=label, format=FORMAT, channels=tuple(channels), default_channel=default,
                        metadata=metadata, warnings=tuple(warnings), loader=load, series_loader=load_series)
