@@ -382,7 +382,7 @@ def compare_fits(t_s: ArrayLike, accel_mps2: ArrayLike, kelvin: ModelFit, maxwel
     t = np.asarray(t_s, dtype=np.float64)
     a = np.asarray(accel_mps2, dtype=np.float64)
     start, end = kelvin.window_s
-    win = (t >= start) & (t <= end)
+    win = contact_window(t, end_s=end)  # the fits' window: start = 0, contact
     scale = float(np.max(np.abs(a[win])))
 
     def phase(mask: NDArray[np.bool_]) -> dict[str, float]:
@@ -390,7 +390,7 @@ def compare_fits(t_s: ArrayLike, accel_mps2: ArrayLike, kelvin: ModelFit, maxwel
                 for f in (kelvin, maxwell)}
 
     def better(d: dict[str, float]) -> str:
-        return "kelvin" if d["kelvin"] <= d["maxwell"] else "maxwell"
+        return min(d, key=d.__getitem__)  # the lower error; a tie goes to the first (Kelvin)
 
     if tm_s is not None and start < tm_s < end:
         load_mask, unload_mask = win & (t <= tm_s), win & (t >= tm_s)
@@ -398,7 +398,7 @@ def compare_fits(t_s: ArrayLike, accel_mps2: ArrayLike, kelvin: ModelFit, maxwel
         load_mask, unload_mask = win, None
     loading = phase(load_mask)
     unloading = phase(unload_mask) if unload_mask is not None and np.count_nonzero(unload_mask) else None
-    overall = "kelvin" if kelvin.nrmse <= maxwell.nrmse else "maxwell"
+    overall = min((kelvin, maxwell), key=lambda f: f.nrmse).model
     b_load = better(loading)
     b_unload = better(unloading) if unloading is not None else None
     summary = (f"{overall.capitalize()} fits better overall (NRMSE Kelvin {kelvin.nrmse:.2%}, Maxwell "
