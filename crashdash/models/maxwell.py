@@ -36,8 +36,8 @@ MAXWELL_TC_OVER_TM_MAX: float = 2.0 / math.pi
 """Largest t_c/t_m of a Maxwell response (ζ → 0: an undamped spring, like Kelvin at ζ = 0) [-]."""
 
 
-def maxwell_element_rate(velocity_mps: ArrayLike, spring_force_n: ArrayLike,
-                         inverse_damping_m_per_ns: ArrayLike) -> NDArray[np.float64]:
+def maxwell_element_rate(velocity_mps: NDArray[np.float64] | float, spring_force_n: NDArray[np.float64] | float,
+                         inverse_damping_m_per_ns: NDArray[np.float64] | float) -> NDArray[np.float64] | float:
     """Rate of the spring deflection s of a Maxwell element: ṡ = ẋ − F_s/c [m/s] (the one statement of its law).
 
     A spring in series with a damper c, joined by a massless node (the zero-mass method of section 3.2): the node
