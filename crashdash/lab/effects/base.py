@@ -175,7 +175,7 @@ class Effect:
     ----------------
     name : key used in model strings (``kelvin+plastic_unloading``)
     title : short human name
-    parameters : the effect's extra parameters
+    parameters : the effect's extra parameters, each with its neutral value (gathered by :attr:`near_neutral`)
     in_the_car : what the mechanism is in a real vehicle
     in_the_data : how it shows in the measured pulse (the evidence the diagnosis looks for)
     excludes : effects it cannot be combined with (two descriptions of one thing)
