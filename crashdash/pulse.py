@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -429,6 +429,40 @@ def _crossing(t0: float, t1: float, y0: float, y1: float, level: float) -> float
     return t0 + (level - y0) / (y1 - y0) * (t1 - t0)
 
 
+class Stop(NamedTuple):
+    """Where a velocity history from contact first reaches zero (:func:`first_stop`)."""
+
+    index: int
+    """The first sample with v ≤ 0 (≥ 1) [-]."""
+    fraction: float
+    """Where in the step from sample ``index − 1`` to ``index`` the straight line through them crosses v = 0 [-]."""
+    time_s: float
+    """That crossing, t_m [s]."""
+
+
+def first_stop(t_s: NDArray[np.float64], velocity_mps: NDArray[np.float64]) -> Stop | None:
+    """The time of dynamic crush t_m of a history from contact on: its first zero-velocity crossing, interpolated
+    linearly between samples; the one rule of t_m for measured pulses (:func:`pulse_metrics`) and the lab's model
+    histories (:func:`crashdash.lab.history.kinematics`).
+
+    Parameters
+    ----------
+    t_s : sample times from contact on [s], increasing
+    velocity_mps : velocity at those times [m/s]
+
+    Returns
+    -------
+    Stop | None
+        ``None`` when the velocity never reaches zero, or is not positive at the first sample.
+    """
+    stopped = np.flatnonzero(velocity_mps <= 0.0)
+    if stopped.size == 0 or stopped[0] == 0:
+        return None
+    j = int(stopped[0])
+    frac = velocity_mps[j - 1] / (velocity_mps[j - 1] - velocity_mps[j])
+    return Stop(j, frac, float(t_s[j - 1] + frac * (t_s[j] - t_s[j - 1])))
+
+
 def pulse_metrics(pulse: ProcessedPulse) -> PulseMetrics:
     """The crash-pulse figures of a processed pulse (all times from the contact instant).
 
@@ -453,13 +487,10 @@ def pulse_metrics(pulse: ProcessedPulse) -> PulseMetrics:
     peak_time = float(tp[i_peak])
 
     t_m = crush = t_f = v_r = cor = esw = t_c = ratio = None
-    stopped = np.flatnonzero(vp <= 0.0)
-    if stopped.size and stopped[0] > 0:
-        j = int(stopped[0])
-        frac = vp[j - 1] / (vp[j - 1] - vp[j])
-        dt = tp[j] - tp[j - 1]
-        t_m = float(tp[j - 1] + frac * dt)
-        crush = float(xp[j - 1] + 0.5 * vp[j - 1] * frac * dt)
+    stop = first_stop(tp, vp)
+    if stop is not None:
+        j, frac, t_m = stop
+        crush = float(xp[j - 1] + 0.5 * vp[j - 1] * frac * (tp[j] - tp[j - 1]))
         threshold = _separation_threshold(pulse, ap[i_peak])
         back = np.flatnonzero(ap[j:] >= -threshold)
         if back.size:

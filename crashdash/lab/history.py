@@ -15,6 +15,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from crashdash.pulse import first_stop
+
 
 OPTIONAL_OUTPUTS: tuple[str, ...] = ("engine_accel_mps2", "engine_travel_m")
 """Histories only some models have: the names an effect may record (:attr:`Mechanics.outputs`)."""
@@ -42,15 +44,14 @@ def kinematics(t_s: NDArray[np.float64], x: NDArray[np.float64], v: NDArray[np.f
 
     Returns
     -------
-    Kinematics (C [m], t_m [s], t_f [s], COR [-]) with ``None`` for what does not occur on the grid
+    Kinematics (C [m], t_m [s], t_f [s], COR [-]) with ``None`` for what does not occur on the grid; t_m is
+    :func:`crashdash.pulse.first_stop`, C the largest crush up to it
     """
-    stop = np.flatnonzero((v <= 0.0) & (t_s > 0.0))
-    if stop.size == 0:
+    stop = first_stop(t_s, v)
+    if stop is None:
         return Kinematics(None, None, None, None)
-    j = int(stop[0])
-    frac = v[j - 1] / (v[j - 1] - v[j]) if v[j - 1] != v[j] else 1.0
-    t_m = float(t_s[j - 1] + frac * (t_s[j] - t_s[j - 1]))
-    crush = float(np.max(x[: j + 1]))
+    t_m = stop.time_s
+    crush = float(np.max(x[: stop.index + 1]))
     free = np.flatnonzero(~touching & (t_s > t_m))
     if free.size == 0:
         return Kinematics(crush, t_m, None, None)
