@@ -761,7 +761,7 @@ def _channel_text(analysis, data: Mapping[str, Any]) -> str:
 
 
 def _is_bad(classification: Any) -> bool:
-    return isinstance(classification, str) and classification.startswith("above")
+    return isinstance(classification, str) and classification.startswith(("above", "worse", "full penalty"))
 
 
 def _flag(text: str, classification: Any) -> str:
@@ -917,6 +917,10 @@ def _severity_section(analysis, data: Mapping[str, Any]) -> str:
     out = "<h2>Severity</h2>"
     if not sev:
         return out + f"<p>{NOT_COMPUTED}: this analysis holds no severity criteria.</p>"
+    proto = sev.get("protocol") if isinstance(sev.get("protocol"), Mapping) else None
+    if proto:  # the protocol whose limits the criteria carry (crashdash.severity.protocols)
+        out += (f"<p>Limits and verdicts: <strong>{_e(proto.get('title'))}</strong> "
+                f"({_e(proto.get('citation'))}); criteria it does not assess are shown without limits.</p>")
     vehicle = sev.get("vehicle") or {}
     criteria = [c for c in sev.get("vehicle_criteria") or () if isinstance(c, Mapping)]
     number = f" {_e(vehicle['vehicle'])}" if vehicle.get("vehicle") else ""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import streamlit as st
 
 from crashdash.batch import read_test_files
@@ -9,6 +11,7 @@ from crashdash.compare import signals_csv, signals_json
 from crashdash.errors import CrashDataError
 from crashdash.lab.effects import model_name
 from crashdash.report import analysis_csv, analysis_json, build_report, model_lab_result
+from crashdash.severity.protocols import DEFAULT_PROTOCOL, apply_protocol
 from pages import _cache, _state, _widgets
 
 st.title("Report")
@@ -20,6 +23,9 @@ st.caption("One self-contained HTML file per test, as a lab files it: page 1 is 
            "its time stamp.")
 
 analysis = _cache.require_analysis()
+if analysis.severity is not None:  # the protocol chosen on the Severity page names the report's limits
+    analysis = dataclasses.replace(analysis, severity=apply_protocol(
+        analysis.severity, str(st.session_state.get("severity_protocol", DEFAULT_PROTOCOL))))
 active = _cache.active_record()
 if active is None:
     st.stop()
@@ -92,7 +98,7 @@ c4.download_button("Processed signals (JSON)", data=lambda: signals_json(analysi
 
 st.subheader("Preview")
 key = (_state.analysis_key() + f"|{analysis.slack_m}|{analysis.restraint_hz}|{lab_model if include_lab else ''}"
-       f"|{lab_diagnosis is not None}")
+       f"|{lab_diagnosis is not None}|{st.session_state.get('severity_protocol', DEFAULT_PROTOCOL)}")
 if st.button("Show the report here", icon=":material/visibility:", key="report_preview_button"):
     try:
         st.session_state["report_preview"] = (key, make_report())

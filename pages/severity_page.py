@@ -9,15 +9,17 @@ import pandas as pd
 import streamlit as st
 
 from crashdash.severity import figures as severity_figures
+from crashdash.severity.protocols import DEFAULT_PROTOCOL, PROTOCOLS, apply_protocol
 from crashdash.severity.published import published_from_files
-from pages import _cache, _widgets
+from pages import _cache, _state, _widgets
 
 st.title("Severity")
 st.caption("Standard severity numbers of the test: from the vehicle accelerometers (CFC 180) the EN 1317 ASI "
            "(1998 and 2010 editions), THIV and PHD, the NCHRP 350 / MASH flail-space OIV and ORA and the Euro NCAP "
            "OLC; from the dummy the FMVSS 208 HIC15/HIC36 (head, CFC 1000, exact window search), chest 3 ms clip "
            "(CFC 180), femur forces and Nij (CFC 600). A criterion the file's channels do not allow is shown as — "
-           "with its reason below.")
+           "with its reason below. The limits and verdicts are those of the protocol chosen below; a criterion it "
+           "does not assess is shown without limits.")
 
 analysis = _cache.require_analysis()
 report = analysis.severity
@@ -30,6 +32,13 @@ if test.get("files") and any(d.published is None for d in report.dummies):  # an
     report = dataclasses.replace(report, dummies=tuple(
         d if d.published is not None else dataclasses.replace(d, published=found.get((d.vehicle, d.position)))
         for d in report.dummies))
+
+
+st.session_state.setdefault("severity_protocol", DEFAULT_PROTOCOL)  # kept across pages; the Report page reads it
+choice = st.selectbox("Protocol (limits and verdicts)", list(PROTOCOLS), format_func=lambda k: PROTOCOLS[k].title,
+                      **_state.bind("severity_protocol"))
+report = apply_protocol(report, choice)
+st.caption(_cache.md_text(f"Limits: {PROTOCOLS[choice].citation}."))
 
 
 def _value(c, digits: int = 3) -> str:

@@ -8,6 +8,11 @@ from crashdash.cli import add_occupant_arguments, print_result, record_from_args
 from crashdash.cli import format_value as _fmt
 
 
+PROTOCOL_CHOICES: tuple[str, ...] = ("fmvss208", "euroncap", "en1317", "mash")
+"""The keys of :data:`crashdash.severity.protocols.PROTOCOLS` (written out: the parser is built without importing
+the severity package)."""
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``severity`` subcommand."""
     p = sub.add_parser("severity", help="severity and injury criteria: ASI, THIV, PHD, OIV, ORA, OLC, HIC, chest, "
@@ -21,6 +26,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--accel-unit", choices=("g", "m/s2", "ft/s2"), help="acceleration unit when the file does not say")
     add_occupant_arguments(p)
     p.add_argument("--no-occupant", action="store_true", help="skip the occupant model against the dummy (faster)")
+    p.add_argument("--protocol", choices=PROTOCOL_CHOICES, default="fmvss208",
+                   help="whose limits and verdicts the criteria carry (crashdash.severity.protocols; default "
+                   "fmvss208); criteria the protocol does not assess are shown without limits")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
     p.set_defaults(handler=_severity)
 
@@ -30,7 +38,7 @@ def _severity(args: argparse.Namespace) -> int:
 
     record = record_from_args(args)
     report = severity_for_record(record, slack_m=args.slack, restraint_hz=args.restraint_hz,
-                                 occupant=not args.no_occupant)
+                                 occupant=not args.no_occupant, protocol=args.protocol)
     return print_result(report.to_dict(), as_json=args.json, format_text=format_severity)
 
 
@@ -54,6 +62,8 @@ def format_severity(d: dict) -> str:
     """The human-readable ``severity`` table from its JSON object."""
     lines = [f"{d['source']}: vehicle {d['vehicle']['vehicle'] or '?'} "
              f"({d['vehicle']['accelerometer'] or 'no accelerometer'})"]
+    if d.get("protocol"):
+        lines.append(f"limits: {d['protocol']['title']} ({d['protocol']['citation']})")
     rows = [(c["label"], _criterion_line(c)) for c in d["vehicle_criteria"]]
     for dummy in d["dummies"]:
         rows.append((f"— {dummy['position']} (vehicle {dummy['vehicle']}, {dummy['dummy_size'] or 'size ?'})", ""))

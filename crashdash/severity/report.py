@@ -13,6 +13,7 @@ from crashdash.severity import asi as _asi
 from crashdash.severity._common import CriterionValue, finite_or_none
 from crashdash.severity._inputs import DummyInputs, VehicleInputs
 from crashdash.severity.occupant_dummy import OccupantVsDummy, occupant_vs_dummy
+from crashdash.severity.protocols import DEFAULT_PROTOCOL, PROTOCOLS, apply_protocol
 from crashdash.severity.published import Published, published_for_record
 from crashdash.severity.record import (
     CHEST_CFC,
@@ -92,6 +93,7 @@ class SeverityReport:
     occupant_vs_dummy : one per dummy with a chest X channel
     notes : one line for every missing value and every assumption
     vehicle_inputs : the prepared vehicle channels (for the figures)
+    protocol : the protocol whose limits the criteria carry (:data:`crashdash.severity.protocols.PROTOCOLS` key)
     """
 
     source: str
@@ -103,6 +105,7 @@ class SeverityReport:
     occupant_vs_dummy: tuple[OccupantVsDummy, ...]
     notes: tuple[str, ...]
     vehicle_inputs: VehicleInputs | None = field(default=None, repr=False, compare=False)
+    protocol: str = DEFAULT_PROTOCOL
 
     def get(self, key: str) -> CriterionValue | None:
         """The vehicle criterion with JSON key ``key``, or None."""
@@ -112,14 +115,12 @@ class SeverityReport:
         """The ``vehicle`` object: the issue's keys, then which vehicle and accelerometer."""
         out: dict[str, Any] = {}
         for key in VEHICLE_KEYS:
-            if key == "asi_class":
-                c = self.get("asi_2010") or self.get("asi_1998")
-                out[key] = None if c is None else c.classification
+            if key == "asi_class":  # the EN 1317-2 class of the value, whichever protocol the report is judged by
+                out[key] = _asi_class(self.get("asi_2010") or self.get("asi_1998"))
                 continue
             c = self.get(key)
             out[key] = None if c is None else finite_or_none(c.value)
-        c98 = self.get("asi_1998")
-        out["asi_1998_class"] = None if c98 is None else c98.classification
+        out["asi_1998_class"] = _asi_class(self.get("asi_1998"))
         out["asi_class_edition"] = "2010"
         for key in ("oiv_mps", "ora_g"):
             c = self.get(key)
@@ -135,6 +136,7 @@ class SeverityReport:
         """The ``crashdash severity --json`` object (and ``analyze --json``'s ``severity``): JSON-able builtins."""
         return {
             "source": self.source,
+            "protocol": PROTOCOLS[self.protocol].to_dict(),
             "time_zero_s": self.time_zero_s,
             "vehicle": self.vehicle_dict(),
             "dummies": [d.to_dict() for d in self.dummies],
@@ -168,6 +170,10 @@ class SeverityReport:
         for seat, values in self.by_dummy().items():
             row.update({f"{seat}.{k}": v for k, v in values.items()})
         return row
+
+
+def _asi_class(c: CriterionValue | None) -> str | None:
+    return None if c is None or finite_or_none(c.value) is None else _asi.asi_class(float(c.value))  # type: ignore[arg-type]
 
 
 def _seat_key(position: str, vehicle: str) -> str:
@@ -296,7 +302,8 @@ def _compute(crit: Criterion, inputs: Any, who: str) -> tuple[CriterionValue, ..
 
 def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = None, slack_m: float | None = None,
                         restraint_hz: float | None = None, occupant: bool = True,
-                        published: dict[tuple[str, str], Published] | None = None) -> SeverityReport:
+                        published: dict[tuple[str, str], Published] | None = None,
+                        protocol: str = DEFAULT_PROTOCOL) -> SeverityReport:
     """Every severity and injury criterion the record's channels allow.
 
     Length: the parameter documentation takes a fifth; the code (about 70 lines) computes the vehicle criteria, then
@@ -310,6 +317,8 @@ def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = N
     slack_m, restraint_hz : the paper occupant model's defaults δ [m] and f [Hz] (None: the analysis defaults)
     occupant : also hold the occupant model against each dummy's chest X [-] (the slow part, ≈ 0.5 s per dummy)
     published : published values by (vehicle, seat) [-]; None: read from the EV5 file when the record is one
+    protocol : whose limits the criteria carry: ``fmvss208`` (default), ``euroncap``, ``en1317``, ``mash``
+        (:func:`crashdash.severity.protocols.apply_protocol`) [-]
     """
     from crashdash.models.occupant import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M
 
@@ -375,10 +384,10 @@ def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = N
     for o in comparisons:
         notes.extend(f"occupant vs dummy ({o.position}): {n}" for n in o.notes)
     notes.extend(loader.notes)
-    return SeverityReport(source=record.source, vehicle=vehicle, accelerometer=vin.where, time_zero_s=t0,
-                          vehicle_criteria=tuple(vehicle_values), dummies=tuple(dummies),
-                          occupant_vs_dummy=tuple(comparisons), notes=tuple(dict.fromkeys(notes)),
-                          vehicle_inputs=vin)
+    return apply_protocol(SeverityReport(source=record.source, vehicle=vehicle, accelerometer=vin.where,
+                                         time_zero_s=t0, vehicle_criteria=tuple(vehicle_values),
+                                         dummies=tuple(dummies), occupant_vs_dummy=tuple(comparisons),
+                                         notes=tuple(dict.fromkeys(notes)), vehicle_inputs=vin), protocol)
 
 
 def asi_curves(report: SeverityReport) -> dict[str, _asi.AsiResult]:
