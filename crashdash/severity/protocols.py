@@ -86,7 +86,7 @@ class Protocol:
 
 _CFR = "FMVSS 208, 49 CFR 571.208"
 _EN1317_2 = "EN 1317-2:2010, impact severity levels"
-_MASH = "AASHTO MASH 2016, Section 5, occupant risk"
+_MASH = "AASHTO MASH 2016, occupant risk, A5.2.2"
 _EURONCAP = "Euro NCAP AOP assessment protocol, frontal"
 
 PROTOCOLS: dict[str, Protocol] = {
