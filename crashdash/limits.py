@@ -97,7 +97,8 @@ class SizeSetting:
         except ValueError:
             value = math.nan
         if not math.isfinite(value) or value <= 0:
-            raise CrashDataError(f"The setting {self.env}={text[:40]!r} is not a positive number of MB; fix or unset it.")
+            raise CrashDataError(f"The setting {self.env}={text[:40]!r} is not a positive number of MB; "
+                                 "fix or unset it.")
         return int(value * MIB)
 
 

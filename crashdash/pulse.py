@@ -432,10 +432,10 @@ def _crossing(t0: float, t1: float, y0: float, y1: float, level: float) -> float
 class Stop(NamedTuple):
     """Where a velocity history from contact first reaches zero (:func:`first_stop`)."""
 
-    index: int
+    sample: int
     """The first sample with v ≤ 0 (≥ 1) [-]."""
     fraction: float
-    """Where in the step from sample ``index − 1`` to ``index`` the straight line through them crosses v = 0 [-]."""
+    """Where in the step from sample ``sample − 1`` to ``sample`` the straight line through them crosses v = 0 [-]."""
     time_s: float
     """That crossing, t_m [s]."""
 

@@ -51,7 +51,7 @@ def kinematics(t_s: NDArray[np.float64], x: NDArray[np.float64], v: NDArray[np.f
     if stop is None:
         return Kinematics(None, None, None, None)
     t_m = stop.time_s
-    crush = float(np.max(x[: stop.index + 1]))
+    crush = float(np.max(x[: stop.sample + 1]))
     free = np.flatnonzero(~touching & (t_s > t_m))
     if free.size == 0:
         return Kinematics(crush, t_m, None, None)
