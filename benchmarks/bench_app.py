@@ -1,14 +1,18 @@
 """Slider latency in the real browser: time from a ζ-slider key press to the redrawn Kelvin figure.
 
 Starts ``streamlit run app.py`` on a free port, uploads a synthetic 20 kHz record (1 s, 20,000 samples per channel),
-opens the Kelvin page in headless Debian Chromium, moves the ζ slider ``--moves`` times (one arrow key each, alternating
-direction) and, for each move, measures in the page's clock from just before the key press until the live figure's
-legend shows the new ζ (checked every animation frame, so the figure has been re-rendered by Plotly). Prints the
-median and the spread. Goal: median ≤ 100 ms.
+opens the Kelvin page in headless Debian Chromium, moves the ζ slider of the live chart (``pages/_live_chart.py``)
+``--moves`` times (one arrow key each, alternating direction) and, for each move, measures in the page's clock from just
+before the key press until the figure's legend shows the new ζ (checked every animation frame; the element draws the
+canvas and then sets the legend in the same task). Then presses alternating between the ζ and f sliders: each
+setting is outside the table of precomputed settings (which runs along the slider moved last), so the figure waits
+for the fragment's answer: the Streamlit round trip. Prints the medians and
+the spread. Goal: median ≤ 100 ms.
 
-Also prints the server-side cost of one redraw of the whole live fragment (the Kelvin trial and the fragment's three
-figures, each through ``st.plotly_chart``'s own conversion and JSON) measured in-process, and the load average (the
-machine is shared: compare runs at a similar load).
+Also prints two server-side costs measured in-process: the old path's redraw of the whole live fragment (the Kelvin
+trial and three figures, each through ``st.plotly_chart``'s own conversion and JSON; kept for comparison with earlier
+runs) and one table entry of the new path (trial + ``live.trial_payload`` + JSON), and the load average (the machine
+is shared: compare runs at a similar load).
 
     .venv/bin/python benchmarks/bench_app.py [--moves 25] [--duration-s 1.0]
 """
@@ -29,7 +33,10 @@ sys.path.insert(0, str(ROOT))
 from crashdash.synth import kelvin_test_file  # noqa: E402
 from tests.e2e.conftest import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, wait_healthy  # noqa: E402
 
-LEGEND = ".st-key-kelvin_live_figure .legendtext"
+ROOT_JS = ("() => { for (const h of document.querySelectorAll('*')) "
+           "if (h.shadowRoot && h.shadowRoot.querySelector('.lc')) return h.shadowRoot.querySelector('.lc'); }")
+LEGEND_JS = "(() => { const r = (%s)(); return r ? [...r.querySelectorAll('.legendtext')].map(e => e.textContent)" \
+            ".join('|') : ''; })()" % ROOT_JS
 
 
 def server_side_cost(csv: Path, repeats: int = 30) -> float:
@@ -68,6 +75,55 @@ def server_side_cost(csv: Path, repeats: int = 30) -> float:
     return statistics.median(times)
 
 
+def entry_cost(csv: Path, repeats: int = 30) -> float:
+    """Median seconds of one table entry of the live chart: the Kelvin trial, its payload and its JSON."""
+    import json
+
+    from crashdash import figures, live
+    from crashdash.analysis import analyze_record
+    from crashdash.readers import read_crash_file
+
+    analysis = analyze_record(read_crash_file(csv))
+    times = []
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        trial = live.kelvin_trial(analysis.pulse, analysis.metrics, zeta=0.2 + 0.001 * i, f_hz=5.0)
+        json.dumps(live.trial_payload(trial, max_points=figures.MODEL_POINTS))
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def timed_moves(page, keys: list[str], warmup: int, focus: list | None = None) -> list[float]:
+    """Milliseconds from each key press to the legend showing a new setting (after ``warmup`` untimed presses);
+    with ``focus``, press ``i`` goes to slider ``focus[i % len(focus)]`` (focused before the clock starts)."""
+    from playwright.sync_api import expect
+
+    app = page.locator('[data-testid="stApp"]')
+    out = []
+    for i, key in enumerate(keys):
+        if focus:
+            focus[i % len(focus)].focus()
+        old = page.evaluate(LEGEND_JS)
+        page.evaluate("() => { window.__t0 = performance.now(); }")
+        page.keyboard.press(key)
+        handle = page.wait_for_function(
+            """(old) => { const now = %s;
+                return now !== old && now.includes('ζ=') ? performance.now() - window.__t0 : false; }""" % LEGEND_JS,
+            arg=old, polling="raf")
+        if i >= warmup:
+            out.append(float(handle.json_value()))
+        expect(app).to_have_attribute("data-test-script-state", "notRunning")
+        page.wait_for_timeout(150)  # let the browser settle between moves
+    return out
+
+
+def _summary(label: str, values: list[float]) -> str:
+    values = sorted(values)
+    p90 = values[int(0.9 * (len(values) - 1))]
+    return (f"{label} over {len(values)} moves: median {statistics.median(values):.0f} ms, p90 {p90:.0f} ms, "
+            f"min {values[0]:.0f} ms, max {values[-1]:.0f} ms")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--moves", type=int, default=25, help="slider moves to time (>= 20)")
@@ -84,13 +140,15 @@ def main(argv: list[str] | None = None) -> int:
     n_samples = sum(1 for line in csv.read_text().splitlines() if line and line[0] in "-0123456789")
     print(f"record: {csv.name}, 20 kHz, {n_samples} samples per channel")
     print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    print(f"server-side redraw (trial + 3 figures + JSON): {server_side_cost(csv) * 1000:.1f} ms median")
+    print(f"old path, server-side redraw (trial + 3 figures + JSON): {server_side_cost(csv) * 1000:.1f} ms median")
+    print(f"new path, one table entry (trial + payload + JSON): {entry_cost(csv) * 1000:.1f} ms median")
 
     port = free_port()
     log = work / "server.log"
     proc = start_server(port, log)
     url = f"http://127.0.0.1:{port}"
-    latencies: list[float] = []
+    hits: list[float] = []
+    jumps: list[float] = []
     try:
         wait_healthy(url, proc, 90.0, log)
         with sync_playwright() as pw:
@@ -108,32 +166,18 @@ def main(argv: list[str] | None = None) -> int:
             page.locator('[data-testid="stSidebarNavLink"]').filter(has_text="Kelvin model").first.click()
             expect(page.get_by_role("heading", name="Kelvin model", level=1)).to_be_visible()
             expect(app).to_have_attribute("data-test-script-state", "notRunning")
-            expect(page.locator(LEGEND).first).to_be_visible()
-            thumb = page.locator('[data-testid="stSlider"]').filter(has_text="Damping ratio").get_by_role(
-                "slider").first
-            thumb.focus()
-            for i in range(args.moves + 2):  # the first two moves warm up (not counted)
-                old = page.evaluate(f"() => [...document.querySelectorAll('{LEGEND}')].map(e => e.textContent)"
-                                    ".join('|')")
-                page.evaluate("() => { window.__t0 = performance.now(); }")
-                page.keyboard.press("ArrowRight" if i % 2 == 0 else "ArrowLeft")
-                handle = page.wait_for_function(
-                    """(old) => {
-                        const now = [...document.querySelectorAll('%s')].map(e => e.textContent).join('|');
-                        return now !== old && now.includes('ζ=') ? performance.now() - window.__t0 : false;
-                    }""" % LEGEND, arg=old, polling="raf")
-                ms = float(handle.json_value())
-                if i >= 2:
-                    latencies.append(ms)
-                expect(app).to_have_attribute("data-test-script-state", "notRunning")
-                page.wait_for_timeout(150)  # let the browser settle between moves
+            page.wait_for_function("() => %s.includes('ζ=')" % LEGEND_JS)
+            page.get_by_role("slider", name="Damping ratio").first.focus()
+            # the first two moves warm up (not counted)
+            hits = timed_moves(page, ["ArrowRight" if i % 2 == 0 else "ArrowLeft" for i in range(args.moves + 2)], 2)
+            # alternating sliders, always up: every setting is new and off the table (its slider was not moved last)
+            sliders = [page.get_by_role("slider", name=name).first for name in ("Damping ratio", "Natural frequency")]
+            jumps = timed_moves(page, ["ArrowRight"] * (max(6, args.moves // 2) + 1), 1, focus=sliders)
             browser.close()
     finally:
         stop_server(proc)
-    latencies.sort()
-    p90 = latencies[int(0.9 * (len(latencies) - 1))]
-    print(f"slider → redrawn figure over {len(latencies)} moves: median {statistics.median(latencies):.0f} ms, "
-          f"p90 {p90:.0f} ms, min {latencies[0]:.0f} ms, max {latencies[-1]:.0f} ms (goal: median ≤ 100 ms)")
+    print(_summary("key press → redrawn figure (setting in the table)", hits) + " (goal: median ≤ 100 ms)")
+    print(_summary("alternating ζ/f press → redrawn figure (outside the table: the Streamlit round trip)", jumps))
     print(f"load average after: {os.getloadavg()[0]:.2f}")
     return 0
 

@@ -18,6 +18,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from crashdash.downsample import minmax_downsample
 from crashdash.errors import CrashDataError, require_positive
 from crashdash.models.base import ClosedFormModel, ModelFn
 from crashdash.models.fit import SHIFT_BOUND_S
@@ -27,6 +28,7 @@ from crashdash.models.response import Response
 from crashdash.models.scoring import nrmse, score_model, window_end_s
 from crashdash.models.scoring import contact_window as _window
 from crashdash.pulse import ProcessedPulse, PulseMetrics
+from crashdash.units import G_MPS2
 
 
 @dataclass(frozen=True)
@@ -227,3 +229,57 @@ def maxwell_transition_curve(*, k_n_per_m: float, mass_kg: float, n_points: int 
     zeta = k_n_per_m / (2.0 * c * omega)
     return TransitionCurve(c_ns_per_m=c, time_of_max_crush_s=np.asarray(maxwell_tau_m(zeta)) / omega,
                            transition_c_ns_per_m=c_t)
+
+
+PAYLOAD_DIGITS: dict[str, int] = {"t_s": 7, "accel_g": 4, "velocity_mps": 5, "crush_m": 6}
+"""Decimals kept per drawn quantity in :func:`trial_payload` (0.1 µs, 10⁻⁴ g, 10 µm/s, 1 µm): far below a pixel,
+so the JSON stays short."""
+
+
+def _finite_or_none(value: float | None) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def trial_payload(trial: ModelTrial, *, max_points: int) -> dict[str, object]:
+    """One trial as a JSON-able dict for a client-side drawing: its parameters, errors and decimated curves.
+
+    The curves are the trial's response on the contact-window samples, each min/max-downsampled to at most
+    ``max_points`` points (:func:`crashdash.downsample.minmax_downsample`, as the figures decimate) and rounded to
+    :data:`PAYLOAD_DIGITS`; acceleration in g, as the comparison figure draws it. Infinite or missing figures are
+    ``None`` (JSON null).
+
+    Parameters
+    ----------
+    trial : a :func:`model_trial` result [SI]
+    max_points : points per curve [-], ≥ 4
+
+    Returns
+    -------
+    dict with ``model``, ``zeta`` [-], ``f_hz`` [Hz], ``k_n_per_m`` [N/m], ``c_ns_per_m`` [N·s/m],
+    ``separation_time_s`` [s], ``errors`` (the :class:`ModelErrors` fields) and ``curves``: three
+    ``{"quantity", "x", "y"}`` dicts, ``accel_g`` [g], ``velocity_mps`` [m/s], ``crush_m`` [m] against time [s]
+    """
+    if max_points < 4:
+        raise CrashDataError(f"max_points must be at least 4, got {max_points}.")
+    r = trial.response
+    t = np.asarray(r.t_s, dtype=np.float64)
+    curves = []
+    for quantity, values in (("accel_g", np.asarray(r.accel_mps2) / G_MPS2), ("velocity_mps", r.velocity_mps),
+                             ("crush_m", r.crush_m)):
+        xs, ys = minmax_downsample(t, np.asarray(values, dtype=np.float64), max_points=max_points)
+        curves.append({"quantity": quantity, "x": np.round(xs, PAYLOAD_DIGITS["t_s"]).tolist(),
+                       "y": np.round(ys, PAYLOAD_DIGITS[quantity]).tolist()})
+    e = trial.errors
+    errors = {
+        "nrmse_accel": _finite_or_none(e.nrmse_accel),
+        "nrmse_velocity": _finite_or_none(e.nrmse_velocity),
+        "nrmse_crush": _finite_or_none(e.nrmse_crush),
+        "model_tm_s": _finite_or_none(e.model_tm_s),
+        "model_crush_m": _finite_or_none(e.model_crush_m),
+        "tm_error": _finite_or_none(e.tm_error),
+        "crush_error": _finite_or_none(e.crush_error),
+        "filtered_cfc": e.filtered_cfc,
+    }
+    return {"model": trial.model, "zeta": trial.zeta, "f_hz": trial.f_hz, "k_n_per_m": _finite_or_none(trial.k_n_per_m),
+            "c_ns_per_m": _finite_or_none(trial.c_ns_per_m),
+            "separation_time_s": _finite_or_none(trial.separation_time_s), "errors": errors, "curves": curves}

@@ -68,18 +68,24 @@ def show_warnings(warnings: Iterable[str]) -> None:
         st.warning(_cache.app_message(line))
 
 
+def trial_metric_texts(trial: Any, *, c_help: str | None = None) -> list[tuple[str, str, str | None]]:
+    """(label, value, tooltip) of the live-slider metric row of a model trial: k, c and the error figures."""
+    e = trial.errors
+    return [
+        ("k [kN/m]", f"{trial.k_n_per_m / 1000:.4g}", None),
+        ("c [kN·s/m]", f"{trial.c_ns_per_m / 1000:.4g}", c_help),
+        ("NRMSE acceleration", f"{e.nrmse_accel * 100:.2f} %", None),
+        ("NRMSE crush", f"{e.nrmse_crush * 100:.2f} %", None),
+        ("C error", pct(e.crush_error), f"model C = {e.model_crush_m:.3f} m"),
+        ("t_m error", pct(e.tm_error), "infinite at or beyond the transition damping" if not math.isfinite(e.model_tm_s)
+         else f"model t_m = {e.model_tm_s * 1000:.1f} ms"),
+    ]
+
+
 def trial_metrics(trial: Any, *, c_help: str | None = None) -> None:
     """The live-slider metric row of a model trial (Kelvin or Maxwell page): k, c and the error figures."""
-    e = trial.errors
-    cols = st.columns(6)
-    cols[0].metric("k [kN/m]", f"{trial.k_n_per_m / 1000:.4g}")
-    cols[1].metric("c [kN·s/m]", f"{trial.c_ns_per_m / 1000:.4g}", help=c_help)
-    cols[2].metric("NRMSE acceleration", f"{e.nrmse_accel * 100:.2f} %")
-    cols[3].metric("NRMSE crush", f"{e.nrmse_crush * 100:.2f} %")
-    cols[4].metric("C error", pct(e.crush_error), help=f"model C = {e.model_crush_m:.3f} m")
-    cols[5].metric("t_m error", pct(e.tm_error),
-                   help="infinite at or beyond the transition damping" if not math.isfinite(e.model_tm_s)
-                   else f"model t_m = {e.model_tm_s * 1000:.1f} ms")
+    for col, (label, value, tip) in zip(st.columns(6), trial_metric_texts(trial, c_help=c_help)):
+        col.metric(label, value, help=tip)
 
 
 def occupant_misfit_metrics(comparison: Any, columns: list[Any]) -> None:

@@ -6,9 +6,8 @@ import pandas as pd
 import streamlit as st
 
 from crashdash import figures, live
-from crashdash.errors import CrashDataError
 from crashdash.models.kelvin import kelvin_design_chart, kelvin_timing_chart
-from pages import _cache, _state, _widgets
+from pages import _cache, _live_chart, _state, _widgets
 
 ZETA_RANGE = (0.0, 1.5)
 F_RANGE_HZ = (0.2, 30.0)
@@ -67,30 +66,37 @@ with right:
         ], columns=["", "value"]), hide_index=True, width="stretch")
 
 
+SLIDERS = (
+    _live_chart.LiveSlider("zeta", "kelvin_zeta", "Damping ratio ζ [-]", ZETA_RANGE, 0.005, 3),
+    _live_chart.LiveSlider("f_hz", "kelvin_f_hz", "Natural frequency f [Hz]", F_RANGE_HZ, 0.01, 2),
+)
+
+
+def _entry(values: dict[str, float]) -> _live_chart.LiveEntry:
+    zeta, f_hz = values["zeta"], values["f_hz"]
+    trial = live.kelvin_trial(pulse, metrics, zeta=zeta, f_hz=f_hz)
+    return _live_chart.LiveEntry(trial=trial, legend=f"Kelvin ζ={zeta:.3f}, f={f_hz:.2f} Hz",
+                                 metrics=_widgets.trial_metric_texts(trial))
+
+
+def _figure(entry: _live_chart.LiveEntry):
+    sel = live.contact_window(pulse, metrics)
+    return figures.model_comparison_figure(
+        pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel], pulse.crush_m[sel],
+        models={entry.legend: entry.trial.response}, time_of_max_crush_s=metrics.time_of_max_crush_s, webgl=False)
+
+
 @st.fragment
 def live_model() -> None:
     st.subheader("Live model")
-    s1, s2 = st.columns(2)
-    s1.slider("Damping ratio ζ [-]", *ZETA_RANGE, step=0.005, format="%.3f", **_state.bind("kelvin_zeta"))
-    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", **_state.bind("kelvin_f_hz"))
     b1, b2, _ = st.columns([1, 1, 3])
     b1.button("Snap to method 1", disabled=m1 is None, on_click=_snap,
               args=(m1.zeta, m1.f_hz) if m1 is not None else (0.0, 1.0), width="stretch")
     b2.button("Snap to the fit", disabled=fit is None, on_click=_snap,
               args=(fit.zeta, fit.f_hz) if fit is not None else (0.0, 1.0), width="stretch")
-    zeta, f_hz = float(st.session_state["kelvin_zeta"]), float(st.session_state["kelvin_f_hz"])
-    try:
-        trial = live.kelvin_trial(pulse, metrics, zeta=zeta, f_hz=f_hz)
-    except CrashDataError as exc:  # impossible slider settings
-        st.error(str(exc))
+    if _live_chart.live_model_chart(key="kelvin_live", sliders=SLIDERS, entry_at=_entry, figure_at=_figure) is None:
         return
-    _widgets.trial_metrics(trial)
-    sel = live.contact_window(pulse, metrics)
-    st.plotly_chart(figures.model_comparison_figure(
-        pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel], pulse.crush_m[sel],
-        models={f"Kelvin ζ={zeta:.3f}, f={f_hz:.2f} Hz": trial.response},
-        time_of_max_crush_s=metrics.time_of_max_crush_s, webgl=False), width="stretch", config=_widgets.PLOTLY_CONFIG,
-        key="kelvin_live_figure")
+    zeta = float(st.session_state["kelvin_zeta"])
     c1, c2 = st.columns(2)
     timing = kelvin_timing_chart(zeta)
     c1.plotly_chart(figures.kelvin_principle_figure(timing.tau, timing.accel, timing.velocity, timing.crush,

@@ -8,10 +8,9 @@ import pandas as pd
 import streamlit as st
 
 from crashdash import figures, live
-from crashdash.errors import CrashDataError
 from crashdash.models.fit import SHIFT_BOUND_S, compare_fits
 from crashdash.models.maxwell import maxwell_method1
-from pages import _cache, _state, _widgets
+from pages import _cache, _live_chart, _state, _widgets
 
 ZETA_RANGE = (0.01, 3.0)
 F_RANGE_HZ = (0.2, 30.0)
@@ -82,49 +81,60 @@ with right:
         (st.success if mm1.feasible else st.warning)(mm1.message)
 
 
+SLIDERS = (
+    _live_chart.LiveSlider("zeta", "maxwell_zeta", "Maxwell damping ratio ζ = k/(2cω) [-]", ZETA_RANGE, 0.005, 3,
+                           width=2.0),
+    _live_chart.LiveSlider("f_hz", "maxwell_f_hz", "Natural frequency f [Hz]", F_RANGE_HZ, 0.01, 2, width=2.0),
+    _live_chart.LiveSlider("shift_ms", "maxwell_shift_ms", "Contact shift [ms]", SHIFT_RANGE_MS, 0.05, 2,
+                           help="Moves the model's contact instant: a Maxwell pulse ramps up from zero, so its onset is "
+                                "detected late and the fit shifts the model back."),
+)
+
+
+def _entry(values: dict[str, float]) -> _live_chart.LiveEntry:
+    zeta, f_hz = values["zeta"], values["f_hz"]
+    trial = live.maxwell_trial(pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=values["shift_ms"] / 1000.0)
+    curve = live.maxwell_transition_curve(k_n_per_m=trial.k_n_per_m, mass_kg=float(pulse.mass_kg))
+    e = trial.errors
+    notes = []
+    if zeta >= 1.0:
+        notes.append(("warning", "ζ ≥ 1: the damping is at or below the transition damping, so the crush never reaches "
+                                 "a maximum and the vehicle never separates from the barrier."))
+    if kelvin_ref is not None:
+        ke = kelvin_ref.errors
+        verdict = "Maxwell" if e.nrmse_accel < ke.nrmse_accel else "Kelvin"
+        notes.append(("info", f"This Maxwell setting vs {kelvin_label}: acceleration NRMSE {e.nrmse_accel * 100:.1f} % "
+                              f"vs {ke.nrmse_accel * 100:.1f} % → {verdict} is closer; C error "
+                              f"{_widgets.pct(e.crush_error)} vs {_widgets.pct(ke.crush_error)}."))
+    c_help = f"transition damping √(km)/2 = {curve.transition_c_ns_per_m / 1000:.4g} kN·s/m"
+    return _live_chart.LiveEntry(trial=trial, legend=f"Maxwell ζ={zeta:.3f}, f={f_hz:.2f} Hz",
+                                 metrics=_widgets.trial_metric_texts(trial, c_help=c_help), notes=tuple(notes))
+
+
+def _figure(entry: _live_chart.LiveEntry):
+    sel = live.contact_window(pulse, metrics)
+    models = {entry.legend: entry.trial.response}
+    if kelvin_ref is not None:
+        models[kelvin_label] = kelvin_ref.response
+    return figures.model_comparison_figure(
+        pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel], pulse.crush_m[sel], models=models,
+        time_of_max_crush_s=metrics.time_of_max_crush_s, webgl=False)
+
+
 @st.fragment
 def live_model() -> None:
     st.subheader("Live model")
-    s1, s2, s3 = st.columns([2, 2, 1])
-    s1.slider("Maxwell damping ratio ζ = k/(2cω) [-]", *ZETA_RANGE, step=0.005, format="%.3f",
-              **_state.bind("maxwell_zeta"))
-    s2.slider("Natural frequency f [Hz]", *F_RANGE_HZ, step=0.01, format="%.2f", **_state.bind("maxwell_f_hz"))
-    s3.slider("Contact shift [ms]", *SHIFT_RANGE_MS, step=0.05, format="%.2f", **_state.bind("maxwell_shift_ms"),
-              help="Moves the model's contact instant: a Maxwell pulse ramps up from zero, so its onset is detected "
-                   "late and the fit shifts the model back.")
     b1, b2, _ = st.columns([1, 1, 3])
     b1.button("Snap to the fit", disabled=mfit is None, on_click=_snap,
               args=(mfit.zeta, mfit.f_hz, mfit.contact_shift_s) if mfit is not None else (0.5, 1.0),
               width="stretch")
     b2.button("Snap to t_m and C", disabled=mm1 is None or not mm1.feasible, on_click=_snap,
               args=(mm1.zeta, mm1.f_hz) if mm1 is not None else (0.5, 1.0), width="stretch")
-    zeta, f_hz = float(st.session_state["maxwell_zeta"]), float(st.session_state["maxwell_f_hz"])
-    shift_s = float(st.session_state["maxwell_shift_ms"]) / 1000.0
-    try:
-        trial = live.maxwell_trial(pulse, metrics, zeta=zeta, f_hz=f_hz, contact_shift_s=shift_s)
-        curve = live.maxwell_transition_curve(k_n_per_m=trial.k_n_per_m, mass_kg=float(pulse.mass_kg))
-    except CrashDataError as exc:  # impossible slider settings
-        st.error(str(exc))
+    shown = _live_chart.live_model_chart(key="maxwell_live", sliders=SLIDERS, entry_at=_entry, figure_at=_figure)
+    if shown is None:
         return
-    e = trial.errors
-    _widgets.trial_metrics(trial, c_help=f"transition damping √(km)/2 = {curve.transition_c_ns_per_m / 1000:.4g} kN·s/m")
-    if zeta >= 1.0:
-        st.warning("ζ ≥ 1: the damping is at or below the transition damping, so the crush never reaches a maximum "
-                   "and the vehicle never separates from the barrier.")
-    if kelvin_ref is not None:
-        ke = kelvin_ref.errors
-        verdict = "Maxwell" if e.nrmse_accel < ke.nrmse_accel else "Kelvin"
-        st.markdown(f"**This Maxwell setting vs {kelvin_label}:** acceleration NRMSE {e.nrmse_accel * 100:.1f} % vs "
-                    f"{ke.nrmse_accel * 100:.1f} % → **{verdict}** is closer; C error "
-                    f"{_widgets.pct(e.crush_error)} vs {_widgets.pct(ke.crush_error)}.")
-    sel = live.contact_window(pulse, metrics)
-    models = {f"Maxwell ζ={zeta:.3f}, f={f_hz:.2f} Hz": trial.response}
-    if kelvin_ref is not None:
-        models[kelvin_label] = kelvin_ref.response
-    st.plotly_chart(figures.model_comparison_figure(
-        pulse.time_s[sel], pulse.accel_mps2[sel], pulse.velocity_mps[sel], pulse.crush_m[sel], models=models,
-        time_of_max_crush_s=metrics.time_of_max_crush_s, webgl=False), width="stretch", config=_widgets.PLOTLY_CONFIG,
-        key="maxwell_live_figure")
+    trial = shown.trial
+    curve = live.maxwell_transition_curve(k_n_per_m=trial.k_n_per_m, mass_kg=float(pulse.mass_kg))
     st.plotly_chart(figures.transition_damping_figure(
         curve.c_ns_per_m, curve.time_of_max_crush_s, transition_c_ns_per_m=curve.transition_c_ns_per_m,
         current_c_ns_per_m=trial.c_ns_per_m if math.isfinite(trial.c_ns_per_m) else None,

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import io
+import json
+import math
 import re
 import zipfile
 from pathlib import Path
@@ -44,6 +46,37 @@ def plain(markdown: str) -> str:
 
 def _metrics(at: AppTest) -> dict[str, str]:
     return {m.label: m.value for m in at.metric}
+
+
+def live_chart(at: AppTest, key: str) -> dict:
+    """The data the live model chart with this key (``pages/_live_chart.py``) was given in the last run.
+
+    AppTest runs no JavaScript: a components v2 element is an unknown element whose proto carries its JSON data."""
+    found = [json.loads(c.proto.json) for c in at.get("bidi_component") if c.proto.id.endswith(f"-{key}")]
+    assert len(found) == 1, f"{len(found)} live charts with key {key!r}"
+    return found[0]
+
+
+def live_entry(at: AppTest, key: str) -> dict:
+    """The table entry the live chart shows: the one at its current slider values."""
+    from pages._live_chart import KEY_DECIMALS
+
+    data = live_chart(at, key)
+    setting = "|".join(f"{data['values'][s['name']]:.{KEY_DECIMALS}f}" for s in data["sliders"])
+    return data["table"][setting]
+
+
+def live_metrics(at: AppTest, key: str) -> dict[str, str]:
+    """label → value text of the live chart's metric row."""
+    return {label: value for label, value, _ in live_entry(at, key)["metrics"]}
+
+
+def set_live(at: AppTest, state_key: str, value: float) -> AppTest:
+    """Set a live-chart slider's session-state key (what the element's callback stores) and rerun."""
+    at.session_state[state_key] = value
+    at.run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
 
 
 @pytest.fixture(scope="module")
@@ -90,8 +123,8 @@ def test_uploading_a_file_makes_it_the_active_test():
     _go(at, "pages/kelvin_model.py")
     assert not at.error
     # method 1 on a ζ = 0.3, f = 4 Hz Kelvin pulse lands near the truth (noise and CFC 60 shift it a little)
-    assert at.slider(key="w:kelvin_zeta").value == pytest.approx(0.3, abs=0.06)
-    assert at.slider(key="w:kelvin_f_hz").value == pytest.approx(4.0, abs=0.4)
+    assert live_chart(at, "kelvin_live")["values"]["zeta"] == pytest.approx(0.3, abs=0.06)
+    assert live_chart(at, "kelvin_live")["values"]["f_hz"] == pytest.approx(4.0, abs=0.4)
 
 
 def test_a_bad_file_shows_the_error_and_the_session_keeps_working():
@@ -146,35 +179,33 @@ def test_an_ev5_export_uploaded_as_several_files():
 
 def test_moving_the_kelvin_sliders_changes_the_error_figures():
     at = _go(_fresh(), "pages/kelvin_model.py")
-    start = _metrics(at)
+    start = live_metrics(at, "kelvin_live")
     assert {"k [kN/m]", "c [kN·s/m]", "NRMSE acceleration", "C error", "t_m error"} <= set(start)
-    at.slider(key="w:kelvin_zeta").set_value(0.6).run()
-    assert not at.exception
-    damped = _metrics(at)
+    set_live(at, "kelvin_zeta", 0.6)
+    damped = live_metrics(at, "kelvin_live")
     assert damped["NRMSE acceleration"] != start["NRMSE acceleration"]
     # ζ changes c only (c = 4πfζm)
     assert damped["c [kN·s/m]"] != start["c [kN·s/m]"] and damped["k [kN/m]"] == start["k [kN/m]"]
-    at.slider(key="w:kelvin_f_hz").set_value(9.0).run()
-    stiff = _metrics(at)
+    set_live(at, "kelvin_f_hz", 9.0)
+    stiff = live_metrics(at, "kelvin_live")
     assert stiff["k [kN/m]"] != damped["k [kN/m]"] and stiff["t_m error"] != damped["t_m error"]
     # snapping back to method 1 restores the first figures
     at.button[0].click().run()
-    assert _metrics(at)["NRMSE acceleration"] == start["NRMSE acceleration"]
+    assert live_metrics(at, "kelvin_live")["NRMSE acceleration"] == start["NRMSE acceleration"]
 
 
 def test_moving_the_maxwell_sliders_changes_the_error_figures():
     at = _go(_fresh(), "pages/maxwell_model.py")
-    start = _metrics(at)
-    at.slider(key="w:maxwell_zeta").set_value(1.5).run()
-    assert not at.exception
-    beyond = _metrics(at)
+    start = live_metrics(at, "maxwell_live")
+    set_live(at, "maxwell_zeta", 1.5)
+    beyond = live_metrics(at, "maxwell_live")
     assert beyond["NRMSE acceleration"] != start["NRMSE acceleration"]
-    assert any("transition damping" in w.value for w in at.warning)
+    assert any(kind == "warning" and "transition damping" in text for kind, text in live_entry(at, "maxwell_live")["notes"])
 
 
 def test_values_survive_page_switches():
     at = _go(_fresh(), "pages/kelvin_model.py")
-    at.slider(key="w:kelvin_zeta").set_value(0.45).run()
+    set_live(at, "kelvin_zeta", 0.45)
     at.number_input(key="w:mass_kg").set_value(950.0).run()
     _go(at, "pages/test_data.py")
     at.radio(key="w:sign").set_value("sae").run()
@@ -185,7 +216,7 @@ def test_values_survive_page_switches():
     for page in PAGES:  # a round of every page, then every value is still there
         _go(at, page)
     _go(at, "pages/kelvin_model.py")
-    assert at.slider(key="w:kelvin_zeta").value == pytest.approx(0.45)
+    assert live_chart(at, "kelvin_live")["values"]["zeta"] == pytest.approx(0.45)
     assert at.number_input(key="w:mass_kg").value == 950.0
     _go(at, "pages/test_data.py")
     assert at.radio(key="w:sign").value == "sae"
@@ -220,3 +251,44 @@ def test_no_url_path_is_a_page_file_stem():
     stems = {p.stem for p in (ROOT / "pages").glob("*.py")}
     assert len(url_paths) >= 8
     assert not url_paths & stems
+
+
+def test_the_live_charts_table_holds_crashdash_trials_along_the_slider_moved_last():
+    at = _go(_fresh(), "pages/kelvin_model.py")
+    data = live_chart(at, "kelvin_live")
+    assert [s["name"] for s in data["sliders"]] == ["zeta", "f_hz"] and data["axis"] == "zeta"
+    assert [(s["min"], s["max"], s["step"]) for s in data["sliders"]] == [(0.0, 1.5, 0.005), (0.2, 30.0, 0.01)]
+    mass_kg = at.session_state["mass_kg"]
+    zetas = set()
+    for setting, entry in data["table"].items():
+        zeta, f_hz = (float(v) for v in setting.split("|"))
+        zetas.add(round(zeta, 6))
+        assert f_hz == pytest.approx(data["values"]["f_hz"], abs=1e-6)  # only ζ varies along the table
+        metrics = {label: value for label, value, _ in entry["metrics"]}
+        # c = 4πfζm, k = 4π²f²m (Pawlus et al., eqs. 29-30), shown in kN·s/m and kN/m with 4 significant digits
+        assert metrics["c [kN·s/m]"] == f"{4 * math.pi * f_hz * zeta * mass_kg / 1000:.4g}"
+        assert metrics["k [kN/m]"] == f"{4 * math.pi**2 * f_hz**2 * mass_kg / 1000:.4g}"
+        assert entry["legend"] == f"Kelvin ζ={zeta:.3f}, f={f_hz:.2f} Hz"
+        assert [c["x"] == sorted(c["x"]) for c in entry["curves"]] == [True] * 3
+    assert len(zetas) >= 5  # the current ζ and its neighbours, steps of 0.005
+    steps = sorted(zetas)
+    assert all(b - a == pytest.approx(0.005, abs=1e-6) for a, b in zip(steps, steps[1:]))
+    figure = data["figure"]  # built by crashdash.figures.model_comparison_figure
+    assert [a["title"] for a in figure["axes"]] == ["a [g]", "v [m/s]", "x [m]"]
+    assert figure["x_title"] == "time since contact [s]" and len(figure["model_traces"]) == 3
+
+
+def test_the_maxwell_live_chart_draws_the_kelvin_reference_and_compares_with_it():
+    at = _go(_fresh(), "pages/maxwell_model.py")
+    data = live_chart(at, "maxwell_live")
+    assert [s["name"] for s in data["sliders"]] == ["zeta", "f_hz", "shift_ms"]
+    traces = data["figure"]["traces"]
+    models = {traces[i]["name"] for i in data["figure"]["model_traces"]}
+    assert len(models) == 1 and models.pop().startswith("Maxwell ζ=")
+    assert "Kelvin (fit)" in {t["name"] for t in traces}  # the fixed reference stays in the figure
+    entry = live_entry(at, "maxwell_live")
+    assert any(kind == "info" and "vs Kelvin (fit)" in text for kind, text in entry["notes"])
+    set_live(at, "maxwell_shift_ms", -2.0)
+    assert live_chart(at, "maxwell_live")["values"]["shift_ms"] == -2.0
+    assert live_metrics(at, "maxwell_live")["NRMSE acceleration"] != dict(
+        (label, value) for label, value, _ in entry["metrics"])["NRMSE acceleration"]

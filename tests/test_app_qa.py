@@ -239,7 +239,8 @@ def test_kelvin_fig10_names_its_mark_method_1_not_the_slider():
     # Seen: Fig. 10 under "Design charts with this test" marked method 1's ζ but its legend said "current ζ" while
     # the slider (the current ζ) was elsewhere.
     at = _go(_fresh(), "pages/kelvin_model.py")
-    at.slider(key="w:kelvin_zeta").set_value(0.8).run()
+    at.session_state["kelvin_zeta"] = 0.8  # the live chart's ζ slider stores its value there
+    at.run()
     fig10 = next(json.loads(c.proto.spec) for c in at.get("plotly_chart") if "Fig. 10" in c.proto.spec)
     names = [t.get("name") for t in fig10["data"]]
     assert "method 1 ζ" in names and "current ζ" not in names

@@ -1,0 +1,233 @@
+"""The live model chart of the Kelvin and Maxwell pages: sliders, metric row and figure redrawn in the browser.
+
+Not a page. A Streamlit components v2 element (``pages/_live_chart/live_chart.js`` and ``.css``, inline, no build
+step) owns the model's sliders. crashdash computes every number: this module asks the page for the trial at each
+slider setting (a :mod:`crashdash.live` trial, its legend name, metric texts and notes) and ships a *table* of them —
+the current setting and up to ``RADIUS`` slider steps either side along the slider moved last — with the figure
+built by :func:`crashdash.figures.model_comparison_figure`. The browser redraws a setting from the table at once (no
+Streamlit round trip, ~0.2 s on a loaded machine) and sends the setting; the fragment reruns, stores it in the page's
+session-state keys and answers with the table around it. A setting outside the table (a long drag, a jump) is drawn
+when that answer arrives. Trials are kept in the app cache and an answer computes at most ``NEW_PER_ANSWER`` new
+ones (nearest first), so it stays quick; the browser lists the settings it holds and the answer leaves them out.
+
+Snap buttons and new tests write the session-state keys as before; the element adopts them when no answer is due.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import html
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import streamlit as st
+
+from crashdash import figures, live
+from crashdash.errors import CrashDataError
+from pages import _cache, _state
+
+_ASSETS = Path(__file__).with_name("_live_chart")
+COMPONENT_NAME = "crashdash_live_chart"
+_COMPONENT = st.components.v2.component(COMPONENT_NAME, js=(_ASSETS / "live_chart.js").read_text(encoding="utf-8"),
+                                        css=(_ASSETS / "live_chart.css").read_text(encoding="utf-8"))
+
+RADIUS = 12
+"""Slider steps either side of the current setting that the table holds (along the slider moved last)."""
+NEW_PER_ANSWER = 8
+"""Table settings computed at most per answer (nearest first; the rest come with the next answers)."""
+TABLE_LIMIT = 400
+"""Settings the browser keeps at most (oldest dropped first)."""
+KEY_DECIMALS = 6
+"""Decimals of each slider value in a table key (the JS builds the same key with ``toFixed(6)``)."""
+
+
+@dataclass(frozen=True)
+class LiveSlider:
+    """One slider of the element, bound to a persistent session-state key (as ``_state.bind`` binds a widget).
+
+    Attributes
+    ----------
+    name : the setting's name in the element and in :meth:`LiveEntry` lookups (``"zeta"``)
+    state_key : the session-state key that holds its value (``"kelvin_zeta"``)
+    label : label text (shown as text)
+    bounds : (min, max) in the slider's own unit
+    step : step of a key press and of a drag, in the slider's unit
+    decimals : decimals shown
+    help : tooltip text
+    width : relative width in the slider row
+    """
+
+    name: str
+    state_key: str
+    label: str
+    bounds: tuple[float, float]
+    step: float
+    decimals: int
+    help: str | None = None
+    width: float = 1.0
+
+
+@dataclass(frozen=True)
+class LiveEntry:
+    """What the element shows at one slider setting (all computed by crashdash; text shown as text).
+
+    Attributes
+    ----------
+    trial : the :mod:`crashdash.live` trial at this setting
+    legend : the model's legend name in the figure
+    metrics : (label, value, tooltip or None) of each metric
+    notes : (``"info"`` or ``"warning"``, text) lines under the metrics
+    """
+
+    trial: live.ModelTrial
+    legend: str
+    metrics: Sequence[tuple[str, str, str | None]]
+    notes: Sequence[tuple[str, str]] = field(default_factory=tuple)
+
+
+def setting_key(values: dict[str, float], sliders: Sequence[LiveSlider]) -> str:
+    """The table key of a setting: every slider value with :data:`KEY_DECIMALS` decimals, joined by ``|``."""
+    return "|".join(f"{values[s.name]:.{KEY_DECIMALS}f}" for s in sliders)
+
+
+def _clip(value: float, s: LiveSlider) -> float:
+    return float(min(max(round(value, 10), s.bounds[0]), s.bounds[1]))
+
+
+def neighbourhood(values: dict[str, float], sliders: Sequence[LiveSlider], axis: str,
+                  radius: int = RADIUS) -> list[dict[str, float]]:
+    """The settings of the table: ``values``, then ``radius`` steps of slider ``axis`` either side (within its
+    bounds, nearest first), the other sliders fixed."""
+    s = next(s for s in sliders if s.name == axis)
+    out, seen = [dict(values)], {values[axis]}
+    for i in range(1, radius + 1):
+        for sign in (1, -1):
+            v = _clip(values[axis] + sign * i * s.step, s)
+            if v not in seen:
+                seen.add(v)
+                out.append({**values, axis: v})
+    return out
+
+
+def _entry_json(entry: LiveEntry) -> dict[str, Any]:
+    payload = live.trial_payload(entry.trial, max_points=figures.MODEL_POINTS)
+    return {"legend": entry.legend, "curves": [{"x": c["x"], "y": c["y"]} for c in payload["curves"]],
+            "metrics": [list(m) for m in entry.metrics], "notes": [list(n) for n in entry.notes]}
+
+
+def _text(plotly_text: Any) -> str:
+    """A text of a crashdash figure as the user reads it (figures escape file text for Plotly with ``plain_text``;
+    the canvas and ``textContent`` take text literally)."""
+    return html.unescape(str(plotly_text or ""))
+
+
+def figure_spec(figure: Any, *, model_legend: str) -> dict[str, Any]:
+    """The subset of a :func:`crashdash.figures.model_comparison_figure` the element draws: its stacked axes and
+    titles, its traces (colours, widths, dashes, legend names), its vertical marks, and which traces are the live
+    model's (their data is swapped for each setting)."""
+    layout = figure.layout.to_plotly_json()
+    axes, axis_index = [], {}
+    for i in range(1, 10):
+        name = "yaxis" if i == 1 else f"yaxis{i}"
+        if name not in layout:
+            break
+        a = layout[name]
+        axis_index["y" if i == 1 else f"y{i}"] = i - 1
+        axes.append({"title": _text(a.get("title", {}).get("text")), "domain": list(a.get("domain", [0.0, 1.0])),
+                     "zeroline": bool(a.get("zeroline", False)), "zeroline_color": a.get("zerolinecolor", "#cccccc")})
+    traces, model_traces = [], []
+    group = figures.plain_text(model_legend)
+    for tr in figure.data:
+        if tr.legendgroup == group:
+            model_traces.append(len(traces))
+        traces.append({"x": np.asarray(tr.x, dtype=np.float64).tolist(), "y": np.asarray(tr.y, dtype=np.float64).tolist(),
+                       "name": _text(tr.name), "color": tr.line.color or figures.MEASURED_COLOR,
+                       "width": float(tr.line.width or 2.0), "dash": tr.line.dash,
+                       "axis": axis_index.get(tr.yaxis or "y", 0), "showlegend": tr.showlegend is not False})
+    labels = {a.get("x"): a for a in layout.get("annotations", ())}
+    vlines = []
+    for shape in layout.get("shapes", ()):
+        if shape.get("type") == "line" and shape.get("xref") == "x" and shape.get("x0") == shape.get("x1"):
+            line = shape.get("line", {})
+            vlines.append({"x": float(shape["x0"]), "color": line.get("color", "#444444"),
+                           "width": float(line.get("width", 1.2)), "dash": line.get("dash", "dash"),
+                           "label": _text(labels.get(shape["x0"], {}).get("text"))})
+    font = layout.get("font", {})
+    margin = layout.get("margin", {})
+    return {"height": int(layout.get("height", 640)) - 45,  # the legend is HTML under the canvas
+            "margin": {"l": margin.get("l", 70), "r": margin.get("r", 20), "t": max(margin.get("t", 25), 25), "b": 50},
+            "font_family": font.get("family", "sans-serif"), "font_size": font.get("size", 12),
+            "font_color": font.get("color", "#2a3f5f"), "grid_color": "#ebf0f8",
+            "x_title": _text(layout.get("xaxis", {}).get("title", {}).get("text")), "axes": axes, "traces": traces,
+            "vlines": vlines, "model_traces": model_traces, "aria_label": "Measured pulse and live model:"}
+
+
+def _store(key: str, sliders: Sequence[LiveSlider]) -> None:
+    """The element sent a setting: copy each finite value, clipped to its slider, into its session-state key."""
+    values = (st.session_state.get(key) or {}).get("values") or {}
+    for s in sliders:
+        v = values.get(s.name)
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
+            st.session_state[s.state_key] = _clip(float(v), s)
+
+
+def live_model_chart(*, key: str, sliders: Sequence[LiveSlider], entry_at: Callable[[dict[str, float]], LiveEntry],
+                     figure_at: Callable[[LiveEntry], Any]) -> LiveEntry | None:
+    """Draw the element (key ``key``) for the sliders' current session-state values; the entry shown, or ``None``
+    when crashdash refused that setting (the message is shown with ``st.error``).
+
+    ``entry_at(values)`` gives the :class:`LiveEntry` at a setting (slider name → value in the slider's unit) and may
+    raise :class:`~crashdash.errors.CrashDataError`; ``figure_at(entry)`` gives the crashdash comparison figure with
+    that entry's model (its legend name ``entry.legend``), built once per analysis and reused.
+    """
+    values = {s.name: float(st.session_state[s.state_key]) for s in sliders}
+    sent = (st.session_state.get(key) or {}).get("values") or {}
+    names = [s.name for s in sliders]
+    axis = sent.get("axis") if sent.get("axis") in names else names[0]
+    ack = sent.get("n") if isinstance(sent.get("n"), int) else 0
+    analysis = _state.analysis_key()
+    identity = hashlib.sha256(f"{key}|{analysis}".encode()).hexdigest()[:16]
+    cache = _cache.app_cache()
+    table: dict[str, dict[str, Any]] = {}
+    error, shown = None, None
+    try:
+        shown = entry_at(values)
+    except CrashDataError as exc:
+        error = str(exc)
+    held = sent.get("identity") == identity  # the element holds this analysis's figure and the settings it lists
+    have = {k for k in sent.get("have") or () if isinstance(k, str)} if held else set()
+    spec = None
+    if shown is not None:
+        table[setting_key(values, sliders)] = cache.get(("live_chart", key, analysis, setting_key(values, sliders)),
+                                                        partial(_entry_json, shown))
+        if not held:
+            spec = cache.get(("live_chart_figure", key, analysis),
+                             lambda: figure_spec(figure_at(shown), model_legend=shown.legend))
+        new = 0
+        for setting in neighbourhood(values, sliders, axis)[1:]:
+            k = setting_key(setting, sliders)
+            cache_key = ("live_chart", key, analysis, k)
+            if k in have:
+                continue
+            if cache_key not in cache:
+                if new == NEW_PER_ANSWER:
+                    continue  # the next answer brings it: an answer stays quick
+                new += 1
+            try:
+                table[k] = cache.get(cache_key, lambda s=setting: _entry_json(entry_at(s)))
+            except CrashDataError:
+                continue  # that neighbour is impossible: the element shows it when asked, with the error
+    data = {"identity": identity, "sliders": [
+        {"name": s.name, "label": s.label, "min": s.bounds[0], "max": s.bounds[1], "step": s.step,
+         "decimals": s.decimals, "help": s.help, "width": s.width} for s in sliders],
+        "values": values, "axis": axis, "ack": ack, "figure": spec, "table": table, "table_limit": TABLE_LIMIT,
+        "error": error}
+    _COMPONENT(key=key, data=data, on_values_change=partial(_store, key, sliders))
+    if error is not None:
+        st.error(_cache.app_message(error))
+    return shown

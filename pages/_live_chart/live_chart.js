@@ -1,0 +1,369 @@
+// crashdash live model chart (Streamlit components v2): sliders, metric row and a canvas drawing of the
+// measured-vs-model figure. Every number comes from Python (crashdash): the figure spec is built by
+// crashdash.figures.model_comparison_figure, each table entry is a crashdash.live trial at one slider setting.
+// This file only draws: a slider move looks its setting up in the table and redraws at once; the setting is sent
+// to Python (the latest one, when the previous answer has arrived) and the answer brings a table around it.
+// Text is only ever set with textContent or drawn with fillText (never parsed as HTML).
+
+const INSTANCES = new WeakMap();
+const KEY_DECIMALS = 6; // the table key of a setting: each slider value with 6 decimals (Python: f"{v:.6f}")
+const RESEND_AFTER_MS = 4000; // an answer that never came (a failed run): send again
+const HAVE_SENT = 80; // settings held that a request lists (the most recent ones)
+
+function el(tag, cls, text) {
+  const e = document.createElement(tag);
+  if (cls) e.className = cls;
+  if (text !== undefined) e.textContent = text;
+  return e;
+}
+
+function round10(v) {
+  return Math.round(v * 1e10) / 1e10;
+}
+
+function niceTicks(lo, hi, target) {
+  const span = hi - lo;
+  if (!(span > 0)) return { step: 1, ticks: [lo] };
+  const raw = span / target;
+  const mag = Math.pow(10, Math.floor(Math.log10(raw)));
+  const norm = raw / mag;
+  const step = (norm < 1.5 ? 1 : norm < 3 ? 2 : norm < 7 ? 5 : 10) * mag;
+  const ticks = [];
+  for (let t = Math.ceil(lo / step) * step; t <= hi + step * 1e-9; t += step) ticks.push(Math.abs(t) < step * 1e-9 ? 0 : t);
+  return { step, ticks };
+}
+
+function tickText(v, step) {
+  const decimals = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
+  return v.toFixed(decimals);
+}
+
+class LiveChart {
+  constructor(parent) {
+    this.parent = parent;
+    this.root = el("div", "lc");
+    parent.appendChild(this.root);
+    this.sliderBox = el("div", "lc-sliders");
+    this.metricBox = el("div", "lc-metrics");
+    this.noteBox = el("div", "lc-notes");
+    this.status = el("div", "lc-status");
+    this.status.setAttribute("aria-live", "polite");
+    this.figureBox = el("div", "lc-figure");
+    this.canvas = el("canvas");
+    this.canvas.setAttribute("role", "img");
+    this.legend = el("div", "lc-legend");
+    this.figureBox.append(this.canvas, this.legend);
+    this.root.append(this.sliderBox, this.status, this.metricBox, this.noteBox, this.figureBox);
+    this.identity = null;
+    this.table = new Map();
+    this.seq = 0;
+    this.sentSeq = 0;
+    this.sentAt = 0;
+    this.pending = false;
+    this.values = {};
+    this.axis = null;
+    this.drawnKey = null;
+    this.resize = new ResizeObserver(() => this.draw(true));
+    this.resize.observe(this.figureBox);
+  }
+
+  // ---- data from Python ------------------------------------------------------------------------------------------
+  update(data, setStateValue) {
+    this.send = setStateValue;
+    if (data.identity !== this.identity) {
+      this.identity = data.identity;
+      this.table.clear();
+      this.buildSliders(data.sliders);
+      this.figure = null;
+      this.drawnKey = null;
+    }
+    if (data.figure) this.figure = data.figure; // sent only to an element that does not hold it yet
+    this.error = data.error;
+    for (const [key, entry] of Object.entries(data.table)) {
+      this.table.delete(key); // most recent last
+      this.table.set(key, entry);
+    }
+    while (this.table.size > data.table_limit) this.table.delete(this.table.keys().next().value);
+    this.seq = Math.max(this.seq, data.ack || 0);
+    const inFlight = this.sentSeq > (data.ack || 0) && performance.now() - this.sentAt < RESEND_AFTER_MS;
+    if (!inFlight) {
+      this.sentSeq = 0;
+      if (this.pending) {
+        this.pending = false;
+        this.sendNow();
+      } else {
+        this.adopt(data.values, data.axis); // the server's setting (a snap button, a new test, a page visit)
+        const missing = !this.figure || !this.table.has(this.key());
+        if (missing && !data.error && this.asked !== this.key()) {
+          this.asked = this.key(); // this element is new (the server thought it held the figure): ask once
+          this.sendNow();
+        }
+      }
+    }
+    this.draw(false);
+  }
+
+  buildSliders(specs) {
+    this.specs = specs;
+    this.sliderBox.replaceChildren();
+    this.sliderBox.style.gridTemplateColumns = specs.map((s) => `${s.width || 1}fr`).join(" ");
+    this.inputs = {};
+    for (const s of specs) {
+      const box = el("div", "lc-slider");
+      box.setAttribute("data-testid", "stSlider"); // the e2e helpers find a slider by this hook and its label
+      const label = el("label");
+      const name = el("span", "lc-label", s.label);
+      const value = el("span", "lc-value");
+      label.append(name, value);
+      const input = el("input");
+      input.type = "range";
+      input.min = String(s.min);
+      input.max = String(s.max);
+      input.step = "any";
+      input.setAttribute("role", "slider");
+      input.setAttribute("aria-label", s.label);
+      input.id = `lc-${s.name}`;
+      label.htmlFor = input.id;
+      if (s.help) box.title = s.help;
+      input.addEventListener("keydown", (ev) => this.onKey(s, ev));
+      input.addEventListener("input", () => this.onPointer(s, input));
+      box.append(label, input);
+      this.sliderBox.append(box);
+      this.inputs[s.name] = { input, value, spec: s };
+    }
+  }
+
+  adopt(values, axis) {
+    this.values = { ...values };
+    if (axis) this.axis = axis;
+    for (const s of this.specs) this.showValue(s);
+  }
+
+  showValue(s) {
+    const { input, value } = this.inputs[s.name];
+    const v = this.values[s.name];
+    input.value = String(v);
+    input.setAttribute("aria-valuenow", String(v));
+    const text = v.toFixed(s.decimals);
+    input.setAttribute("aria-valuetext", text);
+    value.textContent = text;
+  }
+
+  // ---- user input ------------------------------------------------------------------------------------------------
+  onKey(s, ev) {
+    const v = this.values[s.name];
+    const moves = { ArrowRight: 1, ArrowUp: 1, ArrowLeft: -1, ArrowDown: -1, PageUp: 10, PageDown: -10 };
+    let next;
+    if (ev.key in moves) next = v + moves[ev.key] * s.step;
+    else if (ev.key === "Home") next = s.min;
+    else if (ev.key === "End") next = s.max;
+    else return;
+    ev.preventDefault();
+    this.set(s, next);
+  }
+
+  onPointer(s, input) {
+    const raw = parseFloat(input.value);
+    this.set(s, s.min + Math.round((raw - s.min) / s.step) * s.step); // a drag lands on the slider's steps
+  }
+
+  set(s, v) {
+    v = round10(Math.min(s.max, Math.max(s.min, v)));
+    if (v === this.values[s.name]) {
+      this.showValue(s);
+      return;
+    }
+    this.values[s.name] = v;
+    this.axis = s.name;
+    this.showValue(s);
+    this.draw(false);
+    if (this.sentSeq || this.sendQueued) this.pending = true; // an answer is due: send the latest when it comes
+    else {
+      // after the frame with the new drawing is painted: Streamlit's handling of the value does not delay it
+      this.sendQueued = true;
+      requestAnimationFrame(() => setTimeout(() => { this.sendQueued = false; this.sendNow(); }, 0));
+    }
+  }
+
+  sendNow() {
+    this.seq += 1;
+    this.sentSeq = this.seq;
+    this.sentAt = performance.now();
+    const have = [...this.table.keys()].slice(-HAVE_SENT); // the server leaves these out of its answer
+    this.send("values", { ...this.values, axis: this.axis, n: this.seq, identity: this.figure ? this.identity : null,
+      have });
+  }
+
+  key() {
+    return this.specs.map((s) => this.values[s.name].toFixed(KEY_DECIMALS)).join("|");
+  }
+
+  // ---- drawing ---------------------------------------------------------------------------------------------------
+  draw(force) {
+    if (!this.figure || !this.specs) return;
+    const key = this.key();
+    const entry = this.table.get(key);
+    if (!entry) {
+      this.root.classList.add("lc-stale");
+      this.status.textContent = this.error || "computing this setting…";
+      if (force && this.entry) this.render(this.entry);
+      return;
+    }
+    this.root.classList.remove("lc-stale");
+    this.status.textContent = "";
+    if (!force && key === this.drawnKey) return;
+    this.drawnKey = key;
+    this.entry = entry;
+    this.render(entry);
+  }
+
+  render(entry) {
+    this.renderMetrics(entry);
+    this.renderNotes(entry);
+    this.renderFigure(entry);
+    this.root.setAttribute("data-drawn", this.drawnKey || "");
+  }
+
+  renderMetrics(entry) {
+    this.metricBox.replaceChildren();
+    for (const [label, value, help] of entry.metrics) {
+      const m = el("div", "lc-metric");
+      m.setAttribute("data-testid", "stMetric"); // the e2e helpers read a metric by this hook and its label
+      const l = el("div", "lc-mlabel", label);
+      const v = el("div", "lc-mvalue", value);
+      v.setAttribute("data-testid", "stMetricValue");
+      if (help) m.title = help;
+      m.append(l, v);
+      this.metricBox.append(m);
+    }
+  }
+
+  renderNotes(entry) {
+    this.noteBox.replaceChildren();
+    for (const [kind, text] of entry.notes || []) this.noteBox.append(el("p", kind, text));
+  }
+
+  traces(entry) {
+    const f = this.figure;
+    const out = f.traces.map((t) => ({ ...t }));
+    f.model_traces.forEach((index, i) => {
+      out[index].x = entry.curves[i].x;
+      out[index].y = entry.curves[i].y;
+      out[index].name = entry.legend;
+    });
+    return out;
+  }
+
+  renderFigure(entry) {
+    const f = this.figure;
+    const traces = this.traces(entry);
+    const width = Math.max(200, this.figureBox.clientWidth || 800);
+    const height = f.height;
+    const dpr = window.devicePixelRatio || 1;
+    const c = this.canvas;
+    if (c.width !== Math.round(width * dpr) || c.height !== Math.round(height * dpr)) {
+      c.width = Math.round(width * dpr);
+      c.height = Math.round(height * dpr);
+      c.style.height = `${height}px`;
+    }
+    const g = c.getContext("2d");
+    g.setTransform(dpr, 0, 0, dpr, 0, 0);
+    g.clearRect(0, 0, width, height);
+    const m = f.margin;
+    const plotW = width - m.l - m.r;
+    const plotH = height - m.t - m.b;
+    const font = `${f.font_size}px ${f.font_family}`;
+    g.font = font;
+    // x range: every trace's extent
+    let x0 = Infinity, x1 = -Infinity;
+    for (const t of traces) for (const x of t.x) { if (x < x0) x0 = x; if (x > x1) x1 = x; }
+    const X = (x) => m.l + ((x - x0) / (x1 - x0)) * plotW;
+    const axes = f.axes.map((a, i) => {
+      let lo = Infinity, hi = -Infinity;
+      for (const t of traces) if (t.axis === i) for (const y of t.y) { if (y < lo) lo = y; if (y > hi) hi = y; }
+      if (a.zeroline) { lo = Math.min(lo, 0); hi = Math.max(hi, 0); }
+      const pad = (hi - lo) * 0.05 || 1;
+      lo -= pad; hi += pad;
+      const top = m.t + (1 - a.domain[1]) * plotH;
+      const bottom = m.t + (1 - a.domain[0]) * plotH;
+      return { ...a, lo, hi, top, bottom, Y: (y) => bottom - ((y - lo) / (hi - lo)) * (bottom - top) };
+    });
+    // grid, ticks, titles
+    g.lineWidth = 1;
+    g.fillStyle = f.font_color;
+    const xt = niceTicks(x0, x1, Math.max(3, Math.floor(plotW / 90)));
+    for (const a of axes) {
+      g.strokeStyle = f.grid_color;
+      g.beginPath();
+      for (const t of xt.ticks) { g.moveTo(X(t), a.top); g.lineTo(X(t), a.bottom); }
+      const yt = niceTicks(a.lo, a.hi, Math.max(2, Math.floor((a.bottom - a.top) / 45)));
+      for (const t of yt.ticks) { g.moveTo(m.l, a.Y(t)); g.lineTo(m.l + plotW, a.Y(t)); }
+      g.stroke();
+      if (a.zeroline && a.lo < 0 && a.hi > 0) {
+        g.strokeStyle = a.zeroline_color;
+        g.beginPath(); g.moveTo(m.l, a.Y(0)); g.lineTo(m.l + plotW, a.Y(0)); g.stroke();
+      }
+      g.textAlign = "right"; g.textBaseline = "middle";
+      for (const t of yt.ticks) g.fillText(tickText(t, yt.step), m.l - 6, a.Y(t));
+      g.save();
+      g.translate(16, (a.top + a.bottom) / 2);
+      g.rotate(-Math.PI / 2);
+      g.textAlign = "center"; g.textBaseline = "middle";
+      g.fillText(a.title, 0, 0);
+      g.restore();
+    }
+    const last = axes[axes.length - 1];
+    g.textAlign = "center"; g.textBaseline = "top";
+    for (const t of xt.ticks) g.fillText(tickText(t, xt.step), X(t), last.bottom + 6);
+    g.fillText(f.x_title, m.l + plotW / 2, last.bottom + 26);
+    // traces, clipped to their own axis
+    for (const t of traces) {
+      const a = axes[t.axis];
+      g.save();
+      g.beginPath(); g.rect(m.l, a.top, plotW, a.bottom - a.top); g.clip();
+      g.strokeStyle = t.color; g.lineWidth = t.width;
+      g.setLineDash(t.dash === "dash" ? [6, 4] : t.dash === "dot" ? [2, 3] : []);
+      g.beginPath();
+      for (let i = 0; i < t.x.length; i++) {
+        const px = X(t.x[i]), py = a.Y(t.y[i]);
+        if (i === 0) g.moveTo(px, py); else g.lineTo(px, py);
+      }
+      g.stroke();
+      g.restore();
+    }
+    // vertical marks (the measured t_m) across every axis, label on top
+    for (const v of f.vlines) {
+      if (v.x < x0 || v.x > x1) continue;
+      g.save();
+      g.strokeStyle = v.color; g.lineWidth = v.width;
+      g.setLineDash(v.dash === "dot" ? [2, 3] : [6, 4]);
+      g.beginPath(); g.moveTo(X(v.x), m.t); g.lineTo(X(v.x), m.t + plotH); g.stroke();
+      g.restore();
+      g.fillStyle = v.color; g.textAlign = "center"; g.textBaseline = "bottom";
+      g.fillText(v.label, X(v.x), m.t - 2);
+      g.fillStyle = f.font_color;
+    }
+    this.canvas.setAttribute("aria-label", `${f.aria_label} ${entry.legend}`);
+    // legend: HTML text under the canvas
+    this.legend.replaceChildren();
+    for (const t of traces) {
+      if (!t.showlegend) continue;
+      const item = el("span", "lc-legenditem");
+      const sw = el("span", "lc-swatch");
+      sw.style.borderTopColor = t.color;
+      sw.style.borderTopStyle = t.dash ? "dashed" : "solid";
+      item.append(sw, el("span", "legendtext", t.name));
+      this.legend.append(item);
+    }
+  }
+}
+
+export default function (component) {
+  const { data, parentElement, setStateValue } = component;
+  let chart = INSTANCES.get(parentElement);
+  if (!chart) {
+    chart = new LiveChart(parentElement);
+    INSTANCES.set(parentElement, chart);
+  }
+  chart.update(data, setStateValue);
+}
