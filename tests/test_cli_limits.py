@@ -8,7 +8,8 @@ import pytest
 
 from crashdash.cli import main
 from crashdash.errors import CrashDataError
-from crashdash.limits import MASS_RANGE_KG, V0_RANGE_KMH, V0_RANGE_MPS, check_mass_kg, check_v0_kmh, check_v0_mps
+from crashdash.limits import (MASS_RANGE_KG, MIB, V0_RANGE_KMH, V0_RANGE_MPS, Limit, SizeSetting, check_mass_kg,
+                              check_v0_kmh, check_v0_mps)
 
 SAMPLE = str(Path(__file__).resolve().parent.parent / "samples" / "synthetic_kelvin_pole_35kmh.csv")
 
@@ -62,3 +63,27 @@ def test_file_metadata_outside_the_limits_is_ignored_with_a_short_warning(tmp_pa
     assert "ignored mass_kg = '1e30': 1e+30 kg is outside the accepted 1–100000 kg" in out
     assert "9" * 60 not in out
     assert str(tmp_path) not in out.split("\n", 1)[1]  # warnings name the file, not the server path
+
+
+def test_a_limit_names_the_value_and_the_fix():
+    limit = Limit(2.0, 3.0, unit="kg", what="sled mass", fix="give the sled mass in kg")
+    assert limit.check(2) == 2.0 and isinstance(limit.check(3), float)
+    message = r"^sled mass 4 kg is outside the accepted 2–3 kg; give the sled mass in kg\.$"
+    with pytest.raises(CrashDataError, match=message):
+        limit.check(4.0)
+    with pytest.raises(CrashDataError, match=r"^--sled must be a number \[kg\], got bool\.$"):
+        limit.check(True, what="--sled")
+    with pytest.raises(CrashDataError, match="--mass 0 kg is outside"):
+        check_mass_kg(0.0, what="--mass")
+
+
+def test_a_size_setting_reads_its_variable_on_every_call(monkeypatch):
+    setting = SizeSetting("CRASHDASH_TEST_SIZE_MB", 2.0)
+    monkeypatch.delenv("CRASHDASH_TEST_SIZE_MB", raising=False)
+    assert setting.bytes() == 2 * MIB
+    monkeypatch.setenv("CRASHDASH_TEST_SIZE_MB", "0.5")
+    assert setting.bytes() == MIB // 2
+    for bad in ("0", "-1", "many", "nan"):
+        monkeypatch.setenv("CRASHDASH_TEST_SIZE_MB", bad)
+        with pytest.raises(CrashDataError, match="CRASHDASH_TEST_SIZE_MB"):
+            setting.bytes()

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from crashdash.errors import CrashDataError
 from crashdash.models.kelvin import kelvin_parameters, kelvin_response
-from crashdash.pulse import PulseMetrics, PulseSettings, integrate, process_pulse, pulse_metrics
+from crashdash.pulse import PulseMetrics, PulseSettings, first_stop, integrate, process_pulse, pulse_metrics
 from crashdash.readers import read_crash_bytes
 from crashdash.record import Signal
 from crashdash.synth import kelvin_test_file
@@ -395,3 +395,15 @@ def test_barrier_balances_of_a_rigid_body(cfc):
     assert len(balance_warnings(heavy)) == 2 and not balance_warnings(m)
     no_mass = pulse_metrics(replace(with_barrier, mass_kg=None))
     assert no_mass.barrier_peak_force_n is not None and no_mass.impulse_ratio is None
+
+
+def test_first_stop_is_the_interpolated_zero_crossing():
+    # constant deceleration a from v0: v = v0 - a t is zero at t_m = v0 / a (here 12.5 ms, between samples 12 and 13
+    # of a 1 kHz grid), and the straight line between two samples of a linear v is v itself
+    t = np.arange(0.0, 0.05, 1e-3)
+    stop = first_stop(t, 10.0 - 800.0 * t)
+    assert stop is not None and stop.sample == 13
+    assert stop.time_s == pytest.approx(10.0 / 800.0, abs=1e-12)
+    assert stop.fraction == pytest.approx(0.5, abs=1e-9)
+    assert first_stop(t, 10.0 - 100.0 * t) is None  # still moving at the end of the record
+    assert first_stop(t, -1.0 - t) is None  # not moving into the barrier at contact

@@ -50,6 +50,20 @@ def test_series_loads_any_channel_in_si():
         rec.series("999")
 
 
+def test_an_acceleration_series_is_its_signal():
+    # ISO-MME and the delimited reader (no series loader of its own) give an acceleration channel's Series as the
+    # Signal's samples, unit m/s^2, through Signal.as_series
+    for rec in (read_crash_bytes(isomme_set()), read_crash_bytes({"t.csv": b"time_s,a_g\n" + b"".join(
+            f"{i * 1e-4:.4f},{-(i % 40) * 0.5}\n".encode() for i in range(400))})):
+        name = rec.default_channel
+        sig, series = rec.signal(name), rec.series(name)
+        assert (series.name, series.si_unit, series.unit_in_file, series.warnings) == (
+            sig.name, "m/s^2", sig.unit_in_file, sig.warnings)
+        np.testing.assert_array_equal(series.values, sig.accel_mps2)
+        np.testing.assert_array_equal(series.time_s, sig.time_s)
+        assert series.sample_rate_hz == sig.sample_rate_hz
+
+
 def test_find_criteria():
     rec = read_crash_bytes(isomme_set())
     assert [c.part for c in rec.find(body="vehicle", part=("rear_seat_left", "rear_seat_right"))] == [
