@@ -11,6 +11,12 @@ from numpy.typing import NDArray
 
 RowRunner = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 """Residual rows of a batch of internal parameter vectors (B, p) → (B, n)."""
+Judge = Callable[[dict[int, NDArray[np.float64]]], set[int]]
+"""After each round: solve index → the rows it got; returns the solves to stop (they get :class:`Stopped`)."""
+
+
+class Stopped(Exception):
+    """Raised in a solve's request instead of handing it its rows: the judge stopped it (it cannot win)."""
 
 
 class Lockstep:
@@ -24,10 +30,14 @@ class Lockstep:
     Parameters
     ----------
     run : residual rows of a batch of internal parameter vectors
+    judge : optional; after every round it sees each running solve's rows and names the solves to stop, which then
+        get :class:`Stopped` instead of their rows (decided on whole rounds only, so the outcome never depends on
+        the order the threads run in)
     """
 
-    def __init__(self, run: RowRunner):
+    def __init__(self, run: RowRunner, judge: Judge | None = None):
         self._run = run
+        self._judge = judge
         self._cond = threading.Condition()
         self._pending: dict[int, NDArray[np.float64]] = {}
         self._results: dict[int, NDArray[np.float64] | BaseException] = {}
@@ -78,11 +88,17 @@ class Lockstep:
                     rows: NDArray[np.float64] | BaseException = self._run(np.vstack(batch))
                 except Exception as exc:  # every waiting solve gets it; the calling thread raises it below
                     rows = exc
-                with self._cond:
+                parts: dict[int, NDArray[np.float64]] = {}
+                if not isinstance(rows, BaseException):
                     first = 0
                     for i, part in zip(order, batch, strict=True):
-                        self._results[i] = rows if isinstance(rows, BaseException) else rows[first : first + len(part)]
+                        parts[i] = rows[first : first + len(part)]
                         first += len(part)
+                stop = self._judge(parts) if self._judge is not None and parts else set()
+                with self._cond:
+                    for i in order:
+                        self._results[i] = rows if isinstance(rows, BaseException) else (
+                            Stopped() if i in stop else parts[i])
                     self._cond.notify_all()
         except BaseException as exc:  # interrupted: release the waiting solves (they end with it), then re-raise
             with self._cond:

@@ -89,38 +89,43 @@ def simulate_batch(
     state = np.repeat(np.array(mech.initial)[:, None], b, axis=1)
     names = list(mech.outputs)
     out = np.empty((4 + len(names), n, b))  # x, v, a, contact force, then the effects' outputs
-    touching = np.empty((n, b), dtype=bool)
     # −1/m₁ while touching, 0 once flying free (for good): the contact switch costs no extra operation per stage
-    gain = -inv_m1 * np.ones(b)
-    spring_force, deriv = _rate_functions(mech, lambda: gain)
+    gain = [-inv_m1 * np.ones(b)]  # a cell the rate function reads, so the loop can replace it
+    spring_force, deriv = _rate_functions(mech, gain)
     h = float(dt_s)
-    # the loop keeps each step's state, rates and contact force; the outputs are computed from them after the loop
-    # in a few whole-history operations (the same elementwise arithmetic as per step, less Python per step)
+    half_h, sixth_h = 0.5 * h, h / 6.0
+    after_step = mech.after_step
+    free_flight_is_final = mech.free_flight_is_final
+    # the loop keeps each step's state, rates, contact force and gain; the outputs are computed from them after the
+    # loop in a few whole-history operations (the same elementwise arithmetic as per step, less Python per step)
     states = np.empty((n,) + state.shape)
     rates = np.empty((n,) + state.shape)
     forces = np.empty((n, b))
+    gains = np.empty((n, b))
     n_done = n  # steps recorded here; from n_done on the bodies fly free (:func:`_fly_free`)
     for j in range(n):
         fs = spring_force(state)
         force = fs + c * state[1]
         if j > 0:
             # separation: the barrier cannot pull; once the contact force is gone the body flies free for good
-            gain = gain * (force > 0.0)
-        if mech.free_flight_is_final and not gain.any():  # all flying free: a = 0, v constant from here on
-            _fly_free(out, touching, state, j, h)
-            n_done = j
-            break
+            gain[0] = gain[0] * (force > 0.0)
+            if free_flight_is_final and not gain[0].any():  # all flying free: a = 0, v constant from here on
+                n_done = j
+                break
         k1 = deriv(state, fs, force)
-        states[j], rates[j], forces[j] = state, k1, force
-        touching[j] = gain != 0.0
+        states[j], rates[j], forces[j], gains[j] = state, k1, force, gain[0]
         if j == n - 1:
             break
-        k2 = deriv(state + (0.5 * h) * k1)
-        k3 = deriv(state + (0.5 * h) * k2)
+        k2 = deriv(state + half_h * k1)
+        k3 = deriv(state + half_h * k2)
         k4 = deriv(state + h * k3)
-        state = state + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        for after in mech.after_step:
+        state = state + sixth_h * (k1 + 2.0 * (k2 + k3) + k4)
+        for after in after_step:
             state = after(state)
+    touching = np.empty((n, b), dtype=bool)
+    np.not_equal(gains[:n_done], 0.0, out=touching[:n_done])
+    if n_done < n:
+        _fly_free(out, touching, state, n_done, h)
     st_all = states[:n_done].transpose(1, 0, 2)  # (state, step, batch), as a state with a step axis
     d_all = rates[:n_done].transpose(1, 0, 2)
     out[0, :n_done], out[1, :n_done], out[2, :n_done] = st_all[0], st_all[1], d_all[1]
@@ -139,26 +144,32 @@ def simulate_batch(
 Rates = Callable[..., NDArray[np.float64]]
 
 
-def _rate_functions(mech: Mechanics, gain: Callable[[], NDArray[np.float64]]) -> tuple[Rates, Rates]:
+def _rate_functions(mech: Mechanics, gain: list[NDArray[np.float64]]) -> tuple[Rates, Rates]:
     """The spring force ``state -> F_s`` and the state derivative ``(state, F_s?, F?) -> dstate/dt`` of the assembled
-    equations; ``gain()`` gives the current −1/m₁ per row (0 once a row flies free)."""
+    equations; ``gain[0]`` is the current −1/m₁ per row (0 once a row flies free). Without limits or terms the
+    functions skip their loops (the same arithmetic)."""
     i_s, spring, limits, terms, c = mech.deflection_index, mech.spring, mech.limits, mech.terms, mech.c
     zero = np.zeros(mech.batch)  # np.maximum against an array of zeros: the same result, less call overhead
+    maximum, empty_like = np.maximum, np.empty_like
 
-    def spring_force(st: NDArray[np.float64]) -> NDArray[np.float64]:
-        sd = st[i_s]
-        fs = spring(sd)
-        for limit in limits:
-            fs = limit(fs, sd)
-        return fs
+    if limits:
+        def spring_force(st: NDArray[np.float64]) -> NDArray[np.float64]:
+            sd = st[i_s]
+            fs = spring(sd)
+            for limit in limits:
+                fs = limit(fs, sd)
+            return fs
+    else:
+        def spring_force(st: NDArray[np.float64]) -> NDArray[np.float64]:
+            return spring(st[i_s])
 
     def deriv(st: NDArray[np.float64], fs: NDArray[np.float64] | None = None,
               force: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
-        d = np.empty_like(st)  # fs, force: the spring force and spring + damper force at st when already known
+        d = empty_like(st)  # fs, force: the spring force and spring + damper force at st when already known
         if fs is None or force is None:
             fs = spring_force(st)
             force = fs + c * st[1]
-        a1 = np.maximum(force, zero) * gain()
+        a1 = maximum(force, zero) * gain[0]
         d[0] = st[1]
         for term in terms:
             a1 = term(st, d, fs, a1)

@@ -3,6 +3,9 @@
 Run once on the code before a behaviour-preserving change; ``tests/test_golden.py`` then holds every later version
 to these numbers. Re-running it after an *intended* change of behaviour (a new default, a fixed bug) is a decision to
 record in the commit message, never a way to make the test pass.
+
+``--values-only`` rewrites only the values the golden file already holds (its keys and candidate entries stay as
+they are; output keys added since stay unpinned), for an intended change of numbers while other work adds keys.
 """
 
 from __future__ import annotations
@@ -45,13 +48,30 @@ def golden_runs(folder: Path) -> dict[str, list[str]]:
     return runs
 
 
-def main_write() -> None:
+def kept_values(old: object, new: object) -> object:
+    """``old`` with every value replaced by the one at the same place in ``new`` (candidates matched by effect)."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        return {key: kept_values(value, new[key]) if key in new else value for key, value in old.items()}
+    if isinstance(old, list) and isinstance(new, list) and old and all(
+            isinstance(o, dict) and "effect" in o for o in old):
+        by_effect = {n.get("effect"): n for n in new if isinstance(n, dict)}
+        return [kept_values(o, by_effect[o["effect"]]) if o["effect"] in by_effect else o for o in old]
+    if isinstance(old, list) and isinstance(new, list) and len(old) == len(new):
+        return [kept_values(o, n) for o, n in zip(old, new, strict=True)]
+    return new
+
+
+def main_write(values_only: bool = False) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         golden = {name: run_json(argv) for name, argv in golden_runs(Path(tmp)).items()}
     for run in golden.values():
         run.pop("source", None)  # a file path of the machine that wrote it; the test ignores it
-    (HERE / "golden.json").write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    path = HERE / "golden.json"
+    if values_only:
+        old = json.loads(path.read_text(encoding="utf-8"))
+        golden = {name: kept_values(run, golden[name]) if name in golden else run for name, run in old.items()}
+    path.write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":
-    main_write()
+    main_write(values_only="--values-only" in sys.argv[1:])

@@ -70,11 +70,14 @@ class SecondMass(Effect):
         def strike(st: Array) -> Array:  # force of the barrier on the engine, through the stack [N]
             return ke * np.maximum(st[i] - gap, zero)
 
+        engine, body = slice(i, i + 2), slice(0, 2)
+        maximum = np.maximum
+
         def term(st: Array, d: Array, fs: Array, a1: Array) -> Array:
-            rel = st[i : i + 2] - st[0:2]  # engine travel and velocity relative to the body
+            rel = st[engine] - st[body]  # engine travel and velocity relative to the body
             fm = km * rel[0] + cm * rel[1]  # force of the engine on the body, forward positive
             d[i] = st[i + 1]
-            d[i + 1] = (fm + strike(st)) * minus_inv_m2
+            d[i + 1] = (fm + ke * maximum(st[i] - gap, zero)) * minus_inv_m2  # strike(st), without the call
             return a1 + fm * inv_m1
 
         mech.terms.append(term)
