@@ -20,6 +20,32 @@ from crashdash.severity.report import DummySeverity, SeverityReport, asi_curves
 from crashdash.units import G_MPS2
 
 WINDOW_COLORS = ("rgba(214, 39, 40, 0.16)", "rgba(44, 160, 44, 0.16)")
+AXIS_BLOCK_PX = 62
+"""Room under a plot for its x tick labels and axis title [px]; a legend below the plot starts under it."""
+LEGEND_ROW_PX = 30
+"""Height reserved per entry of a vertical legend [px] (measured: Plotly spaces the entries of a vertical legend 30 px apart in headless Chromium)."""
+
+
+def legend_below(fig: go.Figure, *, height: int) -> go.Figure:
+    """One legend entry per row under the x-axis title, in room added to the figure for it.
+
+    A horizontal legend below the plot wraps into as many rows as the width needs, so at one width it reaches up
+    into the axis title; a vertical one has a known height. The figure grows by that height (the plot keeps
+    ``height`` minus the title and axis room), the bottom margin holds the axis block and the legend, and the
+    legend's top is placed :data:`AXIS_BLOCK_PX` under the plot, whatever the height.
+
+    Parameters
+    ----------
+    fig : the figure (its traces already added) [-]
+    height : figure height without the legend [px]
+    """
+    legend_px = LEGEND_ROW_PX * sum(1 for t in fig.data if t.showlegend is not False) + 8
+    top = fig.layout.margin.t if fig.layout.margin.t is not None else 50
+    plot_px = max(height - top - AXIS_BLOCK_PX, 1)
+    fig.update_layout(height=height + legend_px, margin=dict(b=AXIS_BLOCK_PX + legend_px),
+                      legend=dict(orientation="v", yref="paper", yanchor="top", y=-AXIS_BLOCK_PX / plot_px,
+                                  xanchor="left", x=0.0))
+    return fig
 
 
 def _layout(*, x_title: str, y_title: str, height: int, title: str | None) -> dict[str, Any]:
@@ -147,7 +173,8 @@ def occupant_dummy_figure(comparison: OccupantVsDummy, *, height: int = 420) -> 
     Parameters
     ----------
     comparison : one occupant-vs-dummy result [-]
-    height : figure height [px]
+    height : figure height without its legend [px]; the legend, one entry per row under the x-axis title, adds
+        its own room (:func:`legend_below`)
     """
     o = comparison
     fig = go.Figure(layout=_layout(x_title="time [s] (file time base)", y_title="chest X acceleration [g]",
@@ -164,9 +191,7 @@ def occupant_dummy_figure(comparison: OccupantVsDummy, *, height: int = 420) -> 
     for i, (y, name, dash) in enumerate(curves):
         fig.add_trace(_svg(o.t_s, np.asarray(y) / G_MPS2, name=name, color=MODEL_COLORS[i], max_points=800,
                            dash=dash))
-    fig.update_layout(legend=dict(orientation="h", yanchor="top", y=-0.18, xanchor="left", x=0.0),
-                      margin=dict(b=120))
-    return fig
+    return legend_below(fig, height=height)
 
 
 def criteria_rows(report: SeverityReport) -> list[dict[str, Any]]:
