@@ -26,6 +26,7 @@ from crashdash.errors import CrashDataError
 from crashdash.filters import CFC_DESIGN_FACTOR, cfc_filter
 from crashdash.severity._common import CriterionValue, Limit, as_series, missing, on_grid, window_average
 from crashdash.severity._inputs import VehicleInputs
+from crashdash.severity.protocols import PROTOCOLS
 from crashdash.units import G_MPS2
 
 Edition = Literal["1998", "2010"]
@@ -36,8 +37,9 @@ AVERAGE_WINDOW_S: float = 0.050
 """EN 1317-1:1998 moving-average window δ [s]."""
 BUTTERWORTH_HZ: float = 13.0
 """EN 1317-1:2010 low-pass cut-off [Hz] (four-pole phaseless Butterworth)."""
-CLASSES: tuple[tuple[str, float], ...] = (("A", 1.0), ("B", 1.4), ("C", 1.9))
-"""EN 1317-2 impact severity classes: (class, largest ASI of the class)."""
+CLASSES: tuple[tuple[str, float], ...] = tuple((lim.name, lim.value) for lim in PROTOCOLS["en1317"].limits["asi_2010"])
+"""EN 1317-2 impact severity classes: (class, largest ASI of the class), from
+:data:`crashdash.severity.protocols.PROTOCOLS`."""
 STEP_OVERSHOOT: float = float(np.exp(-3.0 * np.pi / 4.0) / (2.0 * np.sqrt(2.0)))
 """Overshoot of a step through the four-pole phaseless Butterworth: 1 − S(t) = ½·e^(−s)·cos s with s = ω_c t/√2 is
 most negative at s = 3π/4 (derivation in docs/theory/severity.md) [-]."""

@@ -18,13 +18,15 @@ from crashdash.errors import CrashDataError
 from crashdash.severity._common import CriterionValue, Limit, as_series, missing, resultant
 from crashdash.severity.hic import axes_resultant, partial_warning
 from crashdash.severity._inputs import DummyInputs, VehicleInputs
+from crashdash.severity.protocols import limit_value
 from crashdash.units import G_MPS2
 
 CLIP_DURATION_S: float = 0.003
 """Cumulative duration of the clip [s]."""
-CHEST_LIMIT_G: float = 60.0
-"""FMVSS 208 chest acceleration limit (3 ms clip) [g]."""
-DEFLECTION_LIMITS_MM: dict[str, float] = {"50M": 63.0, "5F": 52.0}
+CHEST_LIMIT_G: float = limit_value("fmvss208", "chest_3ms_g")
+"""FMVSS 208 chest acceleration limit (3 ms clip) [g] (:data:`crashdash.severity.protocols.PROTOCOLS`)."""
+DEFLECTION_LIMITS_MM: dict[str, float] = {s: limit_value("fmvss208", "chest_deflection_mm", size=s)
+                                          for s in ("50M", "5F")}
 """FMVSS 208 chest deflection limits [mm]: Hybrid III 50th male, 5th female."""
 
 

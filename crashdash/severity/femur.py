@@ -10,9 +10,11 @@ import numpy as np
 
 from crashdash.severity._common import CriterionValue, Limit, missing
 from crashdash.severity._inputs import Channel, DummyInputs
+from crashdash.severity.protocols import limit_value
 
-FEMUR_LIMITS_N: dict[str, float] = {"50M": 10_000.0, "5F": 6_805.0}
-"""FMVSS 208 femur axial compressive force limits [N]: Hybrid III 50th male 10 kN, 5th female 6.805 kN."""
+FEMUR_LIMITS_N: dict[str, float] = {s: limit_value("fmvss208", "femur_left_n", size=s) for s in ("50M", "5F")}
+"""FMVSS 208 femur axial compressive force limits [N]: Hybrid III 50th male 10 kN, 5th female 6.805 kN
+(:data:`crashdash.severity.protocols.PROTOCOLS`)."""
 
 
 def femur_peak(ch: Channel) -> tuple[float, float]:

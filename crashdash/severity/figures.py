@@ -23,7 +23,8 @@ WINDOW_COLORS = ("rgba(214, 39, 40, 0.16)", "rgba(44, 160, 44, 0.16)")
 AXIS_BLOCK_PX = 62
 """Room under a plot for its x tick labels and axis title [px]; a legend below the plot starts under it."""
 LEGEND_ROW_PX = 30
-"""Height reserved per entry of a vertical legend [px] (measured: Plotly spaces the entries of a vertical legend 30 px apart in headless Chromium)."""
+"""Height reserved per entry of a vertical legend [px] (measured: Plotly spaces the entries of a vertical legend
+30 px apart, in headless Chromium and in the app)."""
 
 
 def legend_below(fig: go.Figure, *, height: int) -> go.Figure:

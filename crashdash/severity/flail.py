@@ -15,6 +15,7 @@ import numpy as np
 from crashdash.pulse import cumulative_trapezoid
 from crashdash.severity._common import CriterionValue, Limit, as_series, missing, window_average
 from crashdash.severity._inputs import VehicleInputs
+from crashdash.severity.protocols import limit_value
 from crashdash.severity.thiv import first_reach, value_at
 from crashdash.units import G_MPS2
 
@@ -24,9 +25,11 @@ FLAIL_Y_M: float = 0.3
 """Lateral flail distance [m]."""
 ORA_WINDOW_S: float = 0.010
 """ORA moving-average window [s]."""
-OIV_LIMITS: tuple[Limit, ...] = (Limit("MASH preferred", 9.1), Limit("MASH maximum", 12.2))
+OIV_LIMITS: tuple[Limit, ...] = (Limit("MASH preferred", limit_value("mash", "oiv_mps", role="preferred")),
+                                 Limit("MASH maximum", limit_value("mash", "oiv_mps", role="maximum")))
 """MASH (2016) occupant impact velocity limits per component [m/s] (NCHRP 350: 9 and 12 m/s)."""
-ORA_LIMITS: tuple[Limit, ...] = (Limit("MASH preferred", 15.0), Limit("MASH maximum", 20.49))
+ORA_LIMITS: tuple[Limit, ...] = (Limit("MASH preferred", limit_value("mash", "ora_g", role="preferred")),
+                                 Limit("MASH maximum", limit_value("mash", "ora_g", role="maximum")))
 """MASH (2016) occupant ridedown acceleration limits per component [g] (NCHRP 350: 15 and 20 g)."""
 
 

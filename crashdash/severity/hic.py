@@ -18,13 +18,14 @@ from crashdash.errors import CrashDataError
 from crashdash.pulse import cumulative_trapezoid
 from crashdash.severity._common import CriterionValue, Limit, as_series, missing, on_grid, resultant
 from crashdash.severity._inputs import DummyInputs
+from crashdash.severity.protocols import limit_value
 from crashdash.units import G_MPS2
 
 HIC_LIMITS: dict[int, tuple[Limit, ...]] = {
-    15: (Limit("FMVSS 208 limit (HIC15)", 700.0),),
-    36: (Limit("FMVSS 208 limit (HIC36, pre-2000 rule)", 1000.0),),
+    15: (Limit("FMVSS 208 limit (HIC15)", limit_value("fmvss208", "hic15")),),
+    36: (Limit("FMVSS 208 limit (HIC36, pre-2000 rule)", limit_value("fmvss208", "hic36")),),
 }
-"""FMVSS 208 head injury limits."""
+"""FMVSS 208 head injury limits (the numbers: :data:`crashdash.severity.protocols.PROTOCOLS`)."""
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike
 
 from crashdash.severity._common import CriterionValue, Limit, as_series, missing, on_grid
 from crashdash.severity._inputs import DummyInputs
+from crashdash.severity.protocols import limit_value
 
 CONDYLE_OFFSET_M: float = 0.01778
 """Hybrid III upper-neck load cell to occipital condyle distance D [m] (FMVSS 208 S6.6)."""
@@ -21,8 +22,8 @@ INTERCEPTS: dict[str, tuple[float, float, float, float]] = {
 }
 """FMVSS 208 critical intercepts (tension F_zc [N], compression F_zc [N], flexion M_yc [N·m], extension M_yc [N·m])
 for the in-position Hybrid III 50th male and 5th female."""
-NIJ_LIMIT: float = 1.0
-"""FMVSS 208 Nij limit [-]."""
+NIJ_LIMIT: float = limit_value("fmvss208", "nij")
+"""FMVSS 208 Nij limit [-] (:data:`crashdash.severity.protocols.PROTOCOLS`)."""
 
 
 def nij(t_s: ArrayLike, fx_n: ArrayLike, fz_n: ArrayLike, my_nm: ArrayLike, *, size: str = "50M"

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 from crashdash.pulse import cumulative_trapezoid
 from crashdash.severity._common import CriterionValue, Limit, as_series, missing
 from crashdash.severity._inputs import VehicleInputs
+from crashdash.severity.protocols import limit_value
 from crashdash.units import G_MPS2
 
 FREE_FLIGHT_M: float = 0.065
@@ -64,7 +65,10 @@ def olc(t_s: ArrayLike, ax_mps2: ArrayLike) -> tuple[float, float, float] | None
 def compute(inp: VehicleInputs) -> tuple[CriterionValue, ...]:
     """OLC from the vehicle X acceleration."""
     label = "OLC (Euro NCAP occupant load criterion)"
-    limits = (Limit("Euro NCAP MPDB modifier: no penalty up to", 25.0), Limit("Euro NCAP MPDB modifier: full penalty from", 40.0))
+    limits = (Limit("Euro NCAP MPDB modifier: no penalty up to", limit_value("euroncap", "olc_g",
+                                                                             role="modifier_start")),
+              Limit("Euro NCAP MPDB modifier: full penalty from", limit_value("euroncap", "olc_g",
+                                                                             role="modifier_full")))
     if inp.x is None:
         return (missing("olc_g", label, "g", "OLC needs a vehicle X acceleration channel; the file has none.",
                         limits),)

@@ -171,6 +171,19 @@ def limits_for(proto: Protocol, key: str, size: str = "") -> tuple[ProtocolLimit
     return tuple(lim for lim in found if lim.size in ("", want))
 
 
+def limit_value(key: str, criterion: str, *, role: Role = "limit", size: str = "") -> float:
+    """One number of the table (the criterion modules take their own defaults from here).
+
+    Parameters
+    ----------
+    key : protocol key [-]
+    criterion : criterion JSON key [-]
+    role : which bound [-]
+    size : dummy size (``"50M"``, ``"5F"``) for size-dependent limits [-]
+    """
+    return next(lim.value for lim in limits_for(PROTOCOLS[key], criterion, size) if lim.role == role)
+
+
 def classify(value: float | None, limits: tuple[ProtocolLimit, ...]) -> str | None:
     """The verdict of ``value`` against ``limits`` (see the module docstring); None without a value or limits."""
     if value is None or not limits or value != value:

@@ -173,7 +173,8 @@ class SeverityReport:
 
 
 def _asi_class(c: CriterionValue | None) -> str | None:
-    return None if c is None or finite_or_none(c.value) is None else _asi.asi_class(float(c.value))  # type: ignore[arg-type]
+    value = None if c is None else finite_or_none(c.value)
+    return None if value is None else _asi.asi_class(value)
 
 
 def _seat_key(position: str, vehicle: str) -> str:
