@@ -1,0 +1,103 @@
+"""The live model chart in a real browser (pages/_live_chart.py): keyboard moves redraw the figure and the metrics
+with the numbers crashdash computes for that setting, the setting persists, snap buttons move it, file text stays
+text."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from tests.e2e.browser_env import require_playwright
+
+from crashdash import live
+from crashdash.analysis import analyze_record
+from crashdash.readers import read_crash_file
+from crashdash.synth import kelvin_test_file
+
+pytestmark = pytest.mark.e2e
+playwright_sync = require_playwright()
+expect = playwright_sync.expect
+
+from tests.e2e.browser_helpers import assert_no_exception, go_to, metric_value, open_app, wait_idle  # noqa: E402
+
+HOSTILE_NAME = "<img src=x onerror=window.__pwned=1>&amp;_live.csv"
+"""A file name that is HTML (and an entity) if anything renders it as markup."""
+
+
+def _slider(page, label: str):
+    return page.get_by_role("slider", name=label).first
+
+
+def _value(page, label: str) -> float:
+    return float(_slider(page, label).get_attribute("aria-valuenow"))
+
+
+def _legend(page):
+    return page.locator(".lc .legendtext")  # Playwright's CSS engine reaches into the element's shadow root
+
+
+def test_keyboard_moves_redraw_with_crashdashs_numbers_and_snap_restores(app_url, page, tmp_path, artifacts):
+    csv = tmp_path / HOSTILE_NAME
+    csv.write_text(kelvin_test_file(mass_kg=1100.0, impact_speed_kmh=48.0, zeta=0.25, f_hz=4.5, seed=11))
+    analysis = analyze_record(read_crash_file(csv))  # the file states its mass and speed: the app's inputs
+    open_app(page, app_url)
+    page.locator('[data-testid="stFileUploaderDropzoneInput"]').set_input_files(str(csv))
+    wait_idle(page)
+    expect(page.locator('[data-testid="stSidebar"]')).to_contain_text(HOSTILE_NAME)  # shown as typed
+    go_to(page, "kelvin")
+    expect(_legend(page).nth(1)).to_contain_text("Kelvin ζ=")
+    m1 = analysis.kelvin_method1
+    zeta0, f0 = _value(page, "Damping ratio"), _value(page, "Natural frequency")
+    assert zeta0 == pytest.approx(m1.zeta, abs=1e-9) and f0 == pytest.approx(m1.f_hz, abs=1e-9)  # starts at method 1
+
+    _slider(page, "Damping ratio").focus()
+    for _ in range(3):
+        page.keyboard.press("ArrowRight")
+    zeta = round(zeta0 + 3 * 0.005, 10)
+    expect(_legend(page).nth(1)).to_have_text(f"Kelvin ζ={zeta:.3f}, f={f0:.2f} Hz")
+    assert _value(page, "Damping ratio") == pytest.approx(zeta, abs=1e-9)
+    trial = live.kelvin_trial(analysis.pulse, analysis.metrics, zeta=zeta, f_hz=f0)
+    expect(metric_value(page, "NRMSE acceleration")).to_have_text(f"{trial.errors.nrmse_accel * 100:.2f} %")
+    expect(metric_value(page, "c [kN·s/m]")).to_have_text(f"{trial.c_ns_per_m / 1000:.4g}")
+    expect(metric_value(page, "k [kN/m]")).to_have_text(f"{trial.k_n_per_m / 1000:.4g}")
+    page.locator(".lc").screenshot(path=str(artifacts / "live-chart-kelvin.png"))
+
+    # the setting reached the session: it survives a page switch
+    wait_idle(page)
+    page.wait_for_timeout(500)
+    go_to(page, "pulse")
+    go_to(page, "kelvin")
+    expect(_legend(page).nth(1)).to_have_text(f"Kelvin ζ={zeta:.3f}, f={f0:.2f} Hz")
+    assert _value(page, "Damping ratio") == pytest.approx(zeta, abs=1e-9)
+
+    page.get_by_role("button", name="Snap to method 1").click()
+    expect(_legend(page).nth(1)).to_have_text(f"Kelvin ζ={zeta0:.3f}, f={f0:.2f} Hz")
+    assert _value(page, "Damping ratio") == pytest.approx(zeta0, abs=1e-9)
+    first = live.kelvin_trial(analysis.pulse, analysis.metrics, zeta=zeta0, f_hz=f0)
+    expect(metric_value(page, "NRMSE acceleration")).to_have_text(f"{first.errors.nrmse_accel * 100:.2f} %")
+
+    # no markup from the file name anywhere (document and shadow roots), no script ran
+    expect(page.locator('img[src="x"]')).to_have_count(0)
+    assert page.evaluate("() => window.__pwned") is None
+    assert_no_exception(page)
+
+
+def test_maxwell_slider_to_the_end_warns_beyond_the_transition(app_url, page):
+    open_app(page, app_url)
+    go_to(page, "maxwell")
+    expect(_legend(page).first).to_have_text("measured")
+    _slider(page, "Maxwell damping ratio").focus()
+    page.keyboard.press("End")  # ζ = 3, off the table: drawn when the fragment answers
+    expect(_legend(page).nth(1)).to_contain_text("Maxwell ζ=3.000")
+    expect(page.locator(".lc-notes p.warning")).to_contain_text("transition damping")
+    expect(_legend(page).nth(2)).to_have_text("Kelvin (fit)")
+    shift = _value(page, "Contact shift")
+    _slider(page, "Contact shift").focus()
+    step = 0.05 if shift < 0 else -0.05  # one step of 0.05 ms, away from the bound (the fit may sit on it)
+    page.keyboard.press("ArrowRight" if step > 0 else "ArrowLeft")
+    moved = round(shift + step, 10)
+    assert _value(page, "Contact shift") == pytest.approx(moved, abs=1e-9)
+    # the drawn setting (ζ|f|shift, 6 decimals) is the new shift: the legend names ζ and f only
+    expect(page.locator(".lc")).to_have_attribute("data-drawn", re.compile(rf"^3\.000000\|[0-9.]+\|{moved:.6f}$"))
+    assert_no_exception(page)
