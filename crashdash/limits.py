@@ -1,8 +1,10 @@
 """The one definition of crashdash's input limits: physical ranges of the test inputs and the size of files read.
 
 The app's number inputs, the CLI's flags and the readers' metadata all take their bounds from here, so a value the
-app refuses is refused by the CLI too. Importing this module costs nothing (no NumPy): the CLI checks flags with it
-before anything heavy is loaded.
+app refuses is refused by the CLI too. Importing this module costs little (no NumPy; the standard library's
+``dataclasses``, which every command imports anyway): the CLI checks flags with it before anything heavy is loaded.
+Each physical range is a :class:`Limit` whose :meth:`Limit.check` is the one checker; each size setting a
+:class:`SizeSetting`.
 
 Size limits are settings (environment variables, read on every call so a server can set them at start-up):
 
