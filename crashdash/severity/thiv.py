@@ -23,6 +23,7 @@ from crashdash.errors import CrashDataError
 from crashdash.pulse import cumulative_trapezoid
 from crashdash.severity._common import CriterionValue, Limit, as_series, missing, window_average
 from crashdash.severity._inputs import VehicleInputs
+from crashdash.severity.protocols import limit_value
 from crashdash.units import G_MPS2, KMH_PER_MPS
 
 DX_M: float = 0.6
@@ -31,10 +32,11 @@ DY_M: float = 0.3
 """EN 1317-1 lateral distance D_y [m]."""
 PHD_WINDOW_S: float = 0.010
 """PHD moving-average window [s]."""
-THIV_LIMIT_KMH: float = 33.0
-"""EN 1317-2 limit of THIV for the impact severity classes A, B and C [km/h]."""
-PHD_LIMIT_G: float = 20.0
-"""EN 1317-1:1998 limit of PHD [g]."""
+THIV_LIMIT_KMH: float = limit_value("en1317", "thiv_kmh")
+"""EN 1317-2 limit of THIV for the impact severity classes A, B and C [km/h] (the number:
+:data:`crashdash.severity.protocols.PROTOCOLS`)."""
+PHD_LIMIT_G: float = limit_value("en1317", "phd_g")
+"""EN 1317-1:1998 limit of PHD [g] (the number: :data:`crashdash.severity.protocols.PROTOCOLS`)."""
 
 
 @dataclass(frozen=True)
