@@ -64,7 +64,7 @@ def test_euroncap_has_higher_and_lower_performance_limits():
 
 def test_every_limit_names_its_standard():
     documents = ("FMVSS 208", "EN 1317", "MASH", "Euro NCAP")
-    assert list(PROTOCOLS)[0] == "fmvss208" and tuple(PROTOCOLS) == PROTOCOL_CHOICES
+    assert list(PROTOCOLS)[0] == "all" and tuple(PROTOCOLS) == PROTOCOL_CHOICES
     for proto in PROTOCOLS.values():
         assert proto.limits and any(doc in proto.citation for doc in documents)
         for key, limits in proto.limits.items():
@@ -94,7 +94,7 @@ def test_verdicts_of_each_kind_of_limit():
 
 
 def test_unknown_protocol_is_refused_in_one_line():
-    with pytest.raises(CrashDataError, match="Unknown protocol 'nhtsa'; choose one of fmvss208, euroncap"):
+    with pytest.raises(CrashDataError, match="Unknown protocol 'nhtsa'; choose one of all, fmvss208, euroncap"):
         protocol("nhtsa")
     assert protocol("Euro-NCAP").key == "euroncap"
 
@@ -105,11 +105,16 @@ def taurus():
 
 
 def test_protocol_changes_limits_and_verdicts_never_values(taurus):
-    assert taurus.protocol == "fmvss208"
+    assert taurus.protocol == "all"  # the default: each criterion against the standard that defines it
     hic15 = taurus.dummies[0].get("hic15")
     assert [lim.value for lim in hic15.limits] == [700.0] and hic15.classification == "above limit"
-    assert taurus.get("asi_2010").limits == () and taurus.get("asi_2010").classification is None
-    assert any(n.startswith("Not assessed under FMVSS 208") and "ASI" in n for n in taurus.notes)
+    assert [lim.value for lim in taurus.get("asi_2010").limits] == [1.0, 1.4, 1.9]  # EN 1317-2 classes A, B, C
+    assert taurus.get("asi_2010").classification == "above C"
+    assert [lim.value for lim in taurus.get("oiv_mps").limits] == [9.1, 12.2]  # MASH: 30 and 40 ft/s
+    fmvss = apply_protocol(taurus, "fmvss208")
+    assert [lim.value for lim in fmvss.dummies[0].get("hic15").limits] == [700.0]
+    assert fmvss.get("asi_2010").limits == () and fmvss.get("asi_2010").classification is None
+    assert any(n.startswith("Not assessed under FMVSS 208") and "ASI" in n for n in fmvss.notes)
     assert taurus.to_dict()["vehicle"]["asi_class"] == "above C"  # the EN 1317-2 class of the value, always
     for key in PROTOCOLS:
         judged = apply_protocol(taurus, key)
@@ -124,7 +129,7 @@ def test_protocol_changes_limits_and_verdicts_never_values(taurus):
     assert en.dummies[0].get("hic15").limits == ()
     mash = apply_protocol(taurus, "mash")
     assert mash.get("oiv_mps").classification == "within maximum"  # 10.35 m/s on this test
-    assert apply_protocol(apply_protocol(taurus, "mash"), "fmvss208") == taurus  # no trace of the earlier one
+    assert apply_protocol(apply_protocol(taurus, "mash"), "all") == taurus  # no trace of the earlier one
 
 
 def test_cli_protocol_flag(capsys):
@@ -134,7 +139,7 @@ def test_cli_protocol_flag(capsys):
     ora = next(c for c in out["vehicle_criteria"] if c["key"] == "ora_g")
     assert [lim["value"] for lim in ora["limits"]] == [15.0, 20.49] and ora["classification"] == "within preferred"
     assert main(["severity", str(TAURUS), "--no-occupant"]) == 0
-    assert "limits: FMVSS 208 (" in capsys.readouterr().out  # the default, named
+    assert "limits: each criterion's own standard (FMVSS 208" in capsys.readouterr().out  # the default, named
     assert main(["severity", str(TAURUS), "--protocol", "nhtsa"]) == 2  # argparse's one-line refusal
     assert "invalid choice: 'nhtsa'" in capsys.readouterr().err
 
@@ -148,7 +153,10 @@ def test_severity_page_protocol_choice_and_the_report_names_it():
     at.switch_page("pages/severity_page.py").run()
     assert not at.exception, [e.value for e in at.exception]
     box = at.selectbox(key="w:severity_protocol")
-    assert box.value == "fmvss208"
+    assert box.value == "all"
+    assert {m.label: m.delta for m in at.metric}["ASI 2010"] == "above C"  # EN 1317-2 class by default
+    box.set_value("fmvss208").run()
+    assert not at.exception, [e.value for e in at.exception]
     assert not {m.label: m.delta for m in at.metric}["ASI 2010"]  # not assessed under FMVSS 208
     box.set_value("en1317").run()
     assert not at.exception, [e.value for e in at.exception]

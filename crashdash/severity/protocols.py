@@ -2,7 +2,9 @@
 
 A protocol lists the criteria it assesses and their limits. :func:`apply_protocol` gives every criterion it lists
 these limits and the verdict they imply, and shows every other criterion without limits (its value is kept; a note
-says the protocol does not assess it). The default is FMVSS 208 (the dummy limits crashdash has always shown).
+says the protocol does not assess it). The default, ``all``, judges each criterion by the standard that defines
+it: the FMVSS 208 dummy limits, the EN 1317-2 classes and limits of ASI, THIV and PHD, the MASH limits of OIV and ORA
+and the Euro NCAP MPDB modifier of OLC (what a report of a car or a roadside test shows without a choice).
 
 Verdicts by the kind of limit:
 
@@ -87,7 +89,7 @@ class Protocol:
 _CFR = "FMVSS 208, 49 CFR 571.208"
 _EN1317_2 = "EN 1317-2:2010, impact severity levels"
 _MASH = "AASHTO MASH 2016, occupant risk, A5.2.2"
-_EURONCAP = "Euro NCAP AOP assessment protocol, frontal"
+_EURONCAP = "Euro NCAP Assessment Protocol – Adult Occupant Protection v6.0 (2013), 3.1, frontal ODB"
 
 PROTOCOLS: dict[str, Protocol] = {
     "fmvss208": Protocol(
@@ -112,6 +114,8 @@ PROTOCOLS: dict[str, Protocol] = {
         limits={
             "hic15": (ProtocolLimit("higher", 500.0, f"{_EURONCAP}, head"),
                       ProtocolLimit("lower", 700.0, f"{_EURONCAP}, head")),
+            "chest_deflection_mm": (ProtocolLimit("higher", 22.0, f"{_EURONCAP}, chest compression"),
+                                    ProtocolLimit("lower", 42.0, f"{_EURONCAP}, chest compression")),
             "femur_left_n": (ProtocolLimit("higher", 3_800.0, f"{_EURONCAP}, femur compression"),
                              ProtocolLimit("lower", 9_070.0, f"{_EURONCAP}, femur compression")),
             "femur_right_n": (ProtocolLimit("higher", 3_800.0, f"{_EURONCAP}, femur compression"),
@@ -140,14 +144,20 @@ PROTOCOLS: dict[str, Protocol] = {
             "ora_g": (ProtocolLimit("preferred", 15.0, _MASH), ProtocolLimit("maximum", 20.49, _MASH)),
         }),
 }
-"""Every protocol, by key; ``fmvss208`` first (the default)."""
 
-DEFAULT_PROTOCOL = "fmvss208"
+PROTOCOLS = {"all": Protocol(
+    key="all", title="each criterion's own standard",
+    citation="FMVSS 208 (dummy), EN 1317-2 (ASI, THIV, PHD), AASHTO MASH 2016 (OIV, ORA), Euro NCAP MPDB (OLC)",
+    limits={**PROTOCOLS["fmvss208"].limits, **PROTOCOLS["en1317"].limits, **PROTOCOLS["mash"].limits,
+            "olc_g": PROTOCOLS["euroncap"].limits["olc_g"]}), **PROTOCOLS}
+"""Every protocol, by key; ``all`` first (the default: each criterion against the standard that defines it)."""
+
+DEFAULT_PROTOCOL = "all"
 """The protocol a report is judged against unless another is chosen."""
 
 
 def protocol(key: str) -> Protocol:
-    """The protocol named ``key`` (``fmvss208``, ``euroncap``, ``en1317``, ``mash``).
+    """The protocol named ``key`` (``all``, ``fmvss208``, ``euroncap``, ``en1317``, ``mash``).
 
     Raises
     ------
@@ -227,7 +237,8 @@ def apply_protocol(report: SeverityReport, key: str = DEFAULT_PROTOCOL) -> Sever
     Parameters
     ----------
     report : a severity report (:func:`crashdash.severity.severity_for_record`) [-]
-    key : protocol name: ``fmvss208`` (default), ``euroncap``, ``en1317``, ``mash`` [-]
+    key : protocol name: ``all`` (default: each criterion's own standard), ``fmvss208``, ``euroncap``,
+        ``en1317``, ``mash`` [-]
 
     Raises
     ------

@@ -318,7 +318,7 @@ def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = N
     slack_m, restraint_hz : the paper occupant model's defaults δ [m] and f [Hz] (None: the analysis defaults)
     occupant : also hold the occupant model against each dummy's chest X [-] (the slow part, ≈ 0.5 s per dummy)
     published : published values by (vehicle, seat) [-]; None: read from the EV5 file when the record is one
-    protocol : whose limits the criteria carry: ``fmvss208`` (default), ``euroncap``, ``en1317``, ``mash``
+    protocol : whose limits the criteria carry: ``all`` (default), ``fmvss208``, ``euroncap``, ``en1317``, ``mash``
         (:func:`crashdash.severity.protocols.apply_protocol`) [-]
     """
     from crashdash.models.occupant import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M
