@@ -48,7 +48,11 @@ Session-state keys (defaults in ``pages/_state.py: STATE_DEFAULTS``). Widgets bi
                    ``maxwell_for`` as above
 ``lab_for``        Model lab: the analysis key its state belongs to (a new analysis clears the rest); ``lab_effects``
                    the current model's effects, ``lab_fits`` every model fitted (name → fit), ``lab_diagnoses``
-                   (model name → diagnosis), ``lab_history`` the models in the order tried
+                   (model name → diagnosis), ``lab_history`` the models in the order tried, ``lab_entries`` each
+                   visited model's nrmse and parameters (kept when its fit is evicted; bounds in
+                   ``crashdash.lab.session``)
+Severity           ``severity_protocol``: whose limits and verdicts the criteria carry (a
+                   ``crashdash.severity.protocols`` key); the Report reads it too
 =================  ============================================================================================
 """
 

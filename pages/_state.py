@@ -13,6 +13,7 @@ import streamlit as st
 from crashdash import limits
 from crashdash.analysis import DEFAULT_RESTRAINT_HZ, DEFAULT_SLACK_M
 from crashdash.pulse import PulseSettings
+from crashdash.severity.protocols import DEFAULT_PROTOCOL
 from crashdash.units import KMH_PER_MPS
 
 TIME_UNITS = ("auto", "s", "ms", "us")
@@ -71,6 +72,8 @@ STATE_DEFAULTS: dict[str, Any] = {
     "lab_fits": {},
     "lab_diagnoses": {},
     "lab_history": [],
+    "lab_entries": {},
+    "severity_protocol": DEFAULT_PROTOCOL,
 }
 """Session-state keys and defaults. Widgets bind to them with :func:`bind`, so values survive page switches."""
 

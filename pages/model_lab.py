@@ -39,7 +39,7 @@ if st.session_state.get("lab_for") != key:
 try:  # the session keeps its fits, diagnoses and history in the page's state
     lab = LabSession(pulse, fits=st.session_state["lab_fits"], diagnoses=st.session_state["lab_diagnoses"],
                      history=st.session_state["lab_history"],
-                     entries=st.session_state.setdefault("lab_entries", {}))
+                     entries=st.session_state["lab_entries"])
 except CrashDataError as exc:
     st.error(str(exc))
     st.stop()

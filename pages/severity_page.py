@@ -9,7 +9,7 @@ import pandas as pd
 import streamlit as st
 
 from crashdash.severity import figures as severity_figures
-from crashdash.severity.protocols import DEFAULT_PROTOCOL, PROTOCOLS, apply_protocol
+from crashdash.severity.protocols import PROTOCOLS, apply_protocol
 from crashdash.severity.published import published_from_files
 from pages import _cache, _state, _widgets
 
@@ -34,7 +34,6 @@ if test.get("files") and any(d.published is None for d in report.dummies):  # an
         for d in report.dummies))
 
 
-st.session_state.setdefault("severity_protocol", DEFAULT_PROTOCOL)  # kept across pages; the Report page reads it
 choice = st.selectbox("Protocol (limits and verdicts)", list(PROTOCOLS), format_func=lambda k: PROTOCOLS[k].title,
                       **_state.bind("severity_protocol"))
 report = apply_protocol(report, choice)
