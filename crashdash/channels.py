@@ -26,7 +26,8 @@ from numpy.typing import NDArray
 from crashdash.errors import CrashDataError
 from crashdash.filters import cfc_filter
 from crashdash.preprocess import remove_offset
-from crashdash.pulse import (ProcessedPulse, PulseSettings, balance_warnings, process_pulse, pulse_metrics)
+from crashdash.pulse import (VEHICLE_PEAK_RANGE_G, ProcessedPulse, PulseSettings, balance_warnings, process_pulse,
+                             pulse_metrics)
 from crashdash.record import ChannelInfo, CrashRecord, Signal
 from crashdash.units import G_MPS2
 
@@ -40,8 +41,6 @@ SPREAD_WARNING_CRUSH: float = 0.10
 """Channels whose maximum crush C differ by more than this fraction of the mean pulse's C are reported [-]."""
 SPREAD_WARNING_PEAK: float = 0.20
 """Channels whose peak deceleration differ by more than this fraction of the mean pulse's peak are reported [-]."""
-VALID_PEAK_G: tuple[float, float] = (0.5, 500.0)
-"""A vehicle accelerometer whose raw peak lies outside this band [g] is not used for the default mean."""
 
 
 @dataclass(frozen=True)
@@ -135,8 +134,9 @@ def _valid(record: CrashRecord, info: ChannelInfo, memo: SignalMemo | None = Non
     except CrashDataError as exc:
         return str(exc)
     peak = float(np.max(np.abs(sig.accel_mps2 - np.median(sig.accel_mps2)))) / G_MPS2
-    if not VALID_PEAK_G[0] <= peak <= VALID_PEAK_G[1]:
-        return f"raw peak {peak:.3g} g is outside {VALID_PEAK_G[0]:g}–{VALID_PEAK_G[1]:g} g"
+    low, high = VEHICLE_PEAK_RANGE_G
+    if not low <= peak <= high:
+        return f"raw peak {peak:.3g} g is outside {low:g}–{high:g} g"
     return ""
 
 
@@ -154,8 +154,9 @@ def choose_vehicle_channels(record: CrashRecord, channels: Sequence[str] | str |
     -----
     Default rule: the tested vehicle is the one of the record's default channel (else ``"1"``). Among its structure
     X accelerometers that are primary, the first left/right pair of :data:`PAIRS` (rear-seat crossmember, then sill)
-    whose two channels load, have status ``AM`` (or none) and a raw peak within :data:`VALID_PEAK_G` is averaged.
-    Without such a pair the record's default channel is used alone, as before.
+    whose two channels load, have status ``AM`` (or none) and a raw peak within
+    :data:`crashdash.pulse.VEHICLE_PEAK_RANGE_G` is averaged. Without such a pair the record's default channel is used
+    alone, as before.
     """
     requested = parse_channel_list(channels)
     if requested:

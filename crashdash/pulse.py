@@ -24,10 +24,10 @@ from crashdash.preprocess import detect_contact, detect_sign, remove_offset, val
 from crashdash.record import Signal
 from crashdash.units import G_MPS2, KMH_PER_MPS
 
-UNIT_SANITY_MAX_G: float = 500.0
-"""A vehicle pulse above this peak [g] suggests the data are not in the assumed unit."""
-UNIT_SANITY_MIN_G: float = 0.5
-"""A vehicle pulse below this peak [g] suggests the data are not in the assumed unit."""
+VEHICLE_PEAK_RANGE_G: tuple[float, float] = (0.5, 500.0)
+"""The peak deceleration of a vehicle pulse [g]: a pulse outside it suggests the data are not in the assumed unit
+(g versus m/s²), and a vehicle accelerometer whose raw peak lies outside it is not averaged
+(:mod:`crashdash.channels`)."""
 OFFSET_WARNING_G: float = 0.1
 """Mean acceleration after separation above this [g] is reported as a probable sensor offset."""
 
@@ -627,10 +627,11 @@ def consistency_warnings(pulse: ProcessedPulse, metrics: PulseMetrics) -> tuple[
                     "the offset and the contact instant."
                 )
     out.extend(balance_warnings(metrics))
-    if metrics.peak_decel_g > UNIT_SANITY_MAX_G or metrics.peak_decel_g < UNIT_SANITY_MIN_G:
+    low, high = VEHICLE_PEAK_RANGE_G
+    if metrics.peak_decel_g > high or metrics.peak_decel_g < low:
         out.append(
-            f"The peak deceleration is {metrics.peak_decel_g:.3g} g, outside the {UNIT_SANITY_MIN_G:g}–"
-            f"{UNIT_SANITY_MAX_G:g} g of a vehicle pulse: check the acceleration unit (g versus m/s²) and the sign."
+            f"The peak deceleration is {metrics.peak_decel_g:.3g} g, outside the {low:g}–{high:g} g of a vehicle "
+            "pulse: check the acceleration unit (g versus m/s²) and the sign."
         )
     return tuple(out)
 
