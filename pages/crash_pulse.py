@@ -8,6 +8,7 @@ import pandas as pd
 import streamlit as st
 
 from crashdash import figures
+from crashdash.models.scoring import contact_window, window_end_s
 from crashdash.pulse import time_zero_note
 from pages import _cache, _state, _widgets
 
@@ -91,8 +92,7 @@ if spread is not None:
         mean_label=analysis.channel, time_range_s=view), width="stretch", config=_widgets.PLOTLY_CONFIG)
 
 st.subheader("Force–deflection")
-t_end = m.separation_time_s if m.separation_time_s is not None else float(pulse.time_s[-1])
-window = (pulse.time_s >= 0.0) & (pulse.time_s <= t_end)
+window = contact_window(pulse.time_s, end_s=window_end_s(pulse.time_s, m.separation_time_s))
 if np.count_nonzero(window) >= 2 and pulse.mass_kg and pulse.barrier_force_n is not None:
     st.caption("Two independent force–deflection curves, from contact to separation (or the end of the record): "
                "the barrier's load cells summed (same CFC as the pulse) and F = −m·a from the accelerometers.")

@@ -167,11 +167,11 @@ def _pulse_lines(out: dict[str, Any]) -> list[str]:
 def _write_csv(path: str, pulse: ProcessedPulse, fit: LabFit) -> None:
     """PRED.csv: the measurement and the model on the pulse's own samples from contact to the lab window's end;
     ``measured_barrier_force_n`` follows where the test has barrier load cells."""
+    from crashdash.models.scoring import contact_window
     from crashdash.serialize import csv_table
 
     hist = fit.history
-    t_end = float(hist.t_s[-1])
-    keep = (pulse.time_s >= 0.0) & (pulse.time_s <= t_end)
+    keep = contact_window(pulse.time_s, end_s=float(hist.t_s[-1]))
     t = pulse.time_s[keep]
     cols = [t, pulse.accel_mps2[keep], np.interp(t, hist.t_s, hist.measured_model_mps2),
             np.interp(t, hist.t_s, hist.velocity_mps), np.interp(t, hist.t_s, hist.crush_m)]
