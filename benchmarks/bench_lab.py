@@ -7,7 +7,8 @@ The record is the hidden-effect case ``nonlinear+plastic`` of :mod:`crashdash.la
 DAQ noise and ringing), read and processed once; the timings cover the lab only.
 
 Run: ``.venv/bin/python benchmarks/bench_lab.py [--repeat 5]``; prints medians of wall and CPU time and the machine's
-load average before and after (on a shared machine wall time follows the load; CPU time much less).
+load average before and after (on a shared machine wall time follows the load; CPU time much less), and the number
+of batched model runs each takes (the fits' rounds: independent of the load).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run from a source checkout without installing
 
+import crashdash.lab.fitting as fitting  # noqa: E402
 from _timing import wall_and_cpu_medians  # noqa: E402
 from crashdash.lab.fitting import fit_stepwise  # noqa: E402
 from crashdash.lab.diagnose import diagnose  # noqa: E402
@@ -31,10 +33,26 @@ from crashdash.pulse import process_pulse  # noqa: E402
 from crashdash.readers import read_crash_bytes  # noqa: E402
 
 
+RUNS = [0]
+_measure = fitting.modelled_measurement
+
+
+def _counted(*args, **kwargs):
+    RUNS[0] += 1
+    return _measure(*args, **kwargs)
+
+
+fitting.modelled_measurement = _counted  # every residual batch of a fit is one model run
+
+
 def median_time(fn, repeat: int) -> str:
-    """Median wall time and median CPU time of ``fn`` (CPU time shows the cost on a machine shared with others)."""
+    """Median wall time and median CPU time of ``fn`` (CPU time shows the cost on a machine shared with others),
+    and the model runs of one call."""
+    RUNS[0] = 0
+    fn()
+    runs = RUNS[0]
     wall, cpu = wall_and_cpu_medians(fn, repeat)
-    return f"{wall:.3f} s wall, {cpu:.3f} s CPU"
+    return f"{wall:.3f} s wall, {cpu:.3f} s CPU, {runs} model runs"
 
 
 def main() -> None:

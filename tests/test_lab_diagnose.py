@@ -157,3 +157,74 @@ def test_an_interrupted_lockstep_releases_its_solves():
     while threading.active_count() > before and time.monotonic() < deadline:
         time.sleep(0.01)
     assert threading.active_count() == before  # no solve left waiting for a result that never comes
+
+
+@pytest.mark.parametrize("effect", [e for e in EFFECTS])
+def test_the_fits_measurement_only_path_gives_the_measurement_of_the_full_one(effect):
+    # a fit's residual reads only the modelled measurement (simulate.modelled_measurement); it must be bit for bit
+    # what model_measurement's full histories hold, for every effect
+    from crashdash.lab.effects import model_parameters
+    from crashdash.lab.simulate import model_measurement, modelled_measurement
+
+    data = prepare(_pulse(noise_g=0.3, ringing_g=2.0, seed=1))
+    rng = np.random.default_rng(5)
+    params = {}
+    for p in model_parameters((effect,)):
+        lo, hi = (math.log(p.lower), math.log(p.upper)) if p.scale == "log" else (p.lower, p.upper)
+        mid = math.log(p.default) if p.scale == "log" else p.default
+        values = mid + 0.1 * (hi - lo) * rng.uniform(-1.0, 1.0, 6)
+        values = np.clip(values, lo, hi)
+        params[p.name] = np.exp(values) if p.scale == "log" else values
+    params["k_n_per_m"] = np.full(6, 1.4e6) * rng.uniform(0.8, 1.2, 6)  # a car-like stiffness for 1000 kg
+    kw = dict(dt_s=data.dt_s, n_out=data.n, v0_mps=data.v0_mps, mass_kg=data.mass_kg, cfc=data.cfc)
+    full = model_measurement((effect,), params, **kw).measured_model_mps2
+    only = modelled_measurement((effect,), params, **kw)
+    assert np.array_equal(only, full)
+    assert np.all(np.isfinite(only)) and np.max(np.abs(only)) > 10.0  # a real pulse, not a row of zeros
+
+
+def test_lockstep_judge_stops_a_solve_between_rounds_and_the_others_run_on():
+    from crashdash.lab.lockstep import Lockstep, Stopped
+
+    calls: list[int] = []
+
+    def run(rows):
+        calls.append(rows.shape[0])
+        return rows * 2.0
+
+    def judge(parts):
+        # stop solve 1 after its second round; the judge sees every running solve's rows of the round
+        assert all(np.array_equal(r, np.full_like(r, 2.0 * (i + 1))) for i, r in parts.items())
+        return {1} if len(calls) == 2 else set()
+
+    def task(i):
+        def go(runner):
+            done = 0
+            try:
+                for _ in range(4):
+                    runner(np.full((i + 1, 3), float(i + 1)))
+                    done += 1
+            except Stopped:
+                return ("stopped", done)
+            return ("finished", done)
+        return go
+
+    out = Lockstep(run, judge).run([task(0), task(1)])
+    assert out == [("finished", 4), ("stopped", 1)]  # its second request got Stopped instead of rows
+    assert calls == [3, 3, 1, 1]  # one batch per round for both, then solve 0 alone
+
+
+def test_pruner_stops_a_start_that_cannot_catch_the_best_and_never_the_best():
+    from crashdash.lab.fitting import PRUNE_WINDOW, _Pruner
+
+    def rows(cost):
+        return np.array([[math.sqrt(cost), 0.0]])  # the first row is the point itself: its cost is Σr²
+
+    judge = _Pruner(max_rounds=20)
+    stopped = set()
+    for k in range(8):
+        stopped |= judge({0: rows(1.0 / (k + 1)),  # the best, still improving
+                          1: rows(5.0 - 0.01 * k),  # far behind and crawling: 20 rounds at its rate do not catch up
+                          2: rows(3.0 - 0.4 * k)})  # behind but closing fast: its rate would catch the best
+    assert stopped == {1}
+    assert len(judge.best[1]) > PRUNE_WINDOW  # never judged before it has a rate

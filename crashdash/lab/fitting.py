@@ -25,7 +25,7 @@ from crashdash.lab.effects import EFFECTS, KELVIN_PARAMETERS, model_name, model_
 from crashdash.lab.history import ModelHistory
 from crashdash.lab.lockstep import Lockstep, RowRunner, Stopped
 from crashdash.lab.measured import LabData, nrmse_on_window, prepare
-from crashdash.lab.simulate import model_measurement
+from crashdash.lab.simulate import model_measurement, modelled_measurement
 from crashdash.pulse import ProcessedPulse
 
 FIT_TOLERANCE: float = 1e-5
@@ -124,7 +124,9 @@ class FitProblem:
 
     def residual_batch(self, u_batch: NDArray[np.float64]) -> NDArray[np.float64]:
         self.n_eval += u_batch.shape[0]
-        meas = self.measurement(u_batch).measured_model_mps2
+        d = self.data
+        meas = modelled_measurement(self.effects, self.external(u_batch), dt_s=d.dt_s, n_out=d.n, v0_mps=d.v0_mps,
+                                    mass_kg=d.mass_kg, cfc=d.cfc)
         return (meas - self.data.accel_mps2[None, :]) / self.data.peak_mps2
 
     def start_vector(self, start: Mapping[str, float]) -> NDArray[np.float64]:
@@ -335,11 +337,15 @@ def extend_fit(data: LabData, current: LabFit, effect: str) -> LabFit:
         # a contact shift at its bound is the current model imitating a missing effect (a progressive stiffness
         # moves the peak later): the same starts again from the detected contact, where the effect can take over
         starts += [{**s, shift.name: 0.0} for s in starts]
+    # the effect's (near-)neutral values reproduce the current model, so a fit from there makes the composite never
+    # worse than what it extends (when the other starts all end in worse local minima)
+    neutral = {**current.parameters, **EFFECTS[effect].near_neutral}
+    if uses_ode(effects):
+        # integrated: that start runs beside the others from the first round (a start costs rows, not rounds)
+        return fit_composite(data, effects, starts=[*starts, neutral])
     fit = fit_composite(data, effects, starts=starts)
-    if fit.rss > current.rss:
-        # a local minimum worse than the current model: start again from the effect's (near-)neutral values, which
-        # reproduce the current model, so the composite is never worse than what it extends
-        fit = fit_composite(data, effects, starts=[{**current.parameters, **EFFECTS[effect].near_neutral}])
+    if fit.rss > current.rss:  # the closed form costs per start: the neutral one only when needed
+        fit = fit_composite(data, effects, starts=[neutral])
     return fit
 
 

@@ -274,6 +274,36 @@ def model_measurement(
     -------
     ModelHistory of the batch, arrays (B, n_out), with ``measured_model_mps2`` (offset added, filtered) [SI]
     """
+    sim, read, u, before, a_after, meas = _measure(effects, params, dt_s=dt_s, n_out=n_out, v0_mps=v0_mps,
+                                                   mass_kg=mass_kg, cfc=cfc)
+    # before the model's contact everything moves at v0: travel grows as the crush does, no acceleration
+    extra = {name: np.where(before, v0_mps * u * dt_s if name.endswith("_m") else 0.0, read(getattr(sim, name)))
+             for name in OPTIONAL_OUTPUTS if getattr(sim, name) is not None}
+    return ModelHistory(
+        t_s=np.arange(n_out, dtype=np.float64) * dt_s,
+        crush_m=np.where(before, v0_mps * u * dt_s, read(sim.crush_m)),
+        velocity_mps=np.where(before, v0_mps, read(sim.velocity_mps)),
+        accel_mps2=np.where(before, 0.0, a_after),
+        touching=np.where(before, True, read(sim.touching.astype(np.float64)) > 0.5),
+        v0_mps=float(v0_mps), measured_model_mps2=meas,
+        contact_force_n=None if sim.contact_force_n is None else np.where(before, 0.0, read(sim.contact_force_n)),
+        **extra,
+    )
+
+
+def modelled_measurement(effects: Sequence[str], params: Params, *, dt_s: float, n_out: int, v0_mps: float,
+                         mass_kg: float, cfc: int | None) -> NDArray[np.float64]:
+    """Only the modelled measurement of :func:`model_measurement` (the same numbers, without reading back the other
+    histories): what a fit's residual needs, (B, n_out) [m/s²]. Parameters as there."""
+    return _measure(effects, params, dt_s=dt_s, n_out=n_out, v0_mps=v0_mps, mass_kg=mass_kg, cfc=cfc)[-1]
+
+
+def _measure(effects: Sequence[str], params: Params, *, dt_s: float, n_out: int, v0_mps: float, mass_kg: float,
+             cfc: int | None) -> tuple[ModelHistory, Callable[[NDArray[np.float64]], NDArray[np.float64]],
+                                       NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64],
+                                       NDArray[np.float64]]:
+    """The model run behind a modelled measurement: (the run, its reader on the grid, model time in grid steps,
+    before the model's contact, the acceleration read on the grid, the modelled measurement)."""
     shift = np.asarray(params["contact_shift_s"], dtype=np.float64)
     shift_steps = shift / dt_s
     n_sim = n_out + int(math.ceil(np.max(np.abs(shift_steps)))) + 2
@@ -286,9 +316,6 @@ def model_measurement(
     up = np.maximum(u, 0.0) / stride
     read = _reader(up, sim.accel_mps2.shape[1])
     a_after = read(sim.accel_mps2)
-    # before the model's contact everything moves at v0: travel grows as the crush does, no acceleration
-    extra = {name: np.where(before, v0_mps * u * dt_s if name.endswith("_m") else 0.0, read(getattr(sim, name)))
-             for name in OPTIONAL_OUTPUTS if getattr(sim, name) is not None}
     # The contact is a step. A point sample at the first grid point after it would place the step half a sample
     # early (a 0.5 ms lead at 1 kHz, several per cent of the peak after CFC 60), so the grid cell that contains the
     # contact instant gets the fraction of the cell after contact (cell-average sampling of the step).
@@ -300,16 +327,7 @@ def model_measurement(
             meas = meas + after * offset[:, None]
     if cfc is not None:
         meas = filter_rows(meas, dt_s=dt_s, cfc=cfc)
-    return ModelHistory(
-        t_s=np.arange(n_out, dtype=np.float64) * dt_s,
-        crush_m=np.where(before, v0_mps * u * dt_s, read(sim.crush_m)),
-        velocity_mps=np.where(before, v0_mps, read(sim.velocity_mps)),
-        accel_mps2=np.where(before, 0.0, a_after),
-        touching=np.where(before, True, read(sim.touching.astype(np.float64)) > 0.5),
-        v0_mps=float(v0_mps), measured_model_mps2=meas,
-        contact_force_n=None if sim.contact_force_n is None else np.where(before, 0.0, read(sim.contact_force_n)),
-        **extra,
-    )
+    return sim, read, u, before, a_after, meas
 
 
 def filter_rows(rows: NDArray[np.float64], *, dt_s: float, cfc: int) -> NDArray[np.float64]:
