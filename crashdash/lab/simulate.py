@@ -25,6 +25,7 @@ from crashdash.filters import cfc_filter
 from crashdash.lab.effects import EFFECTS, Mechanics, parse_model, uses_ode
 from crashdash.lab.history import OPTIONAL_OUTPUTS, ModelHistory
 from crashdash.models.kelvin import kelvin_response
+from crashdash.models.response import Response
 
 INTEGRATION_STEP_S: float = 1.0e-3
 """Largest RK4 step [s]: on a finer lab grid (CFC 180 and up) the model is integrated at a multiple of the grid step
@@ -200,8 +201,14 @@ def kelvin_closed(params: Params, t_s: NDArray[np.float64], *, v0_mps: float, ma
     mass_kg : test mass [kg]
     """
     k, c = params["k_n_per_m"], params["c_ns_per_m"]
-    out = [kelvin_response(t_s, v0_mps=v0_mps, k_n_per_m=float(ki), c_ns_per_m=float(ci), mass_kg=mass_kg)
-           for ki, ci in zip(k, c, strict=True)]
+    # rows that differ only in parameters of the measurement (a fit's difference rows of the contact shift and a
+    # sensor bias) share one closed-form run
+    runs: dict[tuple[float, float], Response] = {}
+    out = []
+    for kc in zip(k.tolist(), c.tolist(), strict=True):
+        if kc not in runs:
+            runs[kc] = kelvin_response(t_s, v0_mps=v0_mps, k_n_per_m=kc[0], c_ns_per_m=kc[1], mass_kg=mass_kg)
+        out.append(runs[kc])
     a = np.array([r.accel_mps2 for r in out])
     touch = np.array([t_s <= r.separation_time_s for r in out])
     return ModelHistory(t_s=np.asarray(t_s, dtype=np.float64), crush_m=np.array([r.crush_m for r in out]),
