@@ -4,7 +4,9 @@ A fit minimises the residual (modelled measurement − processed measurement) / 
 (:mod:`crashdash.lab.measured`) with ``scipy.optimize.least_squares`` (trust-region reflective). Log-scaled
 parameters are fitted as their logarithm; each parameter's step scale is its own (:meth:`Parameter.step_scale`).
 Every residual is run together with its forward-difference Jacobian rows in one batched model run, and the starts
-of an integrated model run side by side (:class:`~crashdash.lab.lockstep.Lockstep`), one run per round for all.
+of an integrated model run side by side (:class:`~crashdash.lab.lockstep.Lockstep`), one run per round for all; a
+start that cannot catch the best one any more is stopped (:class:`_Pruner`), and integrated fits stop at the
+relative tolerance :data:`ODE_FTOL` that what the lab reads from them needs.
 """
 
 from __future__ import annotations
