@@ -242,35 +242,53 @@ def pulse_figure(
 def force_deflection_figure(
     crush_m: ArrayLike,
     accel_mps2: ArrayLike,
+    barrier_force_n: ArrayLike | None = None,
     *,
     mass_kg: float,
     max_crush_m: float | None = None,
     max_points: int = DEFAULT_MAX_POINTS,
     height: int = 420,
 ) -> go.Figure:
-    """Force–deflection curve: barrier force F = −m·a against crush x.
+    """Force–deflection against crush: F = −m·a from the accelerometers and, when the barrier's load cells are given,
+    their force in a panel beside it (two independent force–deflection curves on one force scale).
 
     Parameters
     ----------
     crush_m : crush from contact on [m]
     accel_mps2 : vehicle acceleration at the same samples, SAE sign [m/s²]
+    barrier_force_n : total barrier force at the same samples, positive in compression [N]; drawn in its own panel,
+        left of −m·a, when given
     mass_kg : test mass [kg], > 0
-    max_crush_m : C [m], marked when given
-    max_points : points sent to the browser [-]
+    max_crush_m : C [m], marked in each panel when given
+    max_points : points per curve sent to the browser [-]
     height : figure height [px]
     """
     require_positive(mass_kg=mass_kg)
-    x, a = _arrays(crush_m=crush_m, accel_mps2=accel_mps2)
-    force_kn = -mass_kg * a / 1000.0
+    if barrier_force_n is None:
+        x, a = _arrays(crush_m=crush_m, accel_mps2=accel_mps2)
+        panels = [(-mass_kg * a / 1000.0, "−m·a", MEASURED_COLOR, "force −m·a [kN]")]
+    else:
+        x, a, f = _arrays(crush_m=crush_m, accel_mps2=accel_mps2, barrier_force_n=barrier_force_n)
+        panels = [(f / 1000.0, "barrier load cells", MODEL_COLORS[0], "barrier force (load cells) [kN]"),
+                  (-mass_kg * a / 1000.0, "−m·a", MEASURED_COLOR, "−m·a (accelerometer) [kN]")]
     layout = _base_layout(height=height)
-    layout.update(xaxis=dict(title=dict(text="crush x [m]")), yaxis=dict(title=dict(text="force −m·a [kN]")),
+    layout.update(xaxis=dict(title=dict(text="crush x [m]")), yaxis=dict(title=dict(text=panels[0][3])),
                   hovermode="closest")
+    if len(panels) == 2:  # side by side on one force scale, so the two measurements compare at a glance
+        top = float(max(np.max(y, initial=0.0) for y, *_ in panels)) * 1.05 or 1.0
+        bottom = float(min(np.min(y, initial=0.0) for y, *_ in panels))
+        layout["xaxis"]["domain"] = [0.0, 0.47]
+        layout["yaxis"]["range"] = [bottom, top]
+        layout.update(xaxis2=dict(title=dict(text="crush x [m]"), domain=[0.53, 1.0], anchor="y2"),
+                      yaxis2=dict(title=dict(text=panels[1][3]), range=[bottom, top], anchor="x2"))
     fig = _fast_fig(layout=layout)
     # SVG: the Pulse page's four WebGL traces are in pulse_figure (at most four WebGL traces per page).
-    fig.add_trace(_path(x, force_kn, name="m·a", color=MEASURED_COLOR, hover="x = %{x:.3f} m<br>F = %{y:.1f} kN",
-                        max_points=max_points))
-    if max_crush_m is not None:
-        _vline(fig, max_crush_m, label=f"C = {max_crush_m:.3f} m")
+    for i, (y, name, color, _) in enumerate(panels):
+        xaxis, yaxis = ("x", "y") if i == 0 else (f"x{i + 1}", f"y{i + 1}")
+        fig.add_trace(_path(x, y, name=name, color=color, hover=f"{name}: x = %{{x:.3f}} m, F = %{{y:.1f}} kN",
+                            max_points=max_points, xaxis=xaxis, yaxis=yaxis))
+        if max_crush_m is not None:
+            _vline(fig, max_crush_m, label=f"C = {max_crush_m:.3f} m", xref=xaxis, yref=f"{yaxis} domain")
     return fig
 
 
@@ -708,51 +726,6 @@ def channel_overlay_figure(
     shown = _in_range(tm, time_range_s)
     fig.add_trace(_svg(tm[shown], am[shown] / G_MPS2, name=mean_label, color=MEASURED_COLOR, width=2.4,
                        max_points=max_points))
-    return fig
-
-
-def barrier_force_deflection_figure(
-    crush_m: ArrayLike,
-    accel_mps2: ArrayLike,
-    barrier_force_n: ArrayLike,
-    *,
-    mass_kg: float,
-    max_crush_m: float | None = None,
-    max_points: int = LIVE_MAX_POINTS,
-    height: int = 420,
-) -> go.Figure:
-    """Two independent force–deflection curves side by side: the barrier's load cells and −m·a, against crush.
-
-    Parameters
-    ----------
-    crush_m : crush from contact on [m]
-    accel_mps2 : vehicle acceleration at the same samples, SAE sign [m/s²]
-    barrier_force_n : total barrier force at the same samples, positive in compression [N]
-    mass_kg : test mass [kg], > 0
-    max_crush_m : C [m], marked in both panels when given
-    max_points : points per curve [-]
-    height : figure height [px]
-    """
-    require_positive(mass_kg=mass_kg)
-    x, a, f = _arrays(crush_m=crush_m, accel_mps2=accel_mps2, barrier_force_n=barrier_force_n)
-    barrier_kn, inertia_kn = f / 1000.0, -mass_kg * a / 1000.0
-    top = float(max(np.max(barrier_kn, initial=0.0), np.max(inertia_kn, initial=0.0))) * 1.05 or 1.0
-    bottom = float(min(np.min(barrier_kn, initial=0.0), np.min(inertia_kn, initial=0.0)))
-    layout = _base_layout(height=height)
-    layout.update(
-        xaxis=dict(title=dict(text="crush x [m]"), domain=[0.0, 0.47]),
-        xaxis2=dict(title=dict(text="crush x [m]"), domain=[0.53, 1.0], anchor="y2"),
-        yaxis=dict(title=dict(text="barrier force (load cells) [kN]"), range=[bottom, top]),
-        yaxis2=dict(title=dict(text="−m·a (accelerometer) [kN]"), range=[bottom, top], anchor="x2"),
-        hovermode="closest",
-    )
-    fig = _fast_fig(layout=layout)
-    for y, name, color, axes in ((barrier_kn, "barrier load cells", MODEL_COLORS[0], ("x", "y")),
-                                 (inertia_kn, "−m·a", MEASURED_COLOR, ("x2", "y2"))):
-        fig.add_trace(_path(x, y, name=name, color=color, hover=f"{name}: x = %{{x:.3f}} m, F = %{{y:.1f}} kN",
-                            max_points=max_points, xaxis=axes[0], yaxis=axes[1]))
-        if max_crush_m is not None:
-            _vline(fig, max_crush_m, label=f"C = {max_crush_m:.3f} m", xref=axes[0], yref=f"{axes[1]} domain")
     return fig
 
 

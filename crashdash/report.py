@@ -399,16 +399,15 @@ def _figures_pulse(analysis, data: Mapping[str, Any]) -> str:
 
     after = np.asarray(p.time_s) >= 0.0
     barrier = getattr(p, "barrier_force_n", None)
-    if p.mass_kg is not None and barrier is not None:
-        fig = figures.barrier_force_deflection_figure(
-            np.asarray(p.crush_m)[after], np.asarray(p.accel_mps2)[after], np.asarray(barrier)[after],
-            mass_kg=p.mass_kg, max_crush_m=data.get("max_crush_m"), max_points=2000, height=340)
+    if p.mass_kg is not None:
+        pair = barrier is not None  # the barrier's load cells beside −m·a
+        fig = figures.force_deflection_figure(
+            np.asarray(p.crush_m)[after], np.asarray(p.accel_mps2)[after], np.asarray(barrier)[after] if pair else None,
+            mass_kg=p.mass_kg, max_crush_m=data.get("max_crush_m"),
+            max_points=2000 if pair else figures.DEFAULT_MAX_POINTS, height=340 if pair else 320)
         out += _figure_html(fig, "fig-force-deflection", "Two independent force–deflection curves from contact on: "
-                                                         "the barrier's summed load cells and −m·a, against crush.")
-    elif p.mass_kg is not None:
-        fig = figures.force_deflection_figure(np.asarray(p.crush_m)[after], np.asarray(p.accel_mps2)[after],
-                                              mass_kg=p.mass_kg, max_crush_m=data.get("max_crush_m"), height=320)
-        out += _figure_html(fig, "fig-force-deflection", "Barrier force −m·a against crush, from contact on.")
+                                                         "the barrier's summed load cells and −m·a, against crush."
+                            if pair else "Barrier force −m·a against crush, from contact on.")
     engine = getattr(p, "engine_accel_mps2", None)
     if engine is not None:
         name = str(getattr(p, "engine_channel", None) or "engine X")

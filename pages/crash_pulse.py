@@ -93,17 +93,16 @@ if spread is not None:
 
 st.subheader("Force–deflection")
 window = contact_window(pulse.time_s, end_s=window_end_s(pulse.time_s, m.separation_time_s))
-if np.count_nonzero(window) >= 2 and pulse.mass_kg and pulse.barrier_force_n is not None:
-    st.caption("Two independent force–deflection curves, from contact to separation (or the end of the record): "
+if np.count_nonzero(window) >= 2 and pulse.mass_kg:
+    barrier = None if pulse.barrier_force_n is None else pulse.barrier_force_n[window]
+    st.caption("Barrier force F = −m·a against crush, from contact to separation (or the end of the record)."
+               if barrier is None else
+               "Two independent force–deflection curves, from contact to separation (or the end of the record): "
                "the barrier's load cells summed (same CFC as the pulse) and F = −m·a from the accelerometers.")
-    st.plotly_chart(figures.barrier_force_deflection_figure(
-        pulse.crush_m[window], pulse.accel_mps2[window], pulse.barrier_force_n[window], mass_kg=pulse.mass_kg,
-        max_crush_m=m.max_crush_m), width="stretch", config=_widgets.PLOTLY_CONFIG)
-elif np.count_nonzero(window) >= 2 and pulse.mass_kg:
-    st.caption("Barrier force F = −m·a against crush, from contact to separation (or the end of the record).")
-    st.plotly_chart(figures.force_deflection_figure(pulse.crush_m[window], pulse.accel_mps2[window],
-                                                    mass_kg=pulse.mass_kg, max_crush_m=m.max_crush_m),
-                    width="stretch", config=_widgets.PLOTLY_CONFIG)
+    st.plotly_chart(figures.force_deflection_figure(
+        pulse.crush_m[window], pulse.accel_mps2[window], barrier, mass_kg=pulse.mass_kg,
+        max_crush_m=m.max_crush_m, max_points=figures.LIVE_MAX_POINTS), width="stretch",
+        config=_widgets.PLOTLY_CONFIG)
 
 if pulse.engine_accel_mps2 is not None and pulse.engine_channel is not None:
     st.subheader("Engine")

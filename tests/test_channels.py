@@ -262,9 +262,8 @@ def test_figures_of_the_pulse_page(analysis):
     # the mean trace is the pulse in g (decimation keeps the extremes)
     assert min(overlay.data[-1].y) == pytest.approx(-m.peak_decel_g, rel=1e-6)
     window = (p.time_s >= 0) & (p.time_s <= m.separation_time_s)
-    pair = figures.barrier_force_deflection_figure(p.crush_m[window], p.accel_mps2[window],
-                                                   p.barrier_force_n[window], mass_kg=p.mass_kg,
-                                                   max_crush_m=m.max_crush_m)
+    pair = figures.force_deflection_figure(p.crush_m[window], p.accel_mps2[window], p.barrier_force_n[window],
+                                           mass_kg=p.mass_kg, max_crush_m=m.max_crush_m)
     assert [t.name for t in pair.data] == ["barrier load cells", "−m·a"]
     assert (pair.data[0].xaxis, pair.data[1].xaxis) == ("x", "x2")
     assert max(pair.data[0].y) == pytest.approx(m.barrier_peak_force_n / 1e3, rel=1e-6)

@@ -181,7 +181,7 @@ def test_a_hovertemplate_field_in_a_name_is_not_filled_in():
 def test_static_labels_and_hover_markup_are_unchanged():
     """Only the supplied text is escaped: the figures' own hover markup (<br>, <extra>) stays markup."""
     fig = figures.force_deflection_figure(_X, _A, mass_kg=1000.0)
-    assert fig.data[0].hovertemplate == "x = %{x:.3f} m<br>F = %{y:.1f} kN<extra></extra>"
+    assert fig.data[0].hovertemplate == "−m·a: x = %{x:.3f} m, F = %{y:.1f} kN<extra></extra>"
     fig = figures.channel_figure(_T, _A, name="ACC X")
     assert fig.data[0].name == "ACC X" and fig.data[0].hovertemplate == "ACC X: %{y:.3g}<extra></extra>"
 

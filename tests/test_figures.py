@@ -135,6 +135,22 @@ def test_force_deflection_uses_minus_m_a_in_kn():
         figures.force_deflection_figure(x, a, mass_kg=0.0)
 
 
+def test_force_deflection_with_barrier_force_is_two_panels_on_one_scale():
+    x = np.array([0.0, 0.1, 0.2, 0.3])
+    a = np.array([0.0, -100.0, -200.0, -50.0])  # m/s²: −m·a of 1000 kg peaks at 200 kN
+    f = np.array([0.0, 90e3, 250e3, 40e3])  # N: the load cells peak at 250 kN
+    fig = figures.force_deflection_figure(x, a, f, mass_kg=1000.0, max_crush_m=0.25)
+    assert [t.name for t in fig.data] == ["barrier load cells", "−m·a"]
+    assert [(t.xaxis, t.yaxis) for t in fig.data] == [("x", "y"), ("x2", "y2")]
+    np.testing.assert_allclose(fig.data[0].y, [0.0, 90.0, 250.0, 40.0])
+    np.testing.assert_allclose(fig.data[1].y, [0.0, 100.0, 200.0, 50.0])
+    # one force scale: both panels from the lowest force (0) to 5 % above the highest (250 kN)
+    assert tuple(fig.layout.yaxis.range) == tuple(fig.layout.yaxis2.range) == pytest.approx((0.0, 262.5))
+    assert [s.x0 for s in fig.layout.shapes] == [0.25, 0.25]  # C marked in each panel
+    with pytest.raises(CrashDataError, match="same length"):
+        figures.force_deflection_figure(x, a, f[:-1], mass_kg=1000.0)
+
+
 def test_model_comparison_measured_webgl_models_light():
     t, _, r = _kelvin_record()
     model = kelvin_response(t[t >= 0], v0_mps=11.0, k_n_per_m=150_000.0, c_ns_per_m=2000.0, mass_kg=873.0)
