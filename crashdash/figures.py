@@ -360,6 +360,12 @@ def _curve(x: np.ndarray, y: np.ndarray, *, name: str, color: str, hover: str) -
                       hovertemplate=f"{hover}<extra></extra>")
 
 
+def _on_curve(at: float, xs: np.ndarray, ys: np.ndarray) -> float:
+    """The curve (``xs``, ``ys``) read at ``xs = at``: linear between its points, in the order of ``xs``."""
+    order = np.argsort(xs)
+    return float(np.interp(at, xs[order], ys[order]))
+
+
 def _point(x: float, y: float, *, name: str, color: str, symbol: str = "circle") -> go.Scatter:
     return go.Scatter(x=[x], y=[y], mode="markers", name=plain_text(name),
                       marker=dict(color=color, size=11, symbol=symbol, line=dict(color="white", width=1)),
@@ -396,8 +402,7 @@ def centroid_chart_figure(
     if measured_tc_over_tm is not None:
         _vline(fig, measured_tc_over_tm, label=f"this test: {measured_tc_over_tm:.3f}", color=MEASURED_COLOR)
     if zeta_marked is not None and z.size > 1:
-        order = np.argsort(z)
-        fig.add_trace(_point(float(np.interp(zeta_marked, z[order], r[order])), zeta_marked, name=marked_label,
+        fig.add_trace(_point(_on_curve(zeta_marked, z, r), zeta_marked, name=marked_label,
                              color=MEASURED_COLOR))
     return fig
 
@@ -457,8 +462,7 @@ def restitution_chart_figure(
         _hline(fig, measured_restitution, yref="y", label=f"measured COR = {measured_restitution:.3f}",
                color=MEASURED_COLOR)
     if zeta_marked is not None and z.size > 1:
-        order = np.argsort(z)
-        fig.add_trace(_point(zeta_marked, float(np.interp(zeta_marked, z[order], e[order])), name="current ζ",
+        fig.add_trace(_point(zeta_marked, _on_curve(zeta_marked, z, e), name="current ζ",
                              color=MEASURED_COLOR))
     return fig
 
@@ -654,8 +658,7 @@ def transition_damping_figure(
         _hline(fig, measured_time_of_max_crush_s, yref="y",
                label=f"measured t_m = {measured_time_of_max_crush_s * 1000:.1f} ms", color=MEASURED_COLOR)
     if current_c_ns_per_m is not None and c.size > 1:
-        order = np.argsort(c)
-        current_tm = float(np.interp(current_c_ns_per_m, c[order], tm[order]))
+        current_tm = _on_curve(current_c_ns_per_m, c, tm)
         fig.add_trace(_point(current_c_ns_per_m, current_tm, name="current c", color=MODEL_COLORS[1]))
     return fig
 
