@@ -45,14 +45,18 @@ def data_folder(environ: Mapping[str, str] | None = None) -> Path | None:
     return folder if folder.is_dir() else None
 
 
-def _usable(path: Path, folder: Path) -> bool:
+def _refusal(path: Path, folder: Path, name: str) -> str | None:
+    """Why the entry ``path`` of ``folder`` may not be listed or read (a one-line message naming it ``name``), or
+    None when it may: it resolves inside the folder, exists, and is a regular file or a folder."""
     if not is_inside(path, folder):
-        return False
+        return f"{name} points outside the data folder; it is not read."
     try:
         mode = os.stat(path).st_mode
     except OSError:
-        return False
-    return stat.S_ISREG(mode) or stat.S_ISDIR(mode)
+        return f"{name} is not in the data folder (any more); reload the page."
+    if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        return f"{name} is {file_kind(mode)}, not a test file or folder; it is not read."
+    return None
 
 
 def list_data_folder(folder: str | PathLike[str]) -> list[Path]:
@@ -73,7 +77,7 @@ def list_data_folder(folder: str | PathLike[str]) -> list[Path]:
                 if len(found) >= MAX_LISTED:
                     break
                 path = root / entry.name
-                if not entry.name.startswith(".") and _usable(path, root):
+                if not entry.name.startswith(".") and _refusal(path, root, entry.name) is None:
                     found.append(path)
     except OSError:
         return []
@@ -96,17 +100,10 @@ def resolve_in_data_folder(folder: str | PathLike[str], entry: str | PathLike[st
     root = Path(folder).resolve()
     candidate = Path(entry)
     path = candidate if candidate.is_absolute() else root / candidate
-    name = candidate.name or str(candidate)
-    if not is_inside(path, root):
-        raise CrashDataError(f"{name} points outside the data folder; it is not read.")
-    resolved = path.resolve()
-    try:
-        mode = os.stat(resolved).st_mode
-    except OSError:
-        raise CrashDataError(f"{name} is not in the data folder (any more); reload the page.") from None
-    if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
-        raise CrashDataError(f"{name} is {file_kind(mode)}, not a test file or folder; it is not read.")
-    return resolved
+    refusal = _refusal(path, root, candidate.name or str(candidate))
+    if refusal is not None:
+        raise CrashDataError(refusal)
+    return path.resolve()
 
 
 def read_data_entry(folder: str | PathLike[str], entry: str | PathLike[str], *, time_unit: str | None = None,
