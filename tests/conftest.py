@@ -194,3 +194,24 @@ def hidden_case_file(tmp_path_factory: pytest.TempPathFactory) -> Callable[[str]
         return out
 
     return path
+
+
+@pytest.fixture(scope="session")
+def hidden_case_pulse() -> Callable[[str], ProcessedPulse]:
+    """One of :func:`crashdash.lab.hidden.standard_cases` by name, read from its CSV text and processed at CFC 60
+    with its mass and speed given as a user would (``--mass``, ``--v0``), processed once per session."""
+    from crashdash.lab.hidden import case_file_text, standard_cases
+    from crashdash.readers import read_crash_bytes
+
+    cases = {case.name: case for case in standard_cases()}
+    done: dict[str, ProcessedPulse] = {}
+
+    def pulse(name: str) -> ProcessedPulse:
+        if name not in done:
+            case = cases[name]
+            record = read_crash_bytes({f"{name}.csv": case_file_text(case).encode()})
+            done[name] = process_pulse(record.signal(), v0_mps=case.v0_mps, mass_kg=case.mass_kg,
+                                       settings=PulseSettings(cfc=60))
+        return done[name]
+
+    return pulse

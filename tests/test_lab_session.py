@@ -6,16 +6,11 @@ import pytest
 
 from crashdash.lab import LabSession
 from crashdash.lab.fitting import fit_steps
-from crashdash.lab.hidden import case_file_text, standard_cases
-from crashdash.pulse import PulseSettings, process_pulse
-from crashdash.readers import read_crash_bytes
 
 
 @pytest.fixture(scope="module")
-def pulse():
-    case = next(c for c in standard_cases() if c.name == "plastic_unloading")
-    record = read_crash_bytes({"p.csv": case_file_text(case).encode()})
-    return process_pulse(record.signal(), v0_mps=case.v0_mps, mass_kg=case.mass_kg, settings=PulseSettings(cfc=60))
+def pulse(hidden_case_pulse):
+    return hidden_case_pulse("plastic_unloading")
 
 
 def test_steps_are_the_stepwise_fits_and_each_model_is_fitted_once(pulse):

@@ -12,9 +12,6 @@ import pytest
 
 from crashdash.lab import LabSession
 from crashdash.lab import session as lab_session
-from crashdash.lab.hidden import case_file_text, standard_cases
-from crashdash.pulse import PulseSettings, process_pulse
-from crashdash.readers import read_crash_bytes
 
 pytest.importorskip("streamlit")
 from streamlit.testing.v1 import AppTest  # noqa: E402
@@ -25,10 +22,8 @@ MODELS = ((), ("plastic_unloading",), ("sensor_offset",), ("series_damping",), (
 
 
 @pytest.fixture(scope="module")
-def pulse():
-    case = next(c for c in standard_cases() if c.name == "plastic_unloading")
-    record = read_crash_bytes({"p.csv": case_file_text(case).encode()})
-    return process_pulse(record.signal(), v0_mps=case.v0_mps, mass_kg=case.mass_kg, settings=PulseSettings(cfc=60))
+def pulse(hidden_case_pulse):
+    return hidden_case_pulse("plastic_unloading")
 
 
 def test_fits_beyond_the_bound_are_evicted_and_refitted_to_the_same_numbers(pulse):
