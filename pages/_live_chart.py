@@ -36,12 +36,15 @@ COMPONENT_NAME = "crashdash_live_chart"
 _COMPONENT = st.components.v2.component(COMPONENT_NAME, js=(_ASSETS / "live_chart.js").read_text(encoding="utf-8"),
                                         css=(_ASSETS / "live_chart.css").read_text(encoding="utf-8"))
 
+_SETTLE_LISTENER = st.components.v2.component(
+    "crashdash_live_chart_settled", js=(_ASSETS / "settle_listener.js").read_text(encoding="utf-8"))
+
 RADIUS = 12
 """Slider steps either side of the current setting that the table holds (along the slider moved last)."""
 NEW_PER_ANSWER = 8
 """Table settings computed at most per answer (nearest first; the rest come with the next answers)."""
-TABLE_LIMIT = 400
-"""Settings the browser keeps at most (oldest dropped first)."""
+TABLE_LIMIT = 200
+"""Settings the browser keeps at most (oldest dropped first; ~30 kB each)."""
 KEY_DECIMALS = 6
 """Decimals of each slider value in a table key (the JS builds the same key with ``toFixed(6)``)."""
 
@@ -222,7 +225,7 @@ def live_model_chart(*, key: str, sliders: Sequence[LiveSlider], entry_at: Calla
                 table[k] = cache.get(cache_key, lambda s=setting: _entry_json(entry_at(s)))
             except CrashDataError:
                 continue  # that neighbour is impossible: the element shows it when asked, with the error
-    data = {"identity": identity, "sliders": [
+    data = {"name": key, "identity": identity, "sliders": [
         {"name": s.name, "label": s.label, "min": s.bounds[0], "max": s.bounds[1], "step": s.step,
          "decimals": s.decimals, "help": s.help, "width": s.width} for s in sliders],
         "values": values, "axis": axis, "ack": ack, "figure": spec, "table": table, "table_limit": TABLE_LIMIT,
@@ -231,3 +234,14 @@ def live_model_chart(*, key: str, sliders: Sequence[LiveSlider], entry_at: Calla
     if error is not None:
         st.error(_cache.app_message(error))
     return shown
+
+
+def rerun_when_settled(chart_key: str) -> None:
+    """Inside a fragment of its own: rerun that fragment each time the live chart ``chart_key`` settles (its latest
+    setting stored, no key press or drag for a moment). The pages draw their smaller figures there, from the
+    session-state values, so they are redrawn once per gesture instead of delaying the browser on every answer."""
+    _SETTLE_LISTENER(key=f"{chart_key}_settled", data={"chart": chart_key}, on_settled_change=_settled, height=0)
+
+
+def _settled() -> None:
+    """The trigger's callback (a components v2 trigger needs one; the fragment's rerun is the point)."""

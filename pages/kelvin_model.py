@@ -94,8 +94,13 @@ def live_model() -> None:
               args=(m1.zeta, m1.f_hz) if m1 is not None else (0.0, 1.0), width="stretch")
     b2.button("Snap to the fit", disabled=fit is None, on_click=_snap,
               args=(fit.zeta, fit.f_hz) if fit is not None else (0.0, 1.0), width="stretch")
-    if _live_chart.live_model_chart(key="kelvin_live", sliders=SLIDERS, entry_at=_entry, figure_at=_figure) is None:
-        return
+    _live_chart.live_model_chart(key="kelvin_live", sliders=SLIDERS, entry_at=_entry, figure_at=_figure)
+
+
+@st.fragment
+def live_principle() -> None:
+    """Fig. 2 and the restitution chart at the live ζ, redrawn when the live chart settles."""
+    _live_chart.rerun_when_settled("kelvin_live")
     zeta = float(st.session_state["kelvin_zeta"])
     c1, c2 = st.columns(2)
     timing = kelvin_timing_chart(zeta)
@@ -109,6 +114,7 @@ def live_model() -> None:
 
 
 live_model()
+live_principle()
 
 st.subheader("Design charts with this test")
 chart = kelvin_design_chart()

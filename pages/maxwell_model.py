@@ -8,6 +8,7 @@ import pandas as pd
 import streamlit as st
 
 from crashdash import figures, live
+from crashdash.errors import CrashDataError
 from crashdash.models.fit import SHIFT_BOUND_S, compare_fits
 from crashdash.models.maxwell import maxwell_method1
 from pages import _cache, _live_chart, _state, _widgets
@@ -130,10 +131,19 @@ def live_model() -> None:
               width="stretch")
     b2.button("Snap to t_m and C", disabled=mm1 is None or not mm1.feasible, on_click=_snap,
               args=(mm1.zeta, mm1.f_hz) if mm1 is not None else (0.5, 1.0), width="stretch")
-    shown = _live_chart.live_model_chart(key="maxwell_live", sliders=SLIDERS, entry_at=_entry, figure_at=_figure)
-    if shown is None:
+    _live_chart.live_model_chart(key="maxwell_live", sliders=SLIDERS, entry_at=_entry, figure_at=_figure)
+
+
+@st.fragment
+def live_transition() -> None:
+    """The transition-damping chart at the live setting, redrawn when the live chart settles."""
+    _live_chart.rerun_when_settled("maxwell_live")
+    try:
+        trial = live.maxwell_trial(pulse, metrics, zeta=float(st.session_state["maxwell_zeta"]),
+                                   f_hz=float(st.session_state["maxwell_f_hz"]),
+                                   contact_shift_s=float(st.session_state["maxwell_shift_ms"]) / 1000.0)
+    except CrashDataError:  # the live chart above shows the message
         return
-    trial = shown.trial
     curve = live.maxwell_transition_curve(k_n_per_m=trial.k_n_per_m, mass_kg=float(pulse.mass_kg))
     st.plotly_chart(figures.transition_damping_figure(
         curve.c_ns_per_m, curve.time_of_max_crush_s, transition_c_ns_per_m=curve.transition_c_ns_per_m,
@@ -142,3 +152,4 @@ def live_model() -> None:
 
 
 live_model()
+live_transition()

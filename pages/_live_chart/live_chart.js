@@ -8,6 +8,8 @@
 const INSTANCES = new WeakMap();
 const KEY_DECIMALS = 6; // the table key of a setting: each slider value with 6 decimals (Python: f"{v:.6f}")
 const RESEND_AFTER_MS = 4000; // an answer that never came (a failed run): send again
+const SETTLED_EVENT = "crashdash-live-settled"; // window event: see settle_listener.js
+const SETTLE_MS = 250;
 const HAVE_SENT = 80; // settings held that a request lists (the most recent ones)
 
 function el(tag, cls, text) {
@@ -70,6 +72,7 @@ class LiveChart {
   // ---- data from Python ------------------------------------------------------------------------------------------
   update(data, setStateValue) {
     this.send = setStateValue;
+    this.chartName = data.name;
     if (data.identity !== this.identity) {
       this.identity = data.identity;
       this.table.clear();
@@ -93,6 +96,7 @@ class LiveChart {
         this.sendNow();
       } else {
         this.adopt(data.values, data.axis); // the server's setting (a snap button, a new test, a page visit)
+        this.scheduleSettle();
         const missing = !this.figure || !this.table.has(this.key());
         if (missing && !data.error && this.asked !== this.key()) {
           this.asked = this.key(); // this element is new (the server thought it held the figure): ask once
@@ -185,7 +189,20 @@ class LiveChart {
     }
   }
 
+  // The stored setting held still for SETTLE_MS: the page's smaller figures (another fragment) redraw once.
+  scheduleSettle() {
+    clearTimeout(this.settleTimer);
+    const key = this.key();
+    if (key === this.settledKey) return;
+    this.settleTimer = setTimeout(() => {
+      if (this.sentSeq || this.pending || this.sendQueued || this.key() !== key) return;
+      this.settledKey = key;
+      window.dispatchEvent(new CustomEvent(SETTLED_EVENT, { detail: this.chartName }));
+    }, SETTLE_MS);
+  }
+
   sendNow() {
+    clearTimeout(this.settleTimer);
     this.seq += 1;
     this.sentSeq = this.seq;
     this.sentAt = performance.now();
@@ -200,7 +217,10 @@ class LiveChart {
 
   // ---- drawing ---------------------------------------------------------------------------------------------------
   draw(force) {
-    if (!this.figure || !this.specs) return;
+    if (!this.figure || !this.specs) {
+      this.status.textContent = this.error || "";
+      return;
+    }
     const key = this.key();
     const entry = this.table.get(key);
     if (!entry) {

@@ -62,6 +62,10 @@ def test_keyboard_moves_redraw_with_crashdashs_numbers_and_snap_restores(app_url
     expect(metric_value(page, "c [kN·s/m]")).to_have_text(f"{trial.c_ns_per_m / 1000:.4g}")
     expect(metric_value(page, "k [kN/m]")).to_have_text(f"{trial.k_n_per_m / 1000:.4g}")
     page.locator(".lc").screenshot(path=str(artifacts / "live-chart-kelvin.png"))
+    # the smaller figures (their own fragment) are redrawn once the setting has settled
+    titles = page.locator('[data-testid="stPlotlyChart"] .gtitle').filter(has_text="the Kelvin response")
+    expect(titles.filter(has_text=f"(ζ = {zeta:.3g})")).to_have_count(1)
+    expect(titles).to_have_count(1)
 
     # the setting reached the session: it survives a page switch
     wait_idle(page)
