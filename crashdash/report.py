@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Any
 from crashdash import __version__
 from crashdash.errors import CrashDataError
 from crashdash.serialize import csv_table, flatten, to_jsonable
+from crashdash.textfmt import format_value
 from crashdash.units import G_MPS2, KMH_PER_MPS
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -138,15 +139,8 @@ def _e(value: Any) -> str:
 
 
 def _num(value: Any, spec: str = ".4g", scale: float = 1.0, unit: str = "") -> str:
-    """A number for a table cell (``—`` when missing)."""
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "—"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, (int, float)):
-        text = f"{(value if scale == 1.0 else value * scale):{spec}}"
-        return f"{text} {unit}" if unit else text
-    return _e(value)
+    """A value for a table cell, as the CLI prints it (:func:`crashdash.textfmt.format_value`), escaped."""
+    return _e(format_value(value, spec, scale, unit))
 
 
 def _table(rows: Sequence[tuple[str, str]], *, css: str = "") -> str:

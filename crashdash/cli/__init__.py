@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 from crashdash import __version__
 from crashdash.errors import CrashDataError
+from crashdash.textfmt import format_value  # noqa: F401  (the command modules' formatter)
 
 if TYPE_CHECKING:  # pragma: no cover
     from crashdash.analysis import Analysis
@@ -44,26 +45,6 @@ def print_json(obj: Any) -> None:
     from crashdash.serialize import to_jsonable  # imports NumPy: kept out of `crashdash --help` / `--version`
 
     sys.stdout.write(json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n")
-
-
-def format_value(value: Any, spec: str = ".4g", scale: float = 1.0, unit: str = "") -> str:
-    """One value of a command's text output: ``—`` for None, yes/no for a flag, a number times ``scale`` in
-    ``spec`` with its unit, anything else as text.
-
-    Parameters
-    ----------
-    value : the value (from a result's ``to_dict()``) [any unit]
-    spec : format spec of a number [-]
-    scale : factor to the unit shown [-]
-    unit : unit shown after a number [-]
-    """
-    if value is None:
-        return "—"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, (int, float)):
-        return f"{value * scale:{spec}}{(' ' + unit) if unit else ''}"
-    return str(value)
 
 
 def print_result(data: dict[str, Any], *, as_json: bool, format_text: Callable[[dict[str, Any]], str]) -> int:
