@@ -3,7 +3,8 @@
 The app's number inputs, the CLI's flags and the readers' metadata all take their bounds from here, so a value the
 app refuses is refused by the CLI too. Importing this module costs little (no NumPy; the standard library's
 ``dataclasses``, which every command imports anyway): the CLI checks flags with it before anything heavy is loaded.
-Each physical range is a :class:`Limit` whose :meth:`Limit.check` is the one checker; each size setting a
+Each physical range is an :class:`InputRange` (not a published threshold: those are
+:class:`crashdash.severity._common.Limit`) whose :meth:`InputRange.check` is the one checker; each size setting a
 :class:`SizeSetting`.
 
 Size limits are settings (environment variables, read on every call so a server can set them at start-up):
@@ -30,7 +31,7 @@ MIB: int = 1024 * 1024
 
 
 @dataclass(frozen=True)
-class Limit:
+class InputRange:
     """The accepted range of one physical input, and how a refusal names the value and its fix.
 
     Attributes
@@ -114,17 +115,17 @@ V0_RANGE_KMH: tuple[float, float] = (0.1, 400.0)
 V0_RANGE_MPS: tuple[float, float] = (V0_RANGE_KMH[0] / 3.6, V0_RANGE_KMH[1] / 3.6)
 """:data:`V0_RANGE_KMH` in m/s [m/s] (1 km/h = 1/3.6 m/s exactly)."""
 
-MASS_LIMIT = Limit(*MASS_RANGE_KG, unit="kg", what="test mass", fix="give the test mass in kg")
-V0_MPS_LIMIT = Limit(*V0_RANGE_MPS, unit="m/s", what="impact speed",
-                     fix=f"give the impact speed in m/s ({V0_RANGE_KMH[0]:g}–{V0_RANGE_KMH[1]:g} km/h)")
-V0_KMH_LIMIT = Limit(*V0_RANGE_KMH, unit="km/h", what="impact speed", fix="give the impact speed in km/h")
+MASS_INPUT_RANGE = InputRange(*MASS_RANGE_KG, unit="kg", what="test mass", fix="give the test mass in kg")
+V0_MPS_INPUT_RANGE = InputRange(*V0_RANGE_MPS, unit="m/s", what="impact speed",
+                                fix=f"give the impact speed in m/s ({V0_RANGE_KMH[0]:g}–{V0_RANGE_KMH[1]:g} km/h)")
+V0_KMH_INPUT_RANGE = InputRange(*V0_RANGE_KMH, unit="km/h", what="impact speed", fix="give the impact speed in km/h")
 
-check_mass_kg = MASS_LIMIT.check
+check_mass_kg = MASS_INPUT_RANGE.check
 """``check_mass_kg(mass_kg, *, what="test mass") -> float``: the test mass [kg] in :data:`MASS_RANGE_KG`."""
-check_v0_mps = V0_MPS_LIMIT.check
+check_v0_mps = V0_MPS_INPUT_RANGE.check
 """``check_v0_mps(v0_mps, *, what="impact speed") -> float``: the impact speed [m/s] in :data:`V0_RANGE_MPS`
 (the message shows the bounds in km/h too)."""
-check_v0_kmh = V0_KMH_LIMIT.check
+check_v0_kmh = V0_KMH_INPUT_RANGE.check
 """``check_v0_kmh(v0_kmh, *, what="impact speed") -> float``: the impact speed [km/h] in :data:`V0_RANGE_KMH`."""
 
 MAX_FILE_MB_ENV = "CRASHDASH_MAX_FILE_MB"

@@ -8,7 +8,7 @@ import pytest
 
 from crashdash.cli import main
 from crashdash.errors import CrashDataError
-from crashdash.limits import (MASS_RANGE_KG, MIB, V0_RANGE_KMH, V0_RANGE_MPS, Limit, SizeSetting, check_mass_kg,
+from crashdash.limits import (MASS_RANGE_KG, MIB, V0_RANGE_KMH, V0_RANGE_MPS, InputRange, SizeSetting, check_mass_kg,
                               check_v0_kmh, check_v0_mps)
 
 SAMPLE = str(Path(__file__).resolve().parent.parent / "samples" / "synthetic_kelvin_pole_35kmh.csv")
@@ -65,8 +65,8 @@ def test_file_metadata_outside_the_limits_is_ignored_with_a_short_warning(tmp_pa
     assert str(tmp_path) not in out.split("\n", 1)[1]  # warnings name the file, not the server path
 
 
-def test_a_limit_names_the_value_and_the_fix():
-    limit = Limit(2.0, 3.0, unit="kg", what="sled mass", fix="give the sled mass in kg")
+def test_an_input_range_names_the_value_and_the_fix():
+    limit = InputRange(2.0, 3.0, unit="kg", what="sled mass", fix="give the sled mass in kg")
     assert limit.check(2) == 2.0 and isinstance(limit.check(3), float)
     message = r"^sled mass 4 kg is outside the accepted 2–3 kg; give the sled mass in kg\.$"
     with pytest.raises(CrashDataError, match=message):
