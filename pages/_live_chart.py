@@ -2,13 +2,20 @@
 
 Not a page. A Streamlit components v2 element (``pages/_live_chart/live_chart.js`` and ``.css``, inline, no build
 step) owns the model's sliders. crashdash computes every number: this module asks the page for the trial at each
-slider setting (a :mod:`crashdash.live` trial, its legend name, metric texts and notes) and ships a *table* of them —
-the current setting and up to ``RADIUS`` slider steps either side along the slider moved last — with the figure
-built by :func:`crashdash.figures.model_comparison_figure`. The browser redraws a setting from the table at once (no
-Streamlit round trip, ~0.2 s on a loaded machine) and sends the setting; the fragment reruns, stores it in the page's
-session-state keys and answers with the table around it. A setting outside the table (a long drag, a jump) is drawn
-when that answer arrives. Trials are kept in the app cache and an answer computes at most ``NEW_PER_ANSWER`` new
-ones (nearest first), so it stays quick; the browser lists the settings it holds and the answer leaves them out.
+slider setting (a :mod:`crashdash.live` trial, its legend name, metric texts and notes) and ships a *table* of them
+(the current setting and up to ``RADIUS`` slider steps either side along the slider moved last) with the figure
+built by :func:`crashdash.figures.model_comparison_figure`. The browser redraws a setting from the table at once,
+without the Streamlit round trip (which alone takes ~0.2 s on the shared benchmark machine,
+``benchmarks/bench_app.py``), and sends the setting; the fragment reruns, stores it in the page's session-state keys
+and answers with the table around it. A setting outside the table (a long drag, a jump) is drawn when that answer
+arrives. Trials are kept in the app cache and an answer computes at most ``NEW_PER_ANSWER`` new ones (nearest first),
+so it stays quick; the browser lists the settings it holds and the answer leaves them out.
+
+The element draws on a canvas (axes, titles, colours, dashes, legend names and marks taken from the crashdash figure;
+text drawn literally, the legend and metrics set as ``textContent``): loading Plotly into the element would mean
+re-sending its 4.6 MB with every rerun (inline JS is part of each message) or an installed package's asset
+directory. The pages' smaller figures stay ``st.plotly_chart`` in a fragment of their own that
+:func:`rerun_when_settled` reruns once a setting has held still, so they never delay the browser mid-gesture.
 
 Snap buttons and new tests write the session-state keys as before; the element adopts them when no answer is due.
 """
@@ -148,9 +155,10 @@ def figure_spec(figure: Any, *, model_legend: str) -> dict[str, Any]:
     for tr in figure.data:
         if tr.legendgroup == group:
             model_traces.append(len(traces))
-        traces.append({"x": np.asarray(tr.x, dtype=np.float64).tolist(), "y": np.asarray(tr.y, dtype=np.float64).tolist(),
-                       "name": _text(tr.name), "color": tr.line.color or figures.MEASURED_COLOR,
-                       "width": float(tr.line.width or 2.0), "dash": tr.line.dash,
+        traces.append({"x": np.asarray(tr.x, dtype=np.float64).tolist(),
+                       "y": np.asarray(tr.y, dtype=np.float64).tolist(), "name": _text(tr.name),
+                       "color": tr.line.color or figures.MEASURED_COLOR, "width": float(tr.line.width or 2.0),
+                       "dash": tr.line.dash,
                        "axis": axis_index.get(tr.yaxis or "y", 0), "showlegend": tr.showlegend is not False})
     labels = {a.get("x"): a for a in layout.get("annotations", ())}
     vlines = []
@@ -170,9 +178,16 @@ def figure_spec(figure: Any, *, model_legend: str) -> dict[str, Any]:
             "vlines": vlines, "model_traces": model_traces, "aria_label": "Measured pulse and live model:"}
 
 
+def _sent(key: str) -> dict[str, Any]:
+    """The last setting the element ``key`` sent (browser input: anything not a dict counts as nothing)."""
+    state = st.session_state.get(key)
+    values = state.get("values") if hasattr(state, "get") else None
+    return values if isinstance(values, dict) else {}
+
+
 def _store(key: str, sliders: Sequence[LiveSlider]) -> None:
     """The element sent a setting: copy each finite value, clipped to its slider, into its session-state key."""
-    values = (st.session_state.get(key) or {}).get("values") or {}
+    values = _sent(key)
     for s in sliders:
         v = values.get(s.name)
         if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
@@ -189,10 +204,10 @@ def live_model_chart(*, key: str, sliders: Sequence[LiveSlider], entry_at: Calla
     that entry's model (its legend name ``entry.legend``), built once per analysis and reused.
     """
     values = {s.name: float(st.session_state[s.state_key]) for s in sliders}
-    sent = (st.session_state.get(key) or {}).get("values") or {}
+    sent = _sent(key)
     names = [s.name for s in sliders]
     axis = sent.get("axis") if sent.get("axis") in names else names[0]
-    ack = sent.get("n") if isinstance(sent.get("n"), int) else 0
+    ack = sent.get("n") if isinstance(sent.get("n"), int) and not isinstance(sent.get("n"), bool) else 0
     analysis = _state.analysis_key()
     identity = hashlib.sha256(f"{key}|{analysis}".encode()).hexdigest()[:16]
     cache = _cache.app_cache()
@@ -203,7 +218,8 @@ def live_model_chart(*, key: str, sliders: Sequence[LiveSlider], entry_at: Calla
     except CrashDataError as exc:
         error = str(exc)
     held = sent.get("identity") == identity  # the element holds this analysis's figure and the settings it lists
-    have = {k for k in sent.get("have") or () if isinstance(k, str)} if held else set()
+    listed = sent.get("have")
+    have = {k for k in listed if isinstance(k, str)} if held and isinstance(listed, list) else set()
     spec = None
     if shown is not None:
         table[setting_key(values, sliders)] = cache.get(("live_chart", key, analysis, setting_key(values, sliders)),

@@ -87,8 +87,8 @@ SLIDERS = (
                            width=2.0),
     _live_chart.LiveSlider("f_hz", "maxwell_f_hz", "Natural frequency f [Hz]", F_RANGE_HZ, 0.01, 2, width=2.0),
     _live_chart.LiveSlider("shift_ms", "maxwell_shift_ms", "Contact shift [ms]", SHIFT_RANGE_MS, 0.05, 2,
-                           help="Moves the model's contact instant: a Maxwell pulse ramps up from zero, so its onset is "
-                                "detected late and the fit shifts the model back."),
+                           help="Moves the model's contact instant: a Maxwell pulse ramps up from zero, so its onset "
+                                "is detected late and the fit shifts the model back."),
 )
 
 

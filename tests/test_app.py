@@ -200,7 +200,8 @@ def test_moving_the_maxwell_sliders_changes_the_error_figures():
     set_live(at, "maxwell_zeta", 1.5)
     beyond = live_metrics(at, "maxwell_live")
     assert beyond["NRMSE acceleration"] != start["NRMSE acceleration"]
-    assert any(kind == "warning" and "transition damping" in text for kind, text in live_entry(at, "maxwell_live")["notes"])
+    notes = live_entry(at, "maxwell_live")["notes"]
+    assert any(kind == "warning" and "transition damping" in text for kind, text in notes)
 
 
 def test_values_survive_page_switches():

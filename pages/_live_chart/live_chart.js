@@ -89,7 +89,7 @@ class LiveChart {
     while (this.table.size > data.table_limit) this.table.delete(this.table.keys().next().value);
     this.seq = Math.max(this.seq, data.ack || 0);
     const inFlight = this.sentSeq > (data.ack || 0) && performance.now() - this.sentAt < RESEND_AFTER_MS;
-    if (!inFlight) {
+    if (!inFlight && !this.sendQueued) { // (a queued send carries a newer local setting than this answer)
       this.sentSeq = 0;
       if (this.pending) {
         this.pending = false;
