@@ -228,3 +228,21 @@ def test_pruner_stops_a_start_that_cannot_catch_the_best_and_never_the_best():
                           2: rows(3.0 - 0.4 * k)})  # behind but closing fast: its rate would catch the best
     assert stopped == {1}
     assert len(judge.best[1]) > PRUNE_WINDOW  # never judged before it has a rate
+
+
+def test_a_candidate_that_cannot_pay_is_one_whose_perfect_fit_would_not_pay():
+    # cannot_pay bounds ΔBIC from below by a perfect fit (RSS₁ = 0): it must agree with delta_bic of that fit, and a
+    # misfit well above the lab's resolution must leave room to pay
+    from dataclasses import replace
+
+    from crashdash.lab.diagnose import cannot_pay
+
+    data = prepare(_pulse(noise_g=0.3, ringing_g=2.0, seed=1))
+    kelvin = fit_composite(data, ())
+    for rss in (0.0, 0.1 * kelvin.rss, kelvin.rss, 10.0 * kelvin.rss, data.n * (5.0 * RESOLUTION_NRMSE) ** 2):
+        current = replace(kelvin, rss=rss)
+        for dp in (1, 2, 5):
+            perfect = replace(kelvin, rss=0.0, n_parameters=kelvin.n_parameters + dp)
+            assert cannot_pay(data, current, dp) == (delta_bic(data, current, perfect) > 0.0)
+    assert cannot_pay(data, replace(kelvin, rss=0.0), 1)  # nothing to explain: nothing pays
+    assert not cannot_pay(data, replace(kelvin, rss=data.n * (5.0 * RESOLUTION_NRMSE) ** 2), 1)

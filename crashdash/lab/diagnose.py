@@ -48,6 +48,9 @@ CONFIDENCE: float = 0.99
 """Quantile of the χ² noise-floor test."""
 BAND_SIGMAS: float = 3.0
 """Half-width of the noise band in units of the floor."""
+CANNOT_PAY_ROUNDS: int = 8
+"""Most rounds per start of a candidate that cannot pay whatever it fits (:func:`cannot_pay`): its fit only tells
+how little it explains (one of its starts is the effect at its near-neutral values, about the current model)."""
 
 
 @dataclass(frozen=True)
@@ -171,6 +174,17 @@ def is_adequate(data: LabData, fit: LabFit) -> bool:
     return fit.window_nrmse <= noise_floor(data)[1]
 
 
+def cannot_pay(data: LabData, current: LabFit, n_extra_parameters: int) -> bool:
+    """Whether no fit of ``n_extra_parameters`` more can pay against ``current``, however well it fits.
+
+    Even a perfect fit (RSS₁ = 0) gives ``ΔBIC ≥ N_eff·ln(r²/(RSS₀/N + r²)) + Δp·ln(N_eff)``: when that bound is
+    positive the current misfit is too close to the lab's resolution for Δp more parameters to pay.
+    """
+    n, n_eff = data.n, data.effective_samples
+    r2 = RESOLUTION_NRMSE**2
+    return n_eff * math.log(r2 / (current.rss / n + r2)) + n_extra_parameters * math.log(n_eff) > 0.0
+
+
 def delta_bic(data: LabData, current: LabFit, extended: LabFit) -> float:
     """ΔBIC of ``extended`` against ``current`` with N_eff and the resolution floor (module notes) [-]."""
     n, n_eff = data.n, data.effective_samples
@@ -282,7 +296,10 @@ def diagnose_data(
     for i, name in enumerate(todo, start=1):
         if progress:
             progress(f"trying {name}", i / steps)
-        fit = extend_fit(data, base_fit, name)
+        # a candidate that cannot pay, whatever it fits, is not what the verdict turns on: a few rounds tell how
+        # little it explains
+        rounds = CANNOT_PAY_ROUNDS if cannot_pay(data, base_fit, EFFECTS[name].n_parameters) else 60
+        fit = extend_fit(data, base_fit, name, max_nfev=rounds)
         dbic = delta_bic(data, base_fit, fit)
         improvement = 1.0 - fit.rss / base_fit.rss if base_fit.rss > 0 else 0.0
         cands.append(Candidate(effect=name, model=fit.model, nrmse=fit.nrmse, window_nrmse=fit.window_nrmse,

@@ -320,7 +320,7 @@ def fit_composite(
     )
 
 
-def extend_fit(data: LabData, current: LabFit, effect: str) -> LabFit:
+def extend_fit(data: LabData, current: LabFit, effect: str, *, max_nfev: int = 60) -> LabFit:
     """Fit ``current`` plus one more effect, starting from the current fit and the effect's starting values.
 
     Parameters
@@ -328,6 +328,7 @@ def extend_fit(data: LabData, current: LabFit, effect: str) -> LabFit:
     data : measured pulse on the lab grid
     current : the fitted current model
     effect : effect to add
+    max_nfev : most iterations per start
     """
     if effect in current.effects:
         raise CrashDataError(f"{effect} is already in the model {current.model}.")
@@ -344,10 +345,10 @@ def extend_fit(data: LabData, current: LabFit, effect: str) -> LabFit:
     neutral = {**current.parameters, **EFFECTS[effect].near_neutral}
     if uses_ode(effects):
         # integrated: that start runs beside the others from the first round (a start costs rows, not rounds)
-        return fit_composite(data, effects, starts=[*starts, neutral])
-    fit = fit_composite(data, effects, starts=starts)
+        return fit_composite(data, effects, starts=[*starts, neutral], max_nfev=max_nfev)
+    fit = fit_composite(data, effects, starts=starts, max_nfev=max_nfev)
     if fit.rss > current.rss:  # the closed form costs per start: the neutral one only when needed
-        fit = fit_composite(data, effects, starts=[neutral])
+        fit = fit_composite(data, effects, starts=[neutral], max_nfev=max_nfev)
     return fit
 
 
