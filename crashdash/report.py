@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Any
 
 from crashdash import __version__
 from crashdash.errors import CrashDataError
+from crashdash.models.result import FitResult, fit_summary
 from crashdash.serialize import csv_table, flatten, to_jsonable
 from crashdash.textfmt import format_value
 from crashdash.units import G_MPS2, KMH_PER_MPS
@@ -298,19 +299,46 @@ _FIT_ROWS: tuple[tuple[str, str, str, str], ...] = (
     ("restitution", "model COR", ".4f", ""),
     ("crush_error", "C error (model − measured)/measured", "+.2%", ""),
     ("tm_error", "t_m error (model − measured)/measured", "+.2%", ""),
-    ("start", "optimiser start", "", ""),
     ("filtered_cfc", "model filtered with CFC", "", ""),
-    ("nfev", "residual evaluations", "d", ""),
+    ("n_evaluations", "residual evaluations", "d", ""),
     ("success", "converged", "", ""),
     ("message", "note", "", ""),
 )
 
 
-def _fits(data: Mapping[str, Any]) -> str:
-    fits = {"Kelvin (spring ∥ damper)": data.get("kelvin_fit"),
-            "Maxwell (spring in series with damper)": data.get("maxwell_fit")}
+def _error(model: float | None, measured: float | None) -> float | None:
+    if model is None or measured is None or measured == 0 or not math.isfinite(model):
+        return None
+    return (model - measured) / measured
+
+
+def _fit_values(fit: Any, data: Mapping[str, Any]) -> dict[str, Any]:
+    """A fit's values for the report's tables, whichever fitter made it: its
+    :func:`~crashdash.models.result.fit_summary` (parameters by name), the errors of its C and t_m against the measured
+    ones (``crush_error``, ``tm_error``), and the fitter's own further fields (``to_dict()``: ζ, f, filter,
+    convergence …).
+
+    Parameters
+    ----------
+    fit : a :class:`~crashdash.models.result.FitResult`; or, for a saved model-lab result, a mapping (or an object
+        with ``to_dict()``) with the summary's keys, read as its summary [SI]
+    data : the analysis' ``to_dict()`` (the measured ``max_crush_m`` and ``time_of_max_crush_s``) [SI]
+    """
+    if isinstance(fit, FitResult):
+        own, summary = fit.to_dict(), fit_summary(fit)
+    else:
+        own = summary = fit.to_dict() if hasattr(fit, "to_dict") else dict(fit)
+    values = {**own, **(summary.get("parameters") or {}), **{k: v for k, v in summary.items() if k != "parameters"}}
+    values["crush_error"] = _error(summary.get("max_crush_m"), data.get("max_crush_m"))
+    values["tm_error"] = _error(summary.get("time_of_max_crush_s"), data.get("time_of_max_crush_s"))
+    return values
+
+
+def _fits(analysis, data: Mapping[str, Any]) -> str:
+    fits = {"Kelvin (spring ∥ damper)": analysis.kelvin_fit,
+            "Maxwell (spring in series with damper)": analysis.maxwell_fit}
     out = "<h2>Kelvin and Maxwell fits (least squares)</h2>"
-    present = {name: fit for name, fit in fits.items() if fit is not None}
+    present = {name: _fit_values(fit, data) for name, fit in fits.items() if fit is not None}
     warnings = [str(w) for w in data.get("warnings") or ()]
     for name in fits:
         if name in present:
@@ -652,14 +680,16 @@ def _sig(value: Any, digits: int = 4) -> str:
     return f"{rounded:,.0f}".replace(",", "\u202f")
 
 
-def _error(model: float | None, measured: float | None) -> float | None:
-    if model is None or measured is None or measured == 0 or not math.isfinite(model):
-        return None
-    return (model - measured) / measured
+def _model_row(name: str, values: Mapping[str, Any], note: str) -> list[str]:
+    """A fit's row of the Summary's model table, from its :func:`_fit_values`."""
+    return [name, _sig(values.get("k_n_per_m")), _sig(values.get("c_ns_per_m")), _num(values.get("zeta"), ".3g"),
+            _num(values.get("nrmse"), ".1%"), _num(values.get("crush_error"), "+.1%"),
+            _num(values.get("tm_error"), "+.1%"), note]
 
 
-def _models_summary(data: Mapping[str, Any], lab: Mapping[str, Any] | None) -> str:
-    """One row per identified model: its parameters and its errors against the measurement."""
+def _models_summary(analysis, data: Mapping[str, Any], lab_result: Any) -> str:
+    """One row per identified model: its parameters and its errors against the measurement (every fit, least
+    squares or model lab, through :func:`_fit_values`)."""
     header = ["model", "k [N/m]", "c [N·s/m]", "ζ", "NRMSE", "C error", "t_m error", "note"]
     rows: list[list[str]] = []
     m1 = data.get("kelvin_method1")
@@ -670,23 +700,17 @@ def _models_summary(data: Mapping[str, Any], lab: Mapping[str, Any] | None) -> s
                      _num(m1["zeta"], ".3g"), "—", _num(m1["crush_error"], "+.1%"),
                      _num(_error(m1.get("model_tm_s"), data.get("time_of_max_crush_s")), "+.1%"),
                      "feasible" if m1["feasible"] else '<strong class="bad">INFEASIBLE</strong>'])
-    for key, name in (("kelvin_fit", "Kelvin, least squares"), ("maxwell_fit", "Maxwell, least squares")):
-        fit = data.get(key)
+    for fit, name in ((analysis.kelvin_fit, "Kelvin, least squares"), (analysis.maxwell_fit, "Maxwell, least squares")):
         if fit is None:
             rows.append([name, *["—"] * 6, "not fitted: " + ("no t_m in the pulse" if data.get("time_of_max_crush_s")
                                                             is None else "fits switched off or not possible")])
             continue
-        rows.append([name, _sig(fit.get("k_n_per_m")), _sig(fit.get("c_ns_per_m")),
-                     _num(fit.get("zeta"), ".3g"), _num(fit.get("nrmse"), ".1%"), _num(fit.get("crush_error"), "+.1%"),
-                     _num(fit.get("tm_error"), "+.1%"), "converged" if fit.get("success", True) else "not converged"])
-    if lab is not None:
-        params = lab.get("parameters") or {}
-        rows.append([f'<code class="nobreak">{_e(lab.get("model", "model lab"))}</code>',
-                     _sig(params.get("k_n_per_m")), _sig(params.get("c_ns_per_m")), _num(params.get("zeta"), ".3g"),
-                     _num(lab.get("nrmse"), ".1%"),
-                     _num(_error(lab.get("max_crush_m"), data.get("max_crush_m")), "+.1%"),
-                     _num(_error(lab.get("time_of_max_crush_s"), data.get("time_of_max_crush_s")), "+.1%"),
-                     "model lab"])
+        values = _fit_values(fit, data)
+        rows.append(_model_row(name, values, "converged" if values.get("success", True) else "not converged"))
+    if lab_result is not None:
+        values = _fit_values(lab_result, data)
+        rows.append(_model_row(f'<code class="nobreak">{_e(values.get("model", "model lab"))}</code>', values,
+                               "model lab"))
     return _grid(header, rows)
 
 
@@ -834,7 +858,7 @@ def _summary_metrics(data: Mapping[str, Any]) -> str:
 
 
 def _summary(analysis, record, data: Mapping[str, Any], heading: str, *, lab: Mapping[str, Any] | None,
-             diagnosis: Mapping[str, Any] | None, file_set: str | None, n_files: int = 0) -> str:
+             lab_result: Any, diagnosis: Mapping[str, Any] | None, file_set: str | None, n_files: int = 0) -> str:
     """Page 1: what was tested, what was measured, what the models say, the verdict, severity, warnings, signatures."""
     p = analysis.pulse
     s = p.settings
@@ -862,7 +886,7 @@ def _summary(analysis, record, data: Mapping[str, Any], heading: str, *, lab: Ma
     out = ['<section id="summary" class="summary">', "<h2>Summary</h2>",
            '<div class="cols"><div>', "<h3>Test</h3>", _table(rows, css="compact"), "</div><div>",
            "<h3>Pulse</h3>", _summary_metrics(data), "</div></div>", source,
-           "<h3>Models and their errors</h3>", _models_summary(data, lab),
+           "<h3>Models and their errors</h3>", _models_summary(analysis, data, lab_result),
            '<p class="muted small">Errors are (model − measured)/measured; NRMSE = RMS(model − '
            "measured)/max|measured| of the acceleration over contact to separation.</p>",
            "<h3>Verdict, severity, warnings</h3>", _table(verdicts, css="compact"), dummy_table,
@@ -1271,7 +1295,8 @@ def build_report(
         digest = (f"set SHA-256 {file_set_sha256(files)}" if len(files) > 1
                   else f"SHA-256 {hashlib.sha256(next(iter(files.values()))).hexdigest()}")
     body = "".join([
-        _summary(analysis, record, data, heading, lab=lab, diagnosis=diag, file_set=digest, n_files=len(files or {})),
+        _summary(analysis, record, data, heading, lab=lab, lab_result=lab_result, diagnosis=diag, file_set=digest,
+                 n_files=len(files or {})),
         '<section class="page results">',
         _figures_pulse(analysis, data),
         _metrics(data),
@@ -1281,7 +1306,7 @@ def build_report(
         _figure_centroid(data),
         "</section>",
         "<section>",
-        _fits(data),
+        _fits(analysis, data),
         _figures_models(analysis, data),
         "</section>",
         "<section>",

@@ -690,3 +690,40 @@ def test_folded_file_table_escapes_folder_and_file_names(sample: Path):
     appendix = _words(_section(html, '<section class="page appendix"'))
     assert f"{folder}/ 5 files" in appendix and NASTY_LAB in appendix  # folded, shown as text
     assert sum(f"{folder}/{NASTY_FILE[:-4]}{i}.csv" in appendix for i in range(5)) == 5  # the screen-only list
+
+
+@dataclasses.dataclass(frozen=True)
+class _OtherFit:
+    """A fit from a fitter the report has never seen: it satisfies crashdash.models.result.FitResult only."""
+
+    model: str
+    parameters: dict
+    nrmse: float
+    max_crush_m: float | None
+    time_of_max_crush_s: float | None
+    separation_time_s: float | None = None
+    restitution: float | None = None
+    n_evaluations: int = 7
+
+    def to_dict(self) -> dict:
+        return {"model": self.model, "parameters": dict(self.parameters), "nrmse": self.nrmse}
+
+
+def test_the_report_tabulates_any_fit_through_the_fit_interface(sample: Path):
+    """The Summary's model rows read a fit only through FitResult (fit_summary): a fitter the report does not know
+    gets its row like the lab's, with C and t_m errors against the measured ones; the least-squares fits show their
+    evaluations (FitResult.n_evaluations)."""
+    from crashdash.analysis import analyze_record
+    from crashdash.models.result import FitResult
+    from crashdash.readers import read_crash_file
+
+    analysis = analyze_record(read_crash_file(sample))
+    m = analysis.metrics
+    other = _OtherFit(model="kelvin+other", parameters={"k_n_per_m": 862_400.0, "c_ns_per_m": 10_970.0}, nrmse=0.0123,
+                      max_crush_m=m.max_crush_m * 1.1, time_of_max_crush_s=m.time_of_max_crush_s * 0.95)
+    assert isinstance(other, FitResult)
+    text = " ".join(" ".join(_check(build_report(analysis, lab_result=other, generated_at="t")).text).split())
+    # k to 4 significant figures with thin-space thousands, NRMSE 1.23 % to one decimal, C 10 % over, t_m 5 % under
+    assert "kelvin+other 862 400 10 970 — 1.2% +10.0% -5.0% model lab" in text
+    kelvin, maxwell = analysis.kelvin_fit, analysis.maxwell_fit
+    assert f"residual evaluations {kelvin.nfev} {maxwell.nfev}" in text
