@@ -87,6 +87,7 @@ class LiveChart {
       this.table.set(key, entry);
     }
     while (this.table.size > data.table_limit) this.table.delete(this.table.keys().next().value);
+    this.answerKey = this.specs.map((sp) => Number(data.values[sp.name]).toFixed(KEY_DECIMALS)).join("|");
     this.seq = Math.max(this.seq, data.ack || 0);
     const inFlight = this.sentSeq > (data.ack || 0) && performance.now() - this.sentAt < RESEND_AFTER_MS;
     if (!inFlight && !this.sendQueued) { // (a queued send carries a newer local setting than this answer)
@@ -221,18 +222,24 @@ class LiveChart {
       this.status.textContent = this.error || "";
       return;
     }
+    // The current setting when the table holds it; else (mid-drag, a jump) the setting of the latest answer, dimmed,
+    // its legend naming its own ζ and f, until the answer for the current one arrives.
     const key = this.key();
-    const entry = this.table.get(key);
+    let shownKey = key;
+    let entry = this.table.get(key);
+    if (!entry && this.answerKey) {
+      shownKey = this.answerKey;
+      entry = this.table.get(shownKey);
+    }
+    const exact = shownKey === key && entry !== undefined;
+    this.root.classList.toggle("lc-stale", !exact);
+    this.status.textContent = exact ? "" : this.error || "computing this setting…";
     if (!entry) {
-      this.root.classList.add("lc-stale");
-      this.status.textContent = this.error || "computing this setting…";
       if (force && this.entry) this.render(this.entry);
       return;
     }
-    this.root.classList.remove("lc-stale");
-    this.status.textContent = "";
-    if (!force && key === this.drawnKey) return;
-    this.drawnKey = key;
+    if (!force && shownKey === this.drawnKey) return;
+    this.drawnKey = shownKey;
     this.entry = entry;
     this.render(entry);
   }
