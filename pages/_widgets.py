@@ -13,6 +13,7 @@ import streamlit as st
 
 from crashdash.errors import CrashDataError
 from crashdash.pulse import ProcessedPulse
+from crashdash.textfmt import format_value
 from crashdash.units import G_MPS2, KMH_PER_MPS
 from pages import _cache, _state
 
@@ -31,10 +32,8 @@ def clip(value: float, bounds: tuple[float, float]) -> float:
 
 
 def fmt(value: float | None, unit: str = "", *, digits: int = 3, scale: float = 1.0) -> str:
-    """A number with its unit for tables; an em dash for a missing figure."""
-    if value is None:
-        return "—"
-    return f"{value * scale:.{digits}g} {unit}".strip()
+    """A number with its unit for tables; an em dash for a missing figure (:func:`crashdash.textfmt.format_value`)."""
+    return format_value(value, f".{digits}g", scale, unit)
 
 
 def pct(fraction: float | None, *, signed: bool = True) -> str:

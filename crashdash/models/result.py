@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
 
 from crashdash.serialize import to_jsonable
+from crashdash.textfmt import format_value
 
 SUMMARY_KEYS: tuple[str, ...] = ("model", "parameters", "nrmse", "max_crush_m", "time_of_max_crush_s",
                                  "separation_time_s", "restitution", "n_evaluations")
@@ -81,13 +82,6 @@ def fit_summary(fit: FitResult) -> dict[str, Any]:
     })
 
 
-def _text(value: float | None, spec: str, scale: float = 1.0, unit: str = "") -> str:
-    if value is None:
-        return "—"
-    text = f"{value * scale:{spec}}"
-    return f"{text} {unit}" if unit else text
-
-
 def fit_rows(fit: FitResult, *, measured_crush_m: float | None = None,
              measured_tm_s: float | None = None) -> tuple[tuple[str, str], ...]:
     """Any fit as (label, text) rows: model, each parameter, NRMSE, C, t_m, t_f, COR, evaluations, and the errors of
@@ -102,11 +96,11 @@ def fit_rows(fit: FitResult, *, measured_crush_m: float | None = None,
     s = fit_summary(fit)
     rows: list[tuple[str, str]] = [("model", s["model"])]
     rows += [(name, f"{value:.6g}") for name, value in s["parameters"].items()]
-    rows += [("NRMSE", _text(s["nrmse"], ".2%")),
-             ("model C", _text(s["max_crush_m"], ".4g", unit="m")),
-             ("model t_m", _text(s["time_of_max_crush_s"], ".1f", 1e3, "ms")),
-             ("model t_f", _text(s["separation_time_s"], ".1f", 1e3, "ms")),
-             ("model COR", _text(s["restitution"], ".3f")),
+    rows += [("NRMSE", format_value(s["nrmse"], ".2%")),
+             ("model C", format_value(s["max_crush_m"], ".4g", unit="m")),
+             ("model t_m", format_value(s["time_of_max_crush_s"], ".1f", 1e3, "ms")),
+             ("model t_f", format_value(s["separation_time_s"], ".1f", 1e3, "ms")),
+             ("model COR", format_value(s["restitution"], ".3f")),
              ("evaluations", str(s["n_evaluations"]))]
     for label, model, measured in (("C error", s["max_crush_m"], measured_crush_m),
                                    ("t_m error", s["time_of_max_crush_s"], measured_tm_s)):
