@@ -45,6 +45,7 @@ from crashdash.units import G_MPS2, KMH_PER_MPS
 
 if TYPE_CHECKING:  # pragma: no cover
     from crashdash.analysis import Analysis
+    from crashdash.lab.fitting import LabFit
     from crashdash.pulse import ProcessedPulse
     from crashdash.record import CrashRecord
 
@@ -503,32 +504,62 @@ def _figures_occupant(analysis, data: Mapping[str, Any]) -> str:
 class ModelLabResult:
     """The model lab's final model for a test, with the error after each step (Kelvin, then each effect added).
 
+    A :class:`~crashdash.models.result.FitResult`: the final fit's fields are the lab fit's own (``fit``), read
+    through the interface; this type adds only what the report needs beside them.
+
     Attributes
     ----------
-    model : model string, e.g. ``"kelvin+plastic_unloading"``
-    parameters : fitted values, name → value [SI units as in the names]
-    nrmse : RMS(model − measured)/max|measured| over [contact, separation] [-]
-    max_crush_m : model C [m] (None when the model never stops)
-    time_of_max_crush_s : model t_m [s] (None when the model never stops)
-    restitution : model COR [-] (None without separation)
+    fit : the final fit (:class:`~crashdash.lab.fitting.LabFit`); ``model``, ``parameters``, ``nrmse``,
+        ``max_crush_m``, ``time_of_max_crush_s``, ``separation_time_s``, ``restitution`` and ``n_evaluations`` are
+        its values
     error_history : one entry per step: ``{"model", "nrmse", "window_nrmse", "n_parameters"}``
     response : the final model's histories as a :class:`~crashdash.models.response.Response` (acceleration as the
         sensor would read it after the same processing), for the figure; None when not kept
-    separation_time_s : model separation [s] (None when not within the window)
-    n_evaluations : model evaluations the final fit used; with ``separation_time_s`` these make the result a
-        :class:`~crashdash.models.result.FitResult` like the fit it summarises
     """
 
-    model: str
-    parameters: Mapping[str, float]
-    nrmse: float
-    max_crush_m: float | None
-    time_of_max_crush_s: float | None
-    restitution: float | None
+    fit: LabFit = field(repr=False)
     error_history: tuple[Mapping[str, Any], ...]
     response: Any = field(default=None, repr=False, compare=False)
-    separation_time_s: float | None = None
-    n_evaluations: int = 0
+
+    @property
+    def model(self) -> str:
+        """The final model string, e.g. ``"kelvin+plastic_unloading"``."""
+        return str(self.fit.model)
+
+    @property
+    def parameters(self) -> Mapping[str, float]:
+        """Fitted values, name → value [SI units as in the names]."""
+        return self.fit.parameters
+
+    @property
+    def nrmse(self) -> float:
+        """RMS(model − measured)/max|measured| over [contact, separation] [-]."""
+        return float(self.fit.nrmse)
+
+    @property
+    def max_crush_m(self) -> float | None:
+        """Model C [m] (None when the model never stops)."""
+        return self.fit.max_crush_m
+
+    @property
+    def time_of_max_crush_s(self) -> float | None:
+        """Model t_m [s] (None when the model never stops)."""
+        return self.fit.time_of_max_crush_s
+
+    @property
+    def separation_time_s(self) -> float | None:
+        """Model separation [s] (None when not within the window)."""
+        return self.fit.separation_time_s
+
+    @property
+    def restitution(self) -> float | None:
+        """Model COR [-] (None without separation)."""
+        return self.fit.restitution
+
+    @property
+    def n_evaluations(self) -> int:
+        """Model evaluations the final fit used."""
+        return int(self.fit.n_evaluations)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able dict (parameters sorted by name)."""
@@ -567,10 +598,7 @@ def model_lab_result(pulse: ProcessedPulse, model: str, *, mass_kg: float | None
     h = fit.history
     response = Response(t_s=h.t_s, crush_m=h.crush_m, velocity_mps=h.velocity_mps, accel_mps2=h.measured_model_mps2,
                         separation_time_s=_math.inf if fit.separation_time_s is None else fit.separation_time_s)
-    return ModelLabResult(model=fit.model, parameters=dict(fit.parameters), nrmse=fit.nrmse,
-                          max_crush_m=fit.max_crush_m, time_of_max_crush_s=fit.time_of_max_crush_s,
-                          restitution=fit.restitution, error_history=history, response=response,
-                          separation_time_s=fit.separation_time_s, n_evaluations=fit.n_evaluations)
+    return ModelLabResult(fit=fit, error_history=history, response=response)
 
 
 def _lab_section(lab_result: Any, analysis) -> str:
