@@ -46,6 +46,9 @@ Session-state keys (defaults in ``pages/_state.py: STATE_DEFAULTS``). Widgets bi
                    were seeded for (a new test or channel re-seeds them from method 1)
 ``maxwell_zeta``   Maxwell slider ζ [-]; ``maxwell_f_hz`` [Hz]; ``maxwell_shift_ms`` model contact shift [ms];
                    ``maxwell_for`` as above
+``kelvin_live``    the live chart elements' own keys (``kelvin_live``, ``maxwell_live`` and their ``_settled``
+                   listeners, ``pages/_live_chart.py``): the browser's latest setting; the values themselves live in
+                   the slider keys above
 ``lab_for``        Model lab: the analysis key its state belongs to (a new analysis clears the rest); ``lab_effects``
                    the current model's effects, ``lab_fits`` every model fitted (name → fit), ``lab_diagnoses``
                    (model name → diagnosis), ``lab_history`` the models in the order tried, ``lab_entries`` each
