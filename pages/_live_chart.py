@@ -3,13 +3,14 @@
 Not a page. A Streamlit components v2 element (``pages/_live_chart/live_chart.js`` and ``.css``, inline, no build
 step) owns the model's sliders. crashdash computes every number: this module asks the page for the trial at each
 slider setting (a :mod:`crashdash.live` trial, its legend name, metric texts and notes) and ships a *table* of them
-(the current setting and up to ``RADIUS`` slider steps either side along the slider moved last) with the figure
-built by :func:`crashdash.figures.model_comparison_figure`. The browser redraws a setting from the table at once,
+(the current setting and up to ``RADIUS`` slider steps either side along *each* slider: a cross, so a press on any
+slider is drawn at once) with the figure built by :func:`crashdash.figures.model_comparison_figure`. The browser redraws a setting from the table at once,
 without the Streamlit round trip (which alone takes ~0.2 s on the shared benchmark machine,
 ``benchmarks/bench_app.py``), and sends the setting; the fragment reruns, stores it in the page's session-state keys
 and answers with the table around it. A setting outside the table (a long drag, a jump) is drawn when that answer
-arrives. Trials are kept in the app cache and an answer computes at most ``NEW_PER_ANSWER`` new ones (nearest first),
-so it stays quick; the browser lists the settings it holds and the answer leaves them out.
+arrives. Trials are kept in the app cache and an answer computes at most ``NEW_PER_ANSWER`` new ones and ships at
+most ``SENT_PER_ANSWER`` (nearest first, the axes interleaved: one step up and down every slider, then two, …), so it
+stays quick and small; the browser lists the settings it holds and the answer leaves them out.
 
 The element draws on a canvas (axes, titles, colours, dashes, legend names and marks taken from the crashdash figure;
 text drawn literally, the legend and metrics set as ``textContent``): loading Plotly into the element would mean
@@ -47,11 +48,14 @@ _SETTLE_LISTENER = st.components.v2.component(
     "crashdash_live_chart_settled", js=(_ASSETS / "settle_listener.js").read_text(encoding="utf-8"))
 
 RADIUS = 12
-"""Slider steps either side of the current setting that the table holds (along the slider moved last)."""
+"""Slider steps either side of the current setting that the table holds, along each slider (a cross)."""
 NEW_PER_ANSWER = 8
-"""Table settings computed at most per answer (nearest first; the rest come with the next answers)."""
+"""Table settings computed at most per answer (nearest first; the rest come with the next answers). Eight covers
+one and two steps up and down both Kelvin sliders (~11 ms each on the benchmark machine, ``benchmarks/bench_app.py``)."""
+SENT_PER_ANSWER = 24
+"""Table settings (besides the current one) an answer ships at most, computed or from the cache (~25 kB each)."""
 TABLE_LIMIT = 200
-"""Settings the browser keeps at most (oldest dropped first; ~30 kB each)."""
+"""Settings the browser keeps at most (oldest dropped first; ~25 kB each)."""
 KEY_DECIMALS = 6
 """Decimals of each slider value in a table key (the JS builds the same key with ``toFixed(6)``)."""
 
@@ -109,18 +113,21 @@ def _clip(value: float, s: LiveSlider) -> float:
     return float(min(max(round(value, 10), s.bounds[0]), s.bounds[1]))
 
 
-def neighbourhood(values: dict[str, float], sliders: Sequence[LiveSlider], axis: str,
+def neighbourhood(values: dict[str, float], sliders: Sequence[LiveSlider], axis: str | None = None,
                   radius: int = RADIUS) -> list[dict[str, float]]:
-    """The settings of the table: ``values``, then ``radius`` steps of slider ``axis`` either side (within its
-    bounds, nearest first), the other sliders fixed."""
-    s = next(s for s in sliders if s.name == axis)
-    out, seen = [dict(values)], {values[axis]}
+    """The settings of the table: ``values``, then up to ``radius`` steps either side along each slider, the others
+    fixed (a cross, within each slider's bounds), nearest first with the sliders interleaved: one step up and down
+    every slider, then two steps, …; within a ring the slider ``axis`` (the one moved last) comes first."""
+    order = sorted(sliders, key=lambda s: s.name != axis)
+    out = [dict(values)]
+    seen = {s.name: {values[s.name]} for s in sliders}
     for i in range(1, radius + 1):
-        for sign in (1, -1):
-            v = _clip(values[axis] + sign * i * s.step, s)
-            if v not in seen:
-                seen.add(v)
-                out.append({**values, axis: v})
+        for s in order:
+            for sign in (1, -1):
+                v = _clip(values[s.name] + sign * i * s.step, s)
+                if v not in seen[s.name]:
+                    seen[s.name].add(v)
+                    out.append({**values, s.name: v})
     return out
 
 
@@ -227,18 +234,21 @@ def live_model_chart(*, key: str, sliders: Sequence[LiveSlider], entry_at: Calla
         if not held:
             spec = cache.get(("live_chart_figure", key, analysis),
                              lambda: figure_spec(figure_at(shown), model_legend=shown.legend))
-        new = 0
+        new = sent_count = 0
         for setting in neighbourhood(values, sliders, axis)[1:]:
             k = setting_key(setting, sliders)
             cache_key = ("live_chart", key, analysis, k)
             if k in have:
                 continue
+            if sent_count == SENT_PER_ANSWER:
+                break  # an answer stays small: the next answers bring the farther settings
             if cache_key not in cache:
                 if new == NEW_PER_ANSWER:
                     continue  # the next answer brings it: an answer stays quick
                 new += 1
             try:
                 table[k] = cache.get(cache_key, lambda s=setting: _entry_json(entry_at(s)))
+                sent_count += 1
             except CrashDataError:
                 continue  # that neighbour is impossible: the element shows it when asked, with the error
     data = {"name": key, "identity": identity, "sliders": [

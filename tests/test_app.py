@@ -254,29 +254,105 @@ def test_no_url_path_is_a_page_file_stem():
     assert not url_paths & stems
 
 
-def test_the_live_charts_table_holds_crashdash_trials_along_the_slider_moved_last():
+def _steps_off(setting: str, values: dict, sliders: list[dict]) -> dict[str, float]:
+    """slider name → slider steps (a float) by which a table key differs from the current setting."""
+    parts = [float(v) for v in setting.split("|")]
+    return {s["name"]: (v - values[s["name"]]) / s["step"] for s, v in zip(sliders, parts)}
+
+
+def test_the_live_charts_table_holds_crashdash_trials_along_every_slider():
+    from pages._live_chart import NEW_PER_ANSWER, RADIUS, SENT_PER_ANSWER
+
     at = _go(_fresh(), "pages/kelvin_model.py")
     data = live_chart(at, "kelvin_live")
     assert [s["name"] for s in data["sliders"]] == ["zeta", "f_hz"] and data["axis"] == "zeta"
     assert [(s["min"], s["max"], s["step"]) for s in data["sliders"]] == [(0.0, 1.5, 0.005), (0.2, 30.0, 0.01)]
     mass_kg = at.session_state["mass_kg"]
-    zetas = set()
+    offsets = set()
     for setting, entry in data["table"].items():
         zeta, f_hz = (float(v) for v in setting.split("|"))
-        zetas.add(round(zeta, 6))
-        assert f_hz == pytest.approx(data["values"]["f_hz"], abs=1e-6)  # only ζ varies along the table
+        off = _steps_off(setting, data["values"], data["sliders"])
+        moved = [(name, round(n)) for name, n in off.items() if abs(n) > 1e-3]
+        assert all(abs(n - round(n)) < 1e-3 for n in off.values())  # on the sliders' steps
+        assert len(moved) <= 1 and all(0 < abs(n) <= RADIUS for _, n in moved)  # a cross: one slider moved at most
+        offsets.update(moved)
         metrics = {label: value for label, value, _ in entry["metrics"]}
         # c = 4πfζm, k = 4π²f²m (Pawlus et al., eqs. 29-30), shown in kN·s/m and kN/m with 4 significant digits
         assert metrics["c [kN·s/m]"] == f"{4 * math.pi * f_hz * zeta * mass_kg / 1000:.4g}"
         assert metrics["k [kN/m]"] == f"{4 * math.pi**2 * f_hz**2 * mass_kg / 1000:.4g}"
         assert entry["legend"] == f"Kelvin ζ={zeta:.3f}, f={f_hz:.2f} Hz"
         assert [c["x"] == sorted(c["x"]) for c in entry["curves"]] == [True] * 3
-    assert len(zetas) >= 5  # the current ζ and its neighbours, steps of 0.005
-    steps = sorted(zetas)
-    assert all(b - a == pytest.approx(0.005, abs=1e-6) for a, b in zip(steps, steps[1:]))
+    # one step up and down each slider first (either can be pressed next), then two steps: NEW_PER_ANSWER = 8
+    assert {("zeta", 1), ("zeta", -1), ("f_hz", 1), ("f_hz", -1)} <= offsets
+    if NEW_PER_ANSWER >= 8:
+        assert {("zeta", 2), ("zeta", -2), ("f_hz", 2), ("f_hz", -2)} <= offsets
+    assert len(data["table"]) <= 1 + SENT_PER_ANSWER  # an answer stays bounded
     figure = data["figure"]  # built by crashdash.figures.model_comparison_figure
     assert [a["title"] for a in figure["axes"]] == ["a [g]", "v [m/s]", "x [m]"]
     assert figure["x_title"] == "time since contact [s]" and len(figure["model_traces"]) == 3
+
+    # a press on f (the element sends the setting, the slider moved and the settings it holds): the answer brings the
+    # cross around the new setting, f first within each ring, and leaves out what the browser holds
+    from pages._live_chart import setting_key
+
+    held = list(data["table"])
+    f_up = round(data["values"]["f_hz"] + 0.01, 10)
+    at.session_state["kelvin_live"] = {"values": {"zeta": data["values"]["zeta"], "f_hz": f_up, "axis": "f_hz",
+                                                  "n": 1, "identity": data["identity"], "have": held}}
+    at.session_state["kelvin_f_hz"] = f_up
+    at.run()
+    assert not at.exception, [e.value for e in at.exception]
+    after = live_chart(at, "kelvin_live")
+    assert after["values"]["f_hz"] == f_up and after["axis"] == "f_hz" and after["figure"] is None  # figure held
+    current = setting_key(after["values"], [SimpleNamespace(name=s["name"]) for s in after["sliders"]])
+    assert set(after["table"]) & set(held) <= {current}  # only the current entry is sent again (if held)
+    offsets = {(n, round(v)) for k in after["table"] for n, v in _steps_off(k, after["values"], after["sliders"]).items()
+               if abs(v) > 1e-3}
+    # ζ one step up and down at the new f: new; f one step either side (the old setting, and two steps up from it)
+    # came with the first answer: the browser holds them
+    assert {("zeta", 1), ("zeta", -1), ("f_hz", 2)} <= offsets and not {("f_hz", 1), ("f_hz", -1)} & offsets
+
+
+def test_the_table_cross_is_nearest_first_interleaved_and_within_bounds():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st_
+
+    from pages._live_chart import LiveSlider, neighbourhood
+
+    sliders = (LiveSlider("zeta", "z", "ζ", (0.0, 1.5), 0.005, 3), LiveSlider("f_hz", "f", "f", (0.2, 30.0), 0.01, 2),
+               LiveSlider("shift_ms", "s", "shift", (-5.0, 5.0), 0.05, 2))
+
+    @settings(max_examples=60, deadline=None)
+    @given(st_.integers(0, 300), st_.integers(0, 2980), st_.integers(-100, 100), st_.sampled_from([None, *"012"]),
+           st_.integers(1, 12))
+    def check(iz: int, jf: int, ks: int, axis: str | None, radius: int) -> None:
+        values = {"zeta": round(iz * 0.005, 10), "f_hz": round(0.2 + jf * 0.01, 10), "shift_ms": round(ks * 0.05, 10)}
+        axis_name = None if axis is None else sliders[int(axis)].name
+        table = neighbourhood(values, sliders, axis_name, radius)
+        assert table[0] == values
+        keys = [tuple(sorted(s.items())) for s in table]
+        assert len(keys) == len(set(keys))  # each setting once
+        rings = []
+        for setting in table[1:]:
+            moved = {s.name: (setting[s.name] - values[s.name]) / s.step for s in sliders
+                     if setting[s.name] != values[s.name]}
+            assert len(moved) == 1  # a cross: one slider off the current setting
+            (name, n), = moved.items()
+            s = next(s for s in sliders if s.name == name)
+            assert s.bounds[0] <= setting[name] <= s.bounds[1]
+            assert abs(n - round(n)) < 1e-6 and 1 <= abs(round(n)) <= radius
+            rings.append((abs(round(n)), name))
+        assert [r for r, _ in rings] == sorted(r for r, _ in rings)  # nearest first
+        for s in sliders:  # every step either side within the bounds is there
+            for sign in (1, -1):
+                for i in range(1, radius + 1):
+                    v = round(values[s.name] + sign * i * s.step, 10)
+                    if s.bounds[0] <= v <= s.bounds[1]:
+                        assert {**values, s.name: v} in table
+        if axis_name is not None and rings:  # the slider moved last leads each ring
+            assert rings[0][1] == axis_name
+
+    check()
 
 
 def test_the_maxwell_live_chart_draws_the_kelvin_reference_and_compares_with_it():

@@ -2,7 +2,8 @@
 // measured-vs-model figure. Every number comes from Python (crashdash): the figure spec is built by
 // crashdash.figures.model_comparison_figure, each table entry is a crashdash.live trial at one slider setting.
 // This file only draws: a slider move looks its setting up in the table and redraws at once; the setting is sent
-// to Python (the latest one, when the previous answer has arrived) and the answer brings a table around it.
+// to Python (the latest one, when the previous answer has arrived) and the answer brings a table around it (a
+// cross: steps up and down every slider, so the next press on any slider is drawn from it).
 // Text is only ever set with textContent or drawn with fillText (never parsed as HTML).
 
 const INSTANCES = new WeakMap();
@@ -10,7 +11,7 @@ const KEY_DECIMALS = 6; // the table key of a setting: each slider value with 6 
 const RESEND_AFTER_MS = 4000; // an answer that never came (a failed run): send again
 const SETTLED_EVENT = "crashdash-live-settled"; // window event: see settle_listener.js
 const SETTLE_MS = 250;
-const HAVE_SENT = 80; // settings held that a request lists (the most recent ones)
+const HAVE_SENT = 160; // settings held that a request lists (the most recent ones; a cross holds 49 or 73)
 
 function el(tag, cls, text) {
   const e = document.createElement(tag);
@@ -88,6 +89,7 @@ class LiveChart {
     }
     while (this.table.size > data.table_limit) this.table.delete(this.table.keys().next().value);
     this.answerKey = this.specs.map((sp) => Number(data.values[sp.name]).toFixed(KEY_DECIMALS)).join("|");
+    this.root.setAttribute("data-answered", this.answerKey); // the setting of the latest answer (tests, benchmark)
     this.seq = Math.max(this.seq, data.ack || 0);
     const inFlight = this.sentSeq > (data.ack || 0) && performance.now() - this.sentAt < RESEND_AFTER_MS;
     if (!inFlight && !this.sendQueued) { // (a queued send carries a newer local setting than this answer)
