@@ -500,6 +500,11 @@ def _figures_occupant(analysis, data: Mapping[str, Any]) -> str:
     return out
 
 
+def _of_fit(name: str, doc: str) -> Any:
+    """A read-only attribute of :class:`ModelLabResult` that is its final fit's own value ``name``."""
+    return property(lambda self: getattr(self.fit, name), doc=doc)
+
+
 @dataclass(frozen=True)
 class ModelLabResult:
     """The model lab's final model for a test, with the error after each step (Kelvin, then each effect added).
@@ -521,45 +526,14 @@ class ModelLabResult:
     error_history: tuple[Mapping[str, Any], ...]
     response: Any = field(default=None, repr=False, compare=False)
 
-    @property
-    def model(self) -> str:
-        """The final model string, e.g. ``"kelvin+plastic_unloading"``."""
-        return str(self.fit.model)
-
-    @property
-    def parameters(self) -> Mapping[str, float]:
-        """Fitted values, name → value [SI units as in the names]."""
-        return self.fit.parameters
-
-    @property
-    def nrmse(self) -> float:
-        """RMS(model − measured)/max|measured| over [contact, separation] [-]."""
-        return float(self.fit.nrmse)
-
-    @property
-    def max_crush_m(self) -> float | None:
-        """Model C [m] (None when the model never stops)."""
-        return self.fit.max_crush_m
-
-    @property
-    def time_of_max_crush_s(self) -> float | None:
-        """Model t_m [s] (None when the model never stops)."""
-        return self.fit.time_of_max_crush_s
-
-    @property
-    def separation_time_s(self) -> float | None:
-        """Model separation [s] (None when not within the window)."""
-        return self.fit.separation_time_s
-
-    @property
-    def restitution(self) -> float | None:
-        """Model COR [-] (None without separation)."""
-        return self.fit.restitution
-
-    @property
-    def n_evaluations(self) -> int:
-        """Model evaluations the final fit used."""
-        return int(self.fit.n_evaluations)
+    model = _of_fit("model", "the final model string, e.g. ``kelvin+plastic_unloading``")
+    parameters = _of_fit("parameters", "fitted values, name → value [SI units as in the names]")
+    nrmse = _of_fit("nrmse", "RMS(model − measured)/max|measured| over [contact, separation] [-]")
+    max_crush_m = _of_fit("max_crush_m", "model C [m] (None when the model never stops)")
+    time_of_max_crush_s = _of_fit("time_of_max_crush_s", "model t_m [s] (None when the model never stops)")
+    separation_time_s = _of_fit("separation_time_s", "model separation [s] (None when not within the window)")
+    restitution = _of_fit("restitution", "model COR [-] (None without separation)")
+    n_evaluations = _of_fit("n_evaluations", "model evaluations the final fit used")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able dict (parameters sorted by name)."""
