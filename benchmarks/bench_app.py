@@ -4,15 +4,19 @@ Starts ``streamlit run app.py`` on a free port, uploads a synthetic 20 kHz recor
 opens the Kelvin page in headless Debian Chromium, moves the ζ slider of the live chart (``pages/_live_chart.py``)
 ``--moves`` times (one arrow key each, alternating direction) and, for each move, measures in the page's clock from just
 before the key press until the figure's legend shows the new ζ (checked every animation frame; the element draws the
-canvas and then sets the legend in the same task). Then presses alternating between the ζ and f sliders: each
-setting is outside the table of precomputed settings (which runs along the slider moved last), so the figure waits
-for the fragment's answer: the Streamlit round trip. Prints the medians and
+canvas and then sets the legend in the same task). After each move it waits for the fragment's answer to that
+setting (as a user's next press comes a moment later). Then presses alternating between the ζ and f sliders (a user
+tuning a model): the table of precomputed settings is a cross along every slider, so these are drawn from it too.
+Last, PageUp presses alternating between the sliders (ten steps each, beyond what one answer brings): each setting is
+outside the table, so the figure waits for the fragment's answer, the Streamlit round trip. Prints the medians and
 the spread. Goal: median ≤ 100 ms.
 
 Also prints two server-side costs measured in-process: the old path's redraw of the whole live fragment (the Kelvin
 trial and three figures, each through ``st.plotly_chart``'s own conversion and JSON; kept for comparison with earlier
-runs) and one table entry of the new path (trial + ``live.trial_payload`` + JSON), and the load average (the machine
-is shared: compare runs at a similar load).
+runs), one table entry of the new path (trial + ``live.trial_payload`` + JSON), one answer's table (the Kelvin
+page's entries at the current setting and the ``NEW_PER_ANSWER`` nearest new settings of the cross, as
+``pages/_live_chart.py`` builds them: time and JSON size), and the load average (the machine is shared: compare runs
+at a similar load).
 
     .venv/bin/python benchmarks/bench_app.py [--moves 25] [--duration-s 1.0]
 """
@@ -37,6 +41,8 @@ ROOT_JS = ("() => { for (const h of document.querySelectorAll('*')) "
            "if (h.shadowRoot && h.shadowRoot.querySelector('.lc')) return h.shadowRoot.querySelector('.lc'); }")
 LEGEND_JS = "(() => { const r = (%s)(); return r ? [...r.querySelectorAll('.legendtext')].map(e => e.textContent)" \
             ".join('|') : ''; })()" % ROOT_JS
+ANSWERED_JS = ("() => { const r = (%s)(); return r && !r.classList.contains('lc-stale') "
+               "&& r.getAttribute('data-answered') === r.getAttribute('data-drawn'); }" % ROOT_JS)
 
 
 def server_side_cost(csv: Path, repeats: int = 30) -> float:
@@ -93,9 +99,41 @@ def entry_cost(csv: Path, repeats: int = 30) -> float:
     return statistics.median(times)
 
 
+def answer_cost(csv: Path, repeats: int = 10) -> tuple[float, float, int]:
+    """Median seconds and JSON bytes of one answer's table on the Kelvin page (the current setting and the
+    ``NEW_PER_ANSWER`` nearest settings of its cross, none cached), and the number of entries in it."""
+    import json
+
+    from crashdash import live
+    from crashdash.analysis import analyze_record
+    from crashdash.readers import read_crash_file
+    from pages import _live_chart, _widgets
+
+    analysis = analyze_record(read_crash_file(csv))
+    sliders = (_live_chart.LiveSlider("zeta", "kelvin_zeta", "ζ", (0.0, 1.5), 0.005, 3),
+               _live_chart.LiveSlider("f_hz", "kelvin_f_hz", "f", (0.2, 30.0), 0.01, 2))  # as pages/kelvin_model.py
+
+    def entry(values: dict[str, float]) -> dict:
+        trial = live.kelvin_trial(analysis.pulse, analysis.metrics, zeta=values["zeta"], f_hz=values["f_hz"])
+        return _live_chart._entry_json(_live_chart.LiveEntry(
+            trial=trial, legend=f"Kelvin ζ={values['zeta']:.3f}, f={values['f_hz']:.2f} Hz",
+            metrics=_widgets.trial_metric_texts(trial)))
+
+    times, sizes = [], []
+    for i in range(repeats):
+        centre = {"zeta": round(0.2 + 0.05 * i, 10), "f_hz": 5.0}
+        settings = _live_chart.neighbourhood(centre, sliders, "zeta")[:1 + _live_chart.NEW_PER_ANSWER]
+        t0 = time.perf_counter()
+        table = {_live_chart.setting_key(v, sliders): entry(v) for v in settings}
+        sizes.append(len(json.dumps(table)))
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), statistics.median(sizes), len(settings)
+
+
 def timed_moves(page, keys: list[str], warmup: int, focus: list | None = None) -> list[float]:
     """Milliseconds from each key press to the legend showing a new setting (after ``warmup`` untimed presses);
-    with ``focus``, press ``i`` goes to slider ``focus[i % len(focus)]`` (focused before the clock starts)."""
+    with ``focus``, press ``i`` goes to slider ``focus[i % len(focus)]`` (focused before the clock starts). After each
+    press, waits until the fragment has answered that setting (the element marks it ``data-answered``)."""
     from playwright.sync_api import expect
 
     app = page.locator('[data-testid="stApp"]')
@@ -112,6 +150,7 @@ def timed_moves(page, keys: list[str], warmup: int, focus: list | None = None) -
             arg=old, polling="raf")
         if i >= warmup:
             out.append(float(handle.json_value()))
+        page.wait_for_function(ANSWERED_JS)
         expect(app).to_have_attribute("data-test-script-state", "notRunning")
         page.wait_for_timeout(150)  # let the browser settle between moves
     return out
@@ -142,12 +181,16 @@ def main(argv: list[str] | None = None) -> int:
     print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     print(f"old path, server-side redraw (trial + 3 figures + JSON): {server_side_cost(csv) * 1000:.1f} ms median")
     print(f"new path, one table entry (trial + payload + JSON): {entry_cost(csv) * 1000:.1f} ms median")
+    answer_s, answer_bytes, answer_n = answer_cost(csv)
+    print(f"one answer's table ({answer_n} entries, none cached): {answer_s * 1000:.0f} ms median, "
+          f"{answer_bytes / 1000:.0f} kB JSON (load {os.getloadavg()[0]:.2f})")
 
     port = free_port()
     log = work / "server.log"
     proc = start_server(port, log)
     url = f"http://127.0.0.1:{port}"
     hits: list[float] = []
+    alternating: list[float] = []
     jumps: list[float] = []
     try:
         wait_healthy(url, proc, 90.0, log)
@@ -170,14 +213,18 @@ def main(argv: list[str] | None = None) -> int:
             page.get_by_role("slider", name="Damping ratio").first.focus()
             # the first two moves warm up (not counted)
             hits = timed_moves(page, ["ArrowRight" if i % 2 == 0 else "ArrowLeft" for i in range(args.moves + 2)], 2)
-            # alternating sliders, always up: every setting is new and off the table (its slider was not moved last)
+            # alternating sliders, always up: every setting is new, one step along the cross of the previous answer
             sliders = [page.get_by_role("slider", name=name).first for name in ("Damping ratio", "Natural frequency")]
-            jumps = timed_moves(page, ["ArrowRight"] * (max(6, args.moves // 2) + 1), 1, focus=sliders)
+            alternating = timed_moves(page, ["ArrowRight"] * (args.moves + 1), 1, focus=sliders)
+            # alternating sliders, ten steps up: beyond what an answer brings, so each waits for the round trip
+            jumps = timed_moves(page, ["PageUp"] * (max(6, args.moves // 2) + 1), 1, focus=sliders)
             browser.close()
     finally:
         stop_server(proc)
     print(_summary("key press → redrawn figure (setting in the table)", hits) + " (goal: median ≤ 100 ms)")
-    print(_summary("alternating ζ/f press → redrawn figure (outside the table: the Streamlit round trip)", jumps))
+    print(_summary("alternating ζ/f press → redrawn figure (in the table: its cross)", alternating)
+          + " (goal: median ≤ 100 ms)")
+    print(_summary("alternating ζ/f PageUp → redrawn figure (outside the table: the Streamlit round trip)", jumps))
     print(f"load average after: {os.getloadavg()[0]:.2f}")
     return 0
 

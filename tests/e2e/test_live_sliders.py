@@ -105,3 +105,47 @@ def test_maxwell_slider_to_the_end_warns_beyond_the_transition(app_url, page):
     # the drawn setting (ζ|f|shift, 6 decimals) is the new shift: the legend names ζ and f only
     expect(page.locator(".lc")).to_have_attribute("data-drawn", re.compile(rf"^3\.000000\|[0-9.]+\|{moved:.6f}$"))
     assert_no_exception(page)
+
+
+def test_alternating_zeta_and_f_presses_are_drawn_from_the_table_with_crashdashs_numbers(app_url, page, tmp_path):
+    # a user tuning the model moves ζ, then f, then ζ again: the table is a cross along every slider, so each press is
+    # drawn at once (before any answer could arrive), and shows the numbers crashdash computes for that setting
+    csv = tmp_path / "alternate.csv"
+    csv.write_text(kelvin_test_file(mass_kg=1300.0, impact_speed_kmh=40.0, zeta=0.3, f_hz=5.0, seed=3))
+    analysis = analyze_record(read_crash_file(csv))
+    open_app(page, app_url)
+    page.locator('[data-testid="stFileUploaderDropzoneInput"]').set_input_files(str(csv))
+    wait_idle(page)
+    expect(page.locator('[data-testid="stSidebar"]')).to_contain_text("alternate.csv")  # the active test
+    go_to(page, "kelvin")
+    expect(_legend(page).nth(1)).to_contain_text("Kelvin ζ=")
+    root = page.locator(".lc")
+    zeta, f_hz = _value(page, "Damping ratio"), _value(page, "Natural frequency")
+    m1 = analysis.kelvin_method1  # the page starts from method 1 of this file
+    assert zeta == pytest.approx(m1.zeta, abs=1e-9) and f_hz == pytest.approx(m1.f_hz, abs=1e-9)
+    expect(root).to_have_attribute("data-answered", f"{zeta:.6f}|{f_hz:.6f}")
+    presses = [("Damping ratio", "ArrowRight"), ("Natural frequency", "ArrowRight"), ("Damping ratio", "ArrowLeft"),
+               ("Natural frequency", "ArrowLeft"), ("Damping ratio", "ArrowLeft"), ("Natural frequency", "ArrowRight")]
+    for label, key in presses:
+        _slider(page, label).focus()
+        page.keyboard.press(key)
+        sign = 1 if key == "ArrowRight" else -1
+        if label == "Damping ratio":
+            zeta = round(zeta + sign * 0.005, 10)
+        else:
+            f_hz = round(f_hz + sign * 0.01, 10)
+        setting = f"{zeta:.6f}|{f_hz:.6f}"
+        # drawn synchronously in the key handler from the table: no "computing" status, not dimmed
+        drawn = root.evaluate("r => [r.getAttribute('data-drawn'), r.classList.contains('lc-stale'), "
+                              "r.querySelector('.lc-status').textContent]")
+        assert drawn == [setting, False, ""], (label, key)
+        expect(_legend(page).nth(1)).to_have_text(f"Kelvin ζ={zeta:.3f}, f={f_hz:.2f} Hz")
+        trial = live.kelvin_trial(analysis.pulse, analysis.metrics, zeta=zeta, f_hz=f_hz)
+        expect(metric_value(page, "NRMSE acceleration")).to_have_text(f"{trial.errors.nrmse_accel * 100:.2f} %")
+        expect(metric_value(page, "c [kN·s/m]")).to_have_text(f"{trial.c_ns_per_m / 1000:.4g}")
+        expect(metric_value(page, "k [kN/m]")).to_have_text(f"{trial.k_n_per_m / 1000:.4g}")
+        expect(root).to_have_attribute("data-answered", setting)  # the answer around it came (a user's pause)
+        wait_idle(page)
+    assert _value(page, "Damping ratio") == pytest.approx(zeta, abs=1e-9)
+    assert _value(page, "Natural frequency") == pytest.approx(f_hz, abs=1e-9)
+    assert_no_exception(page)
