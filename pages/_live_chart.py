@@ -4,19 +4,20 @@ Not a page. A Streamlit components v2 element (``pages/_live_chart/live_chart.js
 step) owns the model's sliders. crashdash computes every number: this module asks the page for the trial at each
 slider setting (a :mod:`crashdash.live` trial, its legend name, metric texts and notes) and ships a *table* of them
 (the current setting and up to ``RADIUS`` slider steps either side along *each* slider: a cross, so a press on any
-slider is drawn at once) with the figure built by :func:`crashdash.figures.model_comparison_figure`. The browser redraws a setting from the table at once,
-without the Streamlit round trip (which alone takes ~0.2 s on the shared benchmark machine,
-``benchmarks/bench_app.py``), and sends the setting; the fragment reruns, stores it in the page's session-state keys
-and answers with the table around it. A setting outside the table (a long drag, a jump) is drawn when that answer
-arrives. Trials are kept in the app cache and an answer computes at most ``NEW_PER_ANSWER`` new ones and ships at
-most ``SENT_PER_ANSWER`` (nearest first, the axes interleaved: one step up and down every slider, then two, …), so it
-stays quick and small; the browser lists the settings it holds and the answer leaves them out.
+slider is drawn at once) with the figure built by :func:`crashdash.figures.model_comparison_figure`. The browser
+redraws a setting from the table at once, without the Streamlit round trip (which alone takes ~0.2-0.4 s on the shared
+benchmark machine, ``benchmarks/bench_app.py``), and sends the setting; the fragment reruns, stores it in the page's
+session-state keys and answers with the table around it. A setting outside the table (a long drag, a jump) is drawn
+when that answer arrives. Trials are kept in the app cache and an answer computes at most ``NEW_PER_ANSWER`` new ones
+and ships at most ``SENT_PER_ANSWER`` (nearest first, the sliders interleaved: one step up and down every slider, then
+two, …), so it stays quick and small; the browser lists the settings it holds and the answer leaves them out.
 
 The element draws on a canvas (axes, titles, colours, dashes, legend names and marks taken from the crashdash figure;
-text drawn literally, the legend and metrics set as ``textContent``): loading Plotly into the element would mean
-re-sending its 4.6 MB with every rerun (inline JS is part of each message) or an installed package's asset
-directory. The pages' smaller figures stay ``st.plotly_chart`` in a fragment of their own that
-:func:`rerun_when_settled` reruns once a setting has held still, so they never delay the browser mid-gesture.
+text drawn literally, the legend and metrics set as ``textContent``; a hover readout, in place of Plotly's, gives the
+time under the cursor and each trace's value there, linear between the drawn points, as ``textContent``): loading
+Plotly into the element would mean re-sending its 4.6 MB with every rerun (inline JS is part of each message) or an
+installed package's asset directory. The pages' smaller figures stay ``st.plotly_chart`` in a fragment of their own
+that :func:`rerun_when_settled` reruns once a setting has held still, so they never delay the browser mid-gesture.
 
 Snap buttons and new tests write the session-state keys as before; the element adopts them when no answer is due.
 """
@@ -51,7 +52,8 @@ RADIUS = 12
 """Slider steps either side of the current setting that the table holds, along each slider (a cross)."""
 NEW_PER_ANSWER = 8
 """Table settings computed at most per answer (nearest first; the rest come with the next answers). Eight covers
-one and two steps up and down both Kelvin sliders (~11 ms each on the benchmark machine, ``benchmarks/bench_app.py``)."""
+one and two steps up and down both Kelvin sliders (~7-11 ms each on the benchmark machine: ``benchmarks/bench_app.py``
+times one answer)."""
 SENT_PER_ANSWER = 24
 """Table settings (besides the current one) an answer ships at most, computed or from the cache (~25 kB each)."""
 TABLE_LIMIT = 200

@@ -306,11 +306,15 @@ def test_the_live_charts_table_holds_crashdash_trials_along_every_slider():
     assert after["values"]["f_hz"] == f_up and after["axis"] == "f_hz" and after["figure"] is None  # figure held
     current = setting_key(after["values"], [SimpleNamespace(name=s["name"]) for s in after["sliders"]])
     assert set(after["table"]) & set(held) <= {current}  # only the current entry is sent again (if held)
-    offsets = {(n, round(v)) for k in after["table"] for n, v in _steps_off(k, after["values"], after["sliders"]).items()
-               if abs(v) > 1e-3}
-    # ζ one step up and down at the new f: new; f one step either side (the old setting, and two steps up from it)
-    # came with the first answer: the browser holds them
-    assert {("zeta", 1), ("zeta", -1), ("f_hz", 2)} <= offsets and not {("f_hz", 1), ("f_hz", -1)} & offsets
+    offsets = {(n, round(v)) for k in after["table"]
+               for n, v in _steps_off(k, after["values"], after["sliders"]).items() if abs(v) > 1e-3}
+    # ζ one step up and down at the new f: off the first cross, so new; f one step either side (the old setting, and
+    # two steps up from it) came with the first answer: the browser holds them, and now holds every neighbour
+    assert {("zeta", 1), ("zeta", -1)} <= offsets and not {("f_hz", 1), ("f_hz", -1)} & offsets
+    holds = {(n, round(v)) for k in [*held, *after["table"]]
+             for n, v in _steps_off(k, after["values"], after["sliders"]).items() if abs(v) > 1e-3
+             and sum(abs(w) > 1e-3 for w in _steps_off(k, after["values"], after["sliders"]).values()) == 1}
+    assert {("zeta", 1), ("zeta", -1), ("f_hz", 1), ("f_hz", -1)} <= holds
 
 
 def test_the_table_cross_is_nearest_first_interleaved_and_within_bounds():

@@ -36,6 +36,23 @@ function niceTicks(lo, hi, target) {
   return { step, ticks };
 }
 
+// The value of a trace (x ascending) at x, linear between its points; null outside its extent.
+function valueAt(xs, ys, x) {
+  const n = xs.length;
+  if (!n || x < xs[0] || x > xs[n - 1]) return null;
+  let lo = 0, hi = n - 1;
+  while (hi - lo > 1) {
+    const mid = (lo + hi) >> 1;
+    if (xs[mid] <= x) lo = mid; else hi = mid;
+  }
+  if (xs[hi] === xs[lo]) return ys[lo];
+  return ys[lo] + ((ys[hi] - ys[lo]) * (x - xs[lo])) / (xs[hi] - xs[lo]);
+}
+
+function sig(v) {
+  return Math.abs(v) < 1e-12 ? "0" : String(Number(v.toPrecision(4)));
+}
+
 function tickText(v, step) {
   const decimals = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
   return v.toFixed(decimals);
@@ -55,7 +72,13 @@ class LiveChart {
     this.canvas = el("canvas");
     this.canvas.setAttribute("role", "img");
     this.legend = el("div", "lc-legend");
-    this.figureBox.append(this.canvas, this.legend);
+    this.cursor = el("div", "lc-cursor"); // the hover readout's vertical line over the canvas
+    this.cursor.hidden = true;
+    this.readout = el("div", "lc-readout"); // time under the cursor and each trace's value there (text)
+    this.figureBox.append(this.canvas, this.cursor, this.readout, this.legend);
+    this.hoverX = null;
+    this.canvas.addEventListener("mousemove", (ev) => this.hover(ev.offsetX));
+    this.canvas.addEventListener("mouseleave", () => this.hover(null));
     this.root.append(this.sliderBox, this.status, this.metricBox, this.noteBox, this.figureBox);
     this.identity = null;
     this.table = new Map();
@@ -372,6 +395,8 @@ class LiveChart {
       g.fillText(v.label, X(v.x), m.t - 2);
       g.fillStyle = f.font_color;
     }
+    this.plot = { x0, x1, left: m.l, width: plotW, top: m.t, height: plotH, traces };
+    this.showReadout();
     this.canvas.setAttribute("aria-label", `${f.aria_label} ${entry.legend}`);
     // legend: HTML text under the canvas
     this.legend.replaceChildren();
@@ -386,6 +411,37 @@ class LiveChart {
     }
   }
 }
+
+LiveChart.prototype.hover = function (offsetX) {
+  this.hoverX = offsetX;
+  this.showReadout();
+};
+
+// The hover readout: the time under the cursor, then per axis each trace's value there (text, set as textContent).
+LiveChart.prototype.showReadout = function () {
+  const p = this.plot;
+  const inside = p && this.hoverX !== null && this.hoverX >= p.left && this.hoverX <= p.left + p.width;
+  this.cursor.hidden = !inside;
+  if (!inside) {
+    this.readout.textContent = "";
+    this.readout.removeAttribute("data-t");
+    return;
+  }
+  const t = p.x0 + ((this.hoverX - p.left) / p.width) * (p.x1 - p.x0);
+  Object.assign(this.cursor.style, { left: `${this.hoverX}px`, top: `${p.top}px`, height: `${p.height}px` });
+  const parts = [`${this.figure.x_title} ${sig(t)}`];
+  this.figure.axes.forEach((a, i) => {
+    const values = [];
+    for (const tr of p.traces) {
+      if (tr.axis !== i) continue;
+      const v = valueAt(tr.x, tr.y, t);
+      if (v !== null) values.push(`${tr.name} ${sig(v)}`);
+    }
+    if (values.length) parts.push(`${a.title}: ${values.join(", ")}`);
+  });
+  this.readout.textContent = parts.join(" · ");
+  this.readout.setAttribute("data-t", String(t)); // the exact time shown (tests)
+};
 
 export default function (component) {
   const { data, parentElement, setStateValue } = component;

@@ -149,3 +149,74 @@ def test_alternating_zeta_and_f_presses_are_drawn_from_the_table_with_crashdashs
     assert _value(page, "Damping ratio") == pytest.approx(zeta, abs=1e-9)
     assert _value(page, "Natural frequency") == pytest.approx(f_hz, abs=1e-9)
     assert_no_exception(page)
+
+
+def _readout_numbers(text: str, legend: str) -> dict[str, dict[str, float]]:
+    """axis title → {"measured": value, "model": value} from the hover readout's text."""
+    out = {}
+    for part in text.split(" · ")[1:]:
+        title, values = part.split(": ", 1)
+        found = {}
+        measured = re.search(r"(?:^|, )measured (\S+?)(?:,|$)", values)
+        model = re.search(re.escape(legend) + r" (\S+?)(?:,|$)", values)
+        if measured:
+            found["measured"] = float(measured.group(1))
+        if model:
+            found["model"] = float(model.group(1))
+        out[title] = found
+    return out
+
+
+def test_hover_reads_out_the_time_and_the_measured_and_model_values_there(app_url, page, tmp_path, artifacts):
+    import numpy as np
+
+    from crashdash import figures
+    from crashdash.units import G_MPS2
+
+    csv = tmp_path / "hover.csv"
+    csv.write_text(kelvin_test_file(mass_kg=1300.0, impact_speed_kmh=40.0, zeta=0.3, f_hz=5.0, seed=3))
+    analysis = analyze_record(read_crash_file(csv))
+    open_app(page, app_url)
+    page.locator('[data-testid="stFileUploaderDropzoneInput"]').set_input_files(str(csv))
+    wait_idle(page)
+    expect(page.locator('[data-testid="stSidebar"]')).to_contain_text("hover.csv")
+    go_to(page, "kelvin")
+    expect(_legend(page).nth(1)).to_contain_text("Kelvin ζ=")
+    zeta, f_hz = _value(page, "Damping ratio"), _value(page, "Natural frequency")
+    legend = f"Kelvin ζ={zeta:.3f}, f={f_hz:.2f} Hz"
+    readout = page.locator(".lc .lc-readout")
+    expect(readout).to_have_text("")
+    canvas = page.locator(".lc canvas")
+    box = canvas.bounding_box()
+    canvas.hover(position={"x": box["width"] * 0.3, "y": box["height"] * 0.5})
+    expect(readout).to_contain_text("time since contact [s] ")
+    expect(page.locator(".lc .lc-cursor")).to_be_visible()
+    t = float(readout.get_attribute("data-t"))
+    text = readout.text_content()
+    assert float(text.split(" · ")[0].rsplit(" ", 1)[1]) == pytest.approx(t, rel=1e-3)  # 4 significant digits
+    page.locator(".lc").screenshot(path=str(artifacts / "live-chart-hover.png"))
+    values = _readout_numbers(text, legend)
+    assert list(values) == ["a [g]", "v [m/s]", "x [m]"]
+    # the model's values: crashdash's trial at this setting (the curves the element drew), 4 significant digits
+    trial = live.kelvin_trial(analysis.pulse, analysis.metrics, zeta=zeta, f_hz=f_hz)
+    curves = live.trial_payload(trial, max_points=figures.MODEL_POINTS)["curves"]
+    for title, curve in zip(values, curves):
+        expected = float(np.interp(t, curve["x"], curve["y"]))
+        assert values[title]["model"] == pytest.approx(expected, rel=1e-3, abs=1e-9), title
+    # the measured values: the pulse at t (the figure's min/max decimation moves a smooth curve very little)
+    pulse = analysis.pulse
+    sel = live.contact_window(pulse, analysis.metrics)
+    t0 = pulse.time_s[sel]
+    for title, series in (("a [g]", pulse.accel_mps2[sel] / G_MPS2), ("v [m/s]", pulse.velocity_mps[sel]),
+                          ("x [m]", pulse.crush_m[sel])):
+        span = float(np.ptp(series))
+        tol = 0.05 * span if title == "a [g]" else 0.01 * span
+        assert values[title]["measured"] == pytest.approx(float(np.interp(t, t0, series)), abs=tol), title
+    # a key press while hovering: the readout follows the new setting
+    _slider(page, "Damping ratio").focus()
+    page.keyboard.press("ArrowRight")
+    new_legend = f"Kelvin ζ={round(zeta + 0.005, 10):.3f}, f={f_hz:.2f} Hz"
+    expect(readout).to_contain_text(new_legend)
+    page.mouse.move(1, 1)  # off the canvas: the readout goes
+    expect(readout).to_have_text("")
+    assert_no_exception(page)
