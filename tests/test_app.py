@@ -367,6 +367,12 @@ def test_the_maxwell_live_chart_draws_the_kelvin_reference_and_compares_with_it(
     models = {traces[i]["name"] for i in data["figure"]["model_traces"]}
     assert len(models) == 1 and models.pop().startswith("Maxwell ζ=")
     assert "Kelvin (fit)" in {t["name"] for t in traces}  # the fixed reference stays in the figure
+    offsets = {(n, round(v)) for k in data["table"]
+               for n, v in _steps_off(k, data["values"], data["sliders"]).items() if abs(v) > 1e-3}
+    for s in data["sliders"]:  # one step up and down ζ, f and the contact shift (where the bounds allow)
+        for sign in (1, -1):
+            if s["min"] <= data["values"][s["name"]] + sign * s["step"] <= s["max"]:
+                assert (s["name"], sign) in offsets, (s["name"], sign)
     entry = live_entry(at, "maxwell_live")
     assert any(kind == "info" and "vs Kelvin (fit)" in text for kind, text in entry["notes"])
     set_live(at, "maxwell_shift_ms", -2.0)
