@@ -28,6 +28,7 @@ from crashdash.models.response import Response
 from crashdash.models.scoring import nrmse, score_model, window_end_s
 from crashdash.models.scoring import contact_window as _window
 from crashdash.pulse import ProcessedPulse, PulseMetrics
+from crashdash.serialize import field_values, to_jsonable
 from crashdash.units import G_MPS2
 
 
@@ -236,10 +237,6 @@ PAYLOAD_DIGITS: dict[str, int] = {"t_s": 7, "accel_g": 4, "velocity_mps": 5, "cr
 so the JSON stays short."""
 
 
-def _finite_or_none(value: float | None) -> float | None:
-    return None if value is None or not math.isfinite(value) else float(value)
-
-
 def trial_payload(trial: ModelTrial, *, max_points: int) -> dict[str, object]:
     """One trial as a JSON-able dict for a client-side drawing: its parameters, errors and decimated curves.
 
@@ -269,17 +266,7 @@ def trial_payload(trial: ModelTrial, *, max_points: int) -> dict[str, object]:
         xs, ys = minmax_downsample(t, np.asarray(values, dtype=np.float64), max_points=max_points)
         curves.append({"quantity": quantity, "x": np.round(xs, PAYLOAD_DIGITS["t_s"]).tolist(),
                        "y": np.round(ys, PAYLOAD_DIGITS[quantity]).tolist()})
-    e = trial.errors
-    errors = {
-        "nrmse_accel": _finite_or_none(e.nrmse_accel),
-        "nrmse_velocity": _finite_or_none(e.nrmse_velocity),
-        "nrmse_crush": _finite_or_none(e.nrmse_crush),
-        "model_tm_s": _finite_or_none(e.model_tm_s),
-        "model_crush_m": _finite_or_none(e.model_crush_m),
-        "tm_error": _finite_or_none(e.tm_error),
-        "crush_error": _finite_or_none(e.crush_error),
-        "filtered_cfc": e.filtered_cfc,
-    }
-    return {"model": trial.model, "zeta": trial.zeta, "f_hz": trial.f_hz, "k_n_per_m": _finite_or_none(trial.k_n_per_m),
-            "c_ns_per_m": _finite_or_none(trial.c_ns_per_m),
-            "separation_time_s": _finite_or_none(trial.separation_time_s), "errors": errors, "curves": curves}
+    scalars = to_jsonable({"model": trial.model, "zeta": trial.zeta, "f_hz": trial.f_hz,
+                           "k_n_per_m": trial.k_n_per_m, "c_ns_per_m": trial.c_ns_per_m,
+                           "separation_time_s": trial.separation_time_s, "errors": field_values(trial.errors)})
+    return {**scalars, "curves": curves}  # the curves are finite rounded floats already

@@ -38,7 +38,7 @@ import streamlit as st
 
 from crashdash import figures, live
 from crashdash.errors import CrashDataError
-from pages import _cache, _state
+from pages import _cache, _state, _widgets
 
 _ASSETS = Path(__file__).with_name("_live_chart")
 COMPONENT_NAME = "crashdash_live_chart"
@@ -112,7 +112,8 @@ def setting_key(values: dict[str, float], sliders: Sequence[LiveSlider]) -> str:
 
 
 def _clip(value: float, s: LiveSlider) -> float:
-    return float(min(max(round(value, 10), s.bounds[0]), s.bounds[1]))
+    """``value`` on slider ``s``: rounded off its float steps, within its bounds (:func:`pages._widgets.clip`)."""
+    return _widgets.clip(round(value, 10), s.bounds)
 
 
 def neighbourhood(values: dict[str, float], sliders: Sequence[LiveSlider], axis: str | None = None,
