@@ -5,6 +5,7 @@ text."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 
@@ -37,16 +38,23 @@ def _legend(page):
     return page.locator(".lc .legendtext")  # Playwright's CSS engine reaches into the element's shadow root
 
 
-def test_keyboard_moves_redraw_with_crashdashs_numbers_and_snap_restores(app_url, page, tmp_path, artifacts):
-    csv = tmp_path / HOSTILE_NAME
-    csv.write_text(kelvin_test_file(mass_kg=1100.0, impact_speed_kmh=48.0, zeta=0.25, f_hz=4.5, seed=11))
-    analysis = analyze_record(read_crash_file(csv))  # the file states its mass and speed: the app's inputs
+def _kelvin_page_on(page, app_url: str, csv: Path):
+    """Upload ``csv``, wait until it is the active test (its name in the sidebar, as typed), open the Kelvin page
+    with its live chart drawn; the file's analysis as ``crashdash`` computes it (the file states mass and speed)."""
+    analysis = analyze_record(read_crash_file(csv))
     open_app(page, app_url)
     page.locator('[data-testid="stFileUploaderDropzoneInput"]').set_input_files(str(csv))
     wait_idle(page)
-    expect(page.locator('[data-testid="stSidebar"]')).to_contain_text(HOSTILE_NAME)  # shown as typed
+    expect(page.locator('[data-testid="stSidebar"]')).to_contain_text(csv.name)
     go_to(page, "kelvin")
     expect(_legend(page).nth(1)).to_contain_text("Kelvin ζ=")
+    return analysis
+
+
+def test_keyboard_moves_redraw_with_crashdashs_numbers_and_snap_restores(app_url, page, tmp_path, artifacts):
+    csv = tmp_path / HOSTILE_NAME
+    csv.write_text(kelvin_test_file(mass_kg=1100.0, impact_speed_kmh=48.0, zeta=0.25, f_hz=4.5, seed=11))
+    analysis = _kelvin_page_on(page, app_url, csv)  # the hostile name shows in the sidebar as typed
     m1 = analysis.kelvin_method1
     zeta0, f0 = _value(page, "Damping ratio"), _value(page, "Natural frequency")
     assert zeta0 == pytest.approx(m1.zeta, abs=1e-9) and f0 == pytest.approx(m1.f_hz, abs=1e-9)  # starts at method 1
@@ -112,13 +120,7 @@ def test_alternating_zeta_and_f_presses_are_drawn_from_the_table_with_crashdashs
     # drawn at once (before any answer could arrive), and shows the numbers crashdash computes for that setting
     csv = tmp_path / "alternate.csv"
     csv.write_text(kelvin_test_file(mass_kg=1300.0, impact_speed_kmh=40.0, zeta=0.3, f_hz=5.0, seed=3))
-    analysis = analyze_record(read_crash_file(csv))
-    open_app(page, app_url)
-    page.locator('[data-testid="stFileUploaderDropzoneInput"]').set_input_files(str(csv))
-    wait_idle(page)
-    expect(page.locator('[data-testid="stSidebar"]')).to_contain_text("alternate.csv")  # the active test
-    go_to(page, "kelvin")
-    expect(_legend(page).nth(1)).to_contain_text("Kelvin ζ=")
+    analysis = _kelvin_page_on(page, app_url, csv)
     root = page.locator(".lc")
     zeta, f_hz = _value(page, "Damping ratio"), _value(page, "Natural frequency")
     m1 = analysis.kelvin_method1  # the page starts from method 1 of this file
@@ -175,13 +177,7 @@ def test_hover_reads_out_the_time_and_the_measured_and_model_values_there(app_ur
 
     csv = tmp_path / "hover.csv"
     csv.write_text(kelvin_test_file(mass_kg=1300.0, impact_speed_kmh=40.0, zeta=0.3, f_hz=5.0, seed=3))
-    analysis = analyze_record(read_crash_file(csv))
-    open_app(page, app_url)
-    page.locator('[data-testid="stFileUploaderDropzoneInput"]').set_input_files(str(csv))
-    wait_idle(page)
-    expect(page.locator('[data-testid="stSidebar"]')).to_contain_text("hover.csv")
-    go_to(page, "kelvin")
-    expect(_legend(page).nth(1)).to_contain_text("Kelvin ζ=")
+    analysis = _kelvin_page_on(page, app_url, csv)
     zeta, f_hz = _value(page, "Damping ratio"), _value(page, "Natural frequency")
     legend = f"Kelvin ζ={zeta:.3f}, f={f_hz:.2f} Hz"
     readout = page.locator(".lc .lc-readout")
