@@ -25,6 +25,7 @@ from crashdash.models.fit import SHIFT_BOUND_S
 from crashdash.models.maxwell import maxwell_tau_m, maxwell_transition_damping
 from crashdash.models.registry import closed_form_model
 from crashdash.models.response import Response
+from crashdash.models.result import relative_error
 from crashdash.models.scoring import nrmse, score_model, window_end_s
 from crashdash.models.scoring import contact_window as _window
 from crashdash.pulse import ProcessedPulse, PulseMetrics
@@ -99,12 +100,6 @@ def contact_window(pulse: ProcessedPulse, metrics: PulseMetrics) -> NDArray[np.b
     return window
 
 
-def _relative(model: float, measured: float | None) -> float | None:
-    if measured is None or measured == 0 or not math.isfinite(model):
-        return None
-    return (model - measured) / measured
-
-
 def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn: ModelFn, *, model_tm_s: float,
                  model_crush_m: float, cell_average: bool = False) -> tuple[Response, ModelErrors]:
     """Score a model against the measurement over the contact window (:func:`contact_window`).
@@ -136,8 +131,8 @@ def model_errors(pulse: ProcessedPulse, metrics: PulseMetrics, model_fn: ModelFn
         nrmse_crush=nrmse(response.crush_m, pulse.crush_m[window]),
         model_tm_s=model_tm_s,
         model_crush_m=model_crush_m,
-        tm_error=_relative(model_tm_s, tm),
-        crush_error=_relative(model_crush_m, metrics.max_crush_m),
+        tm_error=relative_error(model_tm_s, tm),
+        crush_error=relative_error(model_crush_m, metrics.max_crush_m),
         filtered_cfc=cfc,
     )
     return response, errors

@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Any
 
 from crashdash import __version__
 from crashdash.errors import CrashDataError
-from crashdash.models.result import FitResult, fit_summary
+from crashdash.models.result import FitResult, fit_summary, relative_error
 from crashdash.serialize import csv_table, flatten, to_jsonable
 from crashdash.textfmt import format_value
 from crashdash.units import G_MPS2, KMH_PER_MPS
@@ -307,12 +307,6 @@ _FIT_ROWS: tuple[tuple[str, str, str, str], ...] = (
 )
 
 
-def _error(model: float | None, measured: float | None) -> float | None:
-    if model is None or measured is None or measured == 0 or not math.isfinite(model):
-        return None
-    return (model - measured) / measured
-
-
 def _fit_values(fit: Any, data: Mapping[str, Any]) -> dict[str, Any]:
     """A fit's values for the report's tables, whichever fitter made it: its
     :func:`~crashdash.models.result.fit_summary` (parameters by name), the errors of its C and t_m against the measured
@@ -330,8 +324,8 @@ def _fit_values(fit: Any, data: Mapping[str, Any]) -> dict[str, Any]:
     else:
         own = summary = fit.to_dict() if hasattr(fit, "to_dict") else dict(fit)
     values = {**own, **(summary.get("parameters") or {}), **{k: v for k, v in summary.items() if k != "parameters"}}
-    values["crush_error"] = _error(summary.get("max_crush_m"), data.get("max_crush_m"))
-    values["tm_error"] = _error(summary.get("time_of_max_crush_s"), data.get("time_of_max_crush_s"))
+    values["crush_error"] = relative_error(summary.get("max_crush_m"), data.get("max_crush_m"))
+    values["tm_error"] = relative_error(summary.get("time_of_max_crush_s"), data.get("time_of_max_crush_s"))
     return values
 
 
@@ -700,7 +694,7 @@ def _models_summary(analysis, data: Mapping[str, Any], lab_result: Any) -> str:
     else:
         rows.append(["Kelvin, method 1", _sig(m1["k_n_per_m"]), _sig(m1["c_ns_per_m"]),
                      _num(m1["zeta"], ".3g"), "—", _num(m1["crush_error"], "+.1%"),
-                     _num(_error(m1.get("model_tm_s"), data.get("time_of_max_crush_s")), "+.1%"),
+                     _num(relative_error(m1.get("model_tm_s"), data.get("time_of_max_crush_s")), "+.1%"),
                      "feasible" if m1["feasible"] else '<strong class="bad">INFEASIBLE</strong>'])
     for fit, name in ((analysis.kelvin_fit, "Kelvin, least squares"), (analysis.maxwell_fit, "Maxwell, least squares")):
         if fit is None:

@@ -63,6 +63,20 @@ def _finite(value: float | None) -> float | None:
     return None if value is None or not math.isfinite(value) else float(value)
 
 
+def relative_error(model: float | None, measured: float | None) -> float | None:
+    """(model − measured) / measured [-]: how far a fit's C or t_m lies from the measured one; ``None`` without a
+    measured value (or a zero one), or without a finite model value.
+
+    Parameters
+    ----------
+    model : the model's value [any unit]
+    measured : the measured value [same unit]
+    """
+    if model is None or measured is None or measured == 0 or not math.isfinite(model):
+        return None
+    return (model - measured) / measured
+
+
 def fit_summary(fit: FitResult) -> dict[str, Any]:
     """The common JSON-able summary of any fit (:data:`SUMMARY_KEYS`; never-reached times and inf → None).
 
@@ -105,8 +119,8 @@ def fit_rows(fit: FitResult, *, measured_crush_m: float | None = None,
     for label, model, measured in (("C error", s["max_crush_m"], measured_crush_m),
                                    ("t_m error", s["time_of_max_crush_s"], measured_tm_s)):
         if measured is not None and measured != 0:
-            rows.append((label, "—" if model is None else f"{(model - measured) / measured:+.1%}"))
+            rows.append((label, format_value(relative_error(model, measured), "+.1%")))
     return tuple(rows)
 
 
-__all__ = ["SUMMARY_KEYS", "FitResult", "fit_rows", "fit_summary"]
+__all__ = ["SUMMARY_KEYS", "FitResult", "fit_rows", "fit_summary", "relative_error"]
