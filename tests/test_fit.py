@@ -138,3 +138,31 @@ def test_acceptance_synth_file_to_fit(zeta, f_hz, seed):
     fit = fit_kelvin(pulse)
     assert fit.k_n_per_m == pytest.approx(k, rel=0.02)
     assert fit.c_ns_per_m == pytest.approx(c, rel=0.02)
+
+
+def test_a_fit_builds_its_full_length_histories_only_when_read(daq_1200kg):
+    """The fitted response and the compared acceleration over the whole time axis are evaluated when read (a command
+    that reports only the fitted values never holds them): the closed form at the fitted values, shifted by the
+    fitted contact shift, the filtered comparison on the scored segment; they survive pickling (batch workers)."""
+    import pickle
+
+    pulse = daq_1200kg("maxwell", 0.3, 5.0).process(CFC60)
+    fit = fit_maxwell(pulse)
+    assert "response" not in vars(fit) and "compared_accel_mps2" not in vars(fit)
+    t = pulse.time_s
+    expected = maxwell_response(t - fit.contact_shift_s, v0_mps=pulse.v0_mps, k_n_per_m=fit.k_n_per_m,
+                                c_ns_per_m=fit.c_ns_per_m, mass_kg=pulse.mass_kg)
+    np.testing.assert_allclose(fit.response.accel_mps2, expected.accel_mps2, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(fit.response.crush_m, expected.crush_m, rtol=1e-12, atol=1e-12)
+    assert fit.response.time_s is t or np.array_equal(fit.response.time_s, t)
+    assert fit.separation_time_s == pytest.approx(expected.separation_time_s + fit.contact_shift_s, rel=1e-12)
+    seg = fit.score.segment
+    np.testing.assert_array_equal(fit.compared_accel_mps2[seg], fit.score.segment_accel_mps2)
+    np.testing.assert_array_equal(fit.compared_accel_mps2[~seg], fit.response.accel_mps2[~seg])
+    win = fit.score.window
+    assert nrmse(fit.compared_accel_mps2[win], pulse.accel_mps2[win]) == pytest.approx(fit.nrmse, rel=1e-12)
+    back = pickle.loads(pickle.dumps(fit))
+    assert back == fit and np.array_equal(back.response.accel_mps2, fit.response.accel_mps2)
+    assert set(fit.to_dict()) == {"model", "k_n_per_m", "c_ns_per_m", "zeta", "f_hz", "nrmse", "max_crush_m",
+                                  "time_of_max_crush_s", "restitution", "separation_time_s", "crush_error",
+                                  "tm_error", "success", "message", "filtered_cfc", "window_s", "contact_shift_s"}

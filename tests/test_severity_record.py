@@ -240,3 +240,52 @@ def test_figures_mark_the_windows_and_peaks(report_7292):
     assert len(figures.asi_figure(report_7292).data) == 4  # two editions, each with its maximum marked
     rows = figures.criteria_rows(report_7292)
     assert any(r["criterion"].startswith("HIC36") and r["published by the lab"] == 1114.0 for r in rows)
+
+
+def _roadside_record(t: np.ndarray, *, second_impact_s: float | None = None) -> CrashRecord:
+    """A vehicle CG accelerometer in x, y, z: a 100 ms roadside-like impact at contact (12 g x, 8 g y, 2 g z),
+    quiet afterwards, with an optional second 10 g bump in x at ``second_impact_s``."""
+    bump = np.where((t > 0) & (t < 0.1), np.sin(np.pi * np.clip(t, 0, 0.1) / 0.1), 0.0)
+    x = -12 * G_MPS2 * bump
+    if second_impact_s is not None:
+        s = second_impact_s
+        x = x - 10 * G_MPS2 * np.where((t > s) & (t < s + 0.05), np.sin(np.pi * np.clip(t - s, 0, 0.05) / 0.05), 0.0)
+
+    def cg(axis: str) -> ChannelInfo:
+        return ChannelInfo(name=f"a{axis}", description=f"CG {axis}", unit="g", quantity="acceleration",
+                           body="vehicle", vehicle="1", part="vehicle_cg", axis=axis)
+
+    return _record({"ax": (cg("x"), x), "ay": (cg("y"), 8 * G_MPS2 * bump), "az": (cg("z"), 2 * G_MPS2 * bump)}, t)
+
+
+def test_a_long_record_gives_the_criteria_of_its_impact_over_a_bounded_span():
+    """A 20 s recording of a 100 ms impact: the criteria read 1 s before to 3 s after contact (channels of that many
+    samples, not the record's), say so once, and equal those of the same impact recorded for 0.6 s."""
+    from crashdash.severity.record import CRITERIA_LEAD_S, CRITERIA_SPAN_S
+
+    fs = 10_000.0
+    short = severity_for_record(_roadside_record(np.arange(-0.05, 0.6, 1 / fs)), occupant=False)
+    long = severity_for_record(_roadside_record(np.arange(-2.0, 20.0, 1 / fs)), occupant=False)
+    n = long.vehicle_inputs.x.time_s.size
+    assert n == pytest.approx((CRITERIA_LEAD_S + CRITERIA_SPAN_S) * fs, abs=2)
+    assert long.vehicle_inputs.y.time_s.size == n
+    assert sum("the criteria read -1 s to 3 s" in note for note in long.notes) == 1
+    assert not any("criteria read" in note for note in short.notes)
+    for key in ("asi_2010", "asi_1998", "thiv_kmh", "phd_g", "oiv_mps", "ora_g", "olc_g"):
+        a, b = short.get(key).value, long.get(key).value
+        assert a is not None and b == pytest.approx(a, rel=1e-3, abs=1e-6), key
+    assert short.get("asi_2010").value > 0.3  # the impact itself is there, not a window of quiet
+
+
+def test_a_second_impact_after_the_span_is_pointed_out():
+    from crashdash.pulse import PulseSettings, process_pulse
+
+    def report(second_impact_s: float | None):
+        record = _roadside_record(np.arange(-0.05, 8.0, 1e-4), second_impact_s=second_impact_s)
+        pulse = process_pulse(record.signal("ax"), v0_mps=20.0, mass_kg=1500.0,
+                              settings=PulseSettings(detect_contact=None), channels_used=("ax",))
+        return severity_for_record(record, pulse=pulse, occupant=False)
+
+    later = [note for note in report(5.0).notes if "later impact" in note]
+    assert len(later) == 1 and "at 5.0" in later[0] and "10 g" in later[0], later
+    assert not any("later impact" in note for note in report(None).notes)

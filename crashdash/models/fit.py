@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -86,8 +87,16 @@ class ModelFit:
     window_s : (start, end) of the residual window, relative to contact [s]
     contact_shift_s : fitted shift of the model's contact instant from the detected one [s] (0 without fit_shift)
     nfev : residual evaluations used
-    response : the fitted closed-form response on the pulse's time axis (not filtered)
-    compared_accel_mps2 : the model acceleration as compared (filtered when ``filtered_cfc``), on the same axis
+    spec : the fitted closed-form model [-]
+    time_s : the time axis the fit was made on, relative to contact [s] (the pulse's own array, not a copy)
+    v0_mps : impact speed [m/s]
+    mass_kg : vehicle mass [kg]
+    score : how the fitted model scored (:func:`~crashdash.models.scoring.score_model`): its window, the segment it
+        was filtered on and the compared acceleration there
+
+    ``response`` and ``compared_accel_mps2`` (over the whole time axis) are evaluated from the closed form when first
+    read, not held by every fit: a command that reports only the fitted values never builds them (a 50 s record at
+    20 kHz would hold 4 arrays of 8 MB per fit).
     """
 
     model: str
@@ -109,8 +118,27 @@ class ModelFit:
     window_s: tuple[float, float]
     nfev: int
     contact_shift_s: float
-    response: Response = field(repr=False, compare=False)
-    compared_accel_mps2: NDArray[np.float64] = field(repr=False, compare=False)
+    spec: ClosedFormModel = field(repr=False, compare=False)
+    time_s: NDArray[np.float64] = field(repr=False, compare=False)
+    v0_mps: float = field(repr=False)
+    mass_kg: float = field(repr=False)
+    score: ModelScore = field(repr=False, compare=False)
+
+    @cached_property
+    def response(self) -> Response:
+        """The fitted closed-form response on :attr:`time_s` (not filtered) [SI]."""
+        fitted = self.spec.response_fn(
+            v0_mps=self.v0_mps, k_n_per_m=self.k_n_per_m, c_ns_per_m=self.c_ns_per_m, mass_kg=self.mass_kg,
+            contact_shift_s=self.contact_shift_s)
+        return fitted(self.time_s)
+
+    @cached_property
+    def compared_accel_mps2(self) -> NDArray[np.float64]:
+        """The model acceleration as compared (filtered when ``filtered_cfc``), on :attr:`time_s` [m/s²]: the
+        score's segment where it was compared, the closed form elsewhere."""
+        compared = self.response.accel_mps2.copy()
+        compared[self.score.segment] = self.score.segment_accel_mps2
+        return compared
 
     @property
     def parameters(self) -> dict[str, float]:
@@ -125,7 +153,7 @@ class ModelFit:
 
     def to_dict(self) -> dict:
         """JSON-able scalars (``inf`` → None): every field but the histories, the start label and the cost."""
-        return to_jsonable(field_values(self, exclude=("response", "start", "nfev")))
+        return to_jsonable(field_values(self, exclude=("start", "nfev", "spec", "v0_mps", "mass_kg", "score")))
 
 
 def _starts(spec: ClosedFormModel, v0: float, m: float, tm: float | None, crush: float | None
@@ -267,12 +295,9 @@ def fit_model_to_pulse(
     shift_s = float(sol.x[2]) / 1000.0 if fit_shift else 0.0
     k, c = spec.parameters(zeta=zeta, f_hz=f_hz, mass_kg=mass_kg)
     fitted = spec.response_fn(v0_mps=v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg, contact_shift_s=shift_s)
-    resp = fitted(t)
     # the reported score: filtered like the residual; unfiltered, the point values of the closed form
     score = score_model(t, a, fitted, end_s=end, cfc=cfc, sample_rate_hz=fs,
                         cell_average=fit_shift and cfc is not None)
-    compared = resp.accel_mps2.copy()
-    compared[score.segment] = score.segment_accel_mps2
     err = score.nrmse_accel
     props = spec.properties(v0_mps=v0_mps, k_n_per_m=k, c_ns_per_m=c, mass_kg=mass_kg)
     crush_err = None if crush_m is None else (props.max_crush_m - crush_m) / crush_m
@@ -284,9 +309,10 @@ def fit_model_to_pulse(
     return ModelFit(
         model=spec.name, k_n_per_m=k, c_ns_per_m=c, zeta=zeta, f_hz=f_hz, nrmse=err, max_crush_m=props.max_crush_m,
         time_of_max_crush_s=tm_model, restitution=props.restitution,
-        separation_time_s=resp.separation_time_s, crush_error=crush_err, tm_error=tm_err, contact_shift_s=shift_s,
+        separation_time_s=fitted(t[:1]).separation_time_s, crush_error=crush_err, tm_error=tm_err, contact_shift_s=shift_s,
         success=bool(sol.success) and not at_bound, message=msg, start=label, filtered_cfc=cfc,
-        window_s=(0.0, end), nfev=int(sol.nfev) + len(starts), response=resp, compared_accel_mps2=compared,
+        window_s=(0.0, end), nfev=int(sol.nfev) + len(starts), spec=spec, time_s=t, v0_mps=float(v0_mps),
+        mass_kg=float(mass_kg), score=score,
     )
 
 

@@ -11,7 +11,8 @@
 | femur | dummy femur force (axial, z) | 600 |
 | Nij | dummy upper-neck Fx, Fz, My | 600 |
 
-Every channel loses its offset, the mean of its samples before time zero (contact), when it has at least 10 of them.
+Every channel is read from 1 s before to 3 s after contact (:data:`CRITERIA_LEAD_S`, :data:`CRITERIA_SPAN_S`) and
+loses its offset, the mean of its samples before time zero (contact), when it has at least 10 of them.
 A class the sample rate does not allow (fs < 9.9·CFC) is lowered to the highest allowed class, with a note.
 """
 
@@ -20,6 +21,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 import numpy as np
+from numpy.typing import NDArray
 
 from crashdash.errors import CrashDataError
 from crashdash.filters import CFC_CLASSES, MIN_SAMPLES_PER_3DB, cfc_filter
@@ -37,6 +39,13 @@ FEMUR_CFC: int = 600
 NECK_CFC: int = 600
 MIN_OFFSET_SAMPLES: int = 10
 """Fewest pre-zero samples for the offset to be removed."""
+CRITERIA_LEAD_S: float = 1.0
+"""The criteria read a channel from at most this long before contact (its offset is the mean of these samples) [s]."""
+CRITERIA_SPAN_S: float = 3.0
+"""... to at most this long after contact [s]. A crash test's impact, rebound and dummy motion lie well within it
+(NCAP and FMVSS 208 records run 0.3–0.5 s after contact, EN 1317 and MASH tests 1–2 s); a longer record (a logger's
+whole recording) is cut there, so the criteria's filters and working arrays grow with the impact, not with the
+record. The pulse and the models still use the whole record."""
 
 VEHICLE_PARTS: tuple[str, ...] = ("vehicle_cg", "rear_seat_left", "rear_seat_right", "sill_left", "sill_right")
 """Where the vehicle indices look for accelerometers, best first (EN 1317 and NCHRP 350 use the centre of gravity)."""
@@ -58,6 +67,21 @@ class ChannelLoader:
         self.time_zero_s = time_zero_s
         self.notes: list[str] = []
         self._cache: dict[tuple[str, int | None], Channel | None] = {}
+        self._cut_noted = False
+
+    def span(self, time_s: NDArray[np.float64]) -> slice:
+        """The samples of ``time_s`` (file time base [s], increasing) the criteria read: from
+        :data:`CRITERIA_LEAD_S` before contact to :data:`CRITERIA_SPAN_S` after it (a view, no copy). A record that
+        runs longer is noted once."""
+        lo = int(np.searchsorted(time_s, self.time_zero_s - CRITERIA_LEAD_S, side="left"))
+        hi = int(np.searchsorted(time_s, self.time_zero_s + CRITERIA_SPAN_S, side="right"))
+        if (lo > 0 or hi < time_s.size) and not self._cut_noted:
+            self._cut_noted = True
+            self.notes.append(f"The record runs from {time_s[0] - self.time_zero_s:.3g} s to "
+                              f"{time_s[-1] - self.time_zero_s:.3g} s around contact: the criteria read "
+                              f"{-CRITERIA_LEAD_S:g} s to {CRITERIA_SPAN_S:g} s of it, where a crash test's impact "
+                              "lies (the pulse and the models use the whole record).")
+        return slice(lo, hi)
 
     def load(self, info: ChannelInfo, cfc: int | None) -> Channel | None:
         """The channel offset-corrected and filtered, or None (with a note) when it cannot be loaded."""
@@ -66,8 +90,13 @@ class ChannelLoader:
             return self._cache[key]
         try:
             s = self.record.series(info.name)
-            values = np.asarray(s.values, dtype=np.float64)
-            offset = remove_offset(s.time_s, values, contact_time_s=self.time_zero_s, guard_s=0.0)
+            span = self.span(s.time_s)
+            time_s = np.asarray(s.time_s[span], dtype=np.float64)
+            values = np.asarray(s.values[span], dtype=np.float64)
+            if values.size < 2:
+                raise CrashDataError(f"it has no samples within {CRITERIA_LEAD_S:g} s before to "
+                                     f"{CRITERIA_SPAN_S:g} s after contact.")
+            offset = remove_offset(time_s, values, contact_time_s=self.time_zero_s, guard_s=0.0)
             if offset.n_samples >= MIN_OFFSET_SAMPLES:
                 values = offset.accel_mps2
             used = cfc
@@ -79,7 +108,7 @@ class ChannelLoader:
                                       f"slow for CFC {cfc}; filtered at {'CFC ' + str(used) if used else 'none'}.")
                 if used is not None:
                     values = cfc_filter(values, fs_hz=s.sample_rate_hz, cfc=used)
-            ch: Channel | None = Channel(name=info.name, time_s=np.asarray(s.time_s, dtype=np.float64), values=values,
+            ch: Channel | None = Channel(name=info.name, time_s=time_s, values=values,
                                          cfc=used, si_unit=s.si_unit)
         except CrashDataError as exc:
             self.notes.append(f"channel {info.name} ({info.description}) not used: {exc}")

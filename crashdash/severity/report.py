@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from crashdash.errors import CrashDataError
+from crashdash.units import G_MPS2
 from crashdash.severity import asi as _asi
 from crashdash.severity._common import CriterionValue, finite_or_none
 from crashdash.severity._inputs import DummyInputs, VehicleInputs
@@ -65,8 +66,10 @@ def _fallback_vehicle(loader: ChannelLoader, record: CrashRecord, pulse: Process
 
     if pulse is not None:
         t = pulse.time_s + pulse.contact_time_s
-        values = cfc_filter(pulse.raw_accel_mps2, fs_hz=pulse.sample_rate_hz, cfc=VEHICLE_CFC) \
-            if pulse.sample_rate_hz >= 9.9 * VEHICLE_CFC else pulse.raw_accel_mps2
+        span = loader.span(t)
+        t, raw = t[span], pulse.raw_accel_mps2[span]
+        values = cfc_filter(raw, fs_hz=pulse.sample_rate_hz, cfc=VEHICLE_CFC) \
+            if pulse.sample_rate_hz >= 9.9 * VEHICLE_CFC else raw
         name = "+".join(getattr(pulse, "channels_used", ()) or ()) or "analysed pulse"
         notes.append(f"No vehicle accelerometer is labelled in the file: the analysed pulse ({name}) is taken as the "
                      "vehicle X acceleration (x only).")
@@ -79,6 +82,28 @@ def _fallback_vehicle(loader: ChannelLoader, record: CrashRecord, pulse: Process
                  "the vehicle X acceleration (x only).")
     return VehicleInputs(vehicle="", where="default channel", x=loader.load(info, VEHICLE_CFC),
                          start_s=loader.time_zero_s)
+
+
+LATER_IMPACT_FRACTION: float = 0.25
+"""A vehicle pulse beyond the criteria's span (:data:`crashdash.severity.record.CRITERIA_SPAN_S`) that reaches this
+fraction of its peak within the span is pointed out: a second impact the criteria do not read [-]."""
+
+
+def _later_impact(loader: ChannelLoader, pulse: ProcessedPulse | None, notes: list[str]) -> None:
+    """Note where the analysed pulse, after the criteria's span, reaches :data:`LATER_IMPACT_FRACTION` of its peak
+    within the span (nothing without a pulse or when the record ends within the span)."""
+    if pulse is None:
+        return
+    t = pulse.time_s + pulse.contact_time_s
+    span = loader.span(t)
+    inside, after = np.abs(pulse.accel_mps2[span]), np.abs(pulse.accel_mps2[span.stop:])
+    if not after.size or not inside.size:
+        return
+    i = int(np.argmax(after))
+    if after[i] >= LATER_IMPACT_FRACTION * float(inside.max()):
+        notes.append(f"The vehicle pulse reaches {after[i] / G_MPS2:.3g} g at {t[span.stop + i] - loader.time_zero_s:.3g} "
+                     f"s after contact, after the span the criteria read ({inside.max() / G_MPS2:.3g} g peak within "
+                     "it): a later impact is not in the criteria.")
 
 
 def _pulse_vehicle(record: CrashRecord, pulse: ProcessedPulse | None) -> str | None:
@@ -99,7 +124,9 @@ def _drive(loader: ChannelLoader, record: CrashRecord, vehicle: str, pulse: Proc
 
     if pulse is not None and (pulse_vehicle is None or pulse_vehicle == vehicle):
         m = pulse_metrics(pulse)
-        return (pulse.time_s + pulse.contact_time_s, pulse.accel_mps2,
+        t_file = pulse.time_s + pulse.contact_time_s
+        span = loader.span(t_file)
+        return (t_file[span], pulse.accel_mps2[span],
                 "+".join(getattr(pulse, "channels_used", ()) or ()) or "analysed pulse", pulse.v0_mps,
                 m.max_crush_m, m.time_of_max_crush_s)
     drive = _tested_vehicle_pulse(loader, record, vehicle)
@@ -143,7 +170,8 @@ def _tested_vehicle_pulse(loader: ChannelLoader, record: CrashRecord, vehicle: s
         a = a - float(a[pre].mean())
     if sig.sample_rate_hz >= 9.9 * OCCUPANT_DRIVE_CFC:
         a = cfc_filter(a, fs_hz=sig.sample_rate_hz, cfc=OCCUPANT_DRIVE_CFC)
-    return sig.time_s, a, "+".join(choice.channels)
+    span = loader.span(sig.time_s)
+    return sig.time_s[span], a[span], "+".join(choice.channels)
 
 
 def _compute(compute: Compute, keys: tuple[str, ...], inputs: Any, who: str) -> tuple[CriterionValue, ...]:
@@ -252,6 +280,7 @@ def severity_for_record(record: CrashRecord, *, pulse: ProcessedPulse | None = N
     known = vehicles(record)
     vehicle = pulse_vehicle if pulse_vehicle is not None else ("1" if "1" in known else (known[0] if known else ""))
     vehicle_values, vin, pulse_channels = _vehicle_criteria(loader, record, pulse, vehicle, notes)
+    _later_impact(loader, pulse, notes)
     pub = published_for_record(record) if published is None else published
     sizes = {k: p.size for k, p in pub.items()}
     dummies: list[DummySeverity] = []
