@@ -124,8 +124,23 @@ def simulate_restraint(t_s: NDArray[np.float64], vehicle_accel_mps2: NDArray[np.
         e1 = dn - slack[i + 1]
         new_belt, new_on = e1 > 0.0, (tuple([dn > g for g in gaps]) if gaps else ())
         if new_belt == belt_on and new_on == on:
+            # nothing engages or lets go: pull(e1, dn, wh, p, belt_on, on) written out (the same operations in the
+            # same order, so the same numbers), since this branch is nearly every step of every fit's simulations
             r_start = r
-            r, b, p = pull(e1, dn, wh, p, belt_on, on)
+            b = 0.0
+            if belt_on:
+                r = k * (e1 - p) + c * wh
+                if r > cap:
+                    b, p = cap, e1 - (cap - c * wh) / k
+                elif r > 0.0:
+                    b = r
+            r = b
+            if stages:
+                for (g, ks, cs), engaged in zip(stages, on):
+                    if engaged:
+                        q = ks * (dn - g) + cs * wh
+                        if q > 0.0:
+                            r += q
             d, w = dn, wh + half * (-r - a1)
             out_mean[i] = -0.5 * (r_start + r)
             continue
