@@ -125,3 +125,35 @@ def test_a_test_that_kills_every_worker_it_runs_on_gets_its_reason(client, tmp_p
     again = run_batch([folder], analyze_one=poison_analyze, scheduler=client, journal=journal, resume=True)
     assert (again.n_kept, again.n_ran, again.n_failed) == (6 - lost, lost, 0)
     assert [r["value"] for r in again.rows] == [i + 0.5 for i in range(6)]
+
+
+def _left_on_cluster(dask_scheduler) -> dict[str, int]:
+    """What the scheduler still holds: the tasks it knows, and the results it knows to be in a worker's memory."""
+    return {"tasks": len(dask_scheduler.tasks),
+            "results": sum(len(ws.has_what) for ws in dask_scheduler.workers.values())}
+
+
+def _left(client) -> dict[str, int]:
+    """What the cluster still holds of earlier batches, as the scheduler and the workers see it."""
+    return {**client.run_on_scheduler(_left_on_cluster),
+            "in worker memory": sum(client.run(lambda dask_worker: len(dask_worker.data)).values())}
+
+
+def test_a_batch_leaves_no_task_or_result_on_the_cluster(client, tmp_path: Path):
+    # A worker's memory over a long batch is Dask's own (its statistical profiler keeps a call tree per second of
+    # work: benchmarks/bench_batch.py); what the batch owns, each test's task with its files' bytes and its result,
+    # is released as the result comes back, so nothing of it is left once the batch returns.
+    client.wait_for_workers(1, timeout=120)  # one is enough here (the nanny may still be restarting a killed one)
+    folder = tmp_path / "released"
+    folder.mkdir()
+    for i in range(6):
+        (folder / f"t{i}.csv").write_text(kelvin_test_file(zeta=0.1 + 0.05 * i, f_hz=4.0 + i, seed=i, fs_hz=5000.0,
+                                                           duration_s=0.2))
+    result = run_batch([folder], scheduler=client)
+    assert result.n_ok == 6
+    deadline = time.monotonic() + 20.0
+    left = _left(client)
+    while left != {"tasks": 0, "results": 0, "in worker memory": 0} and time.monotonic() < deadline:
+        time.sleep(0.1)  # the client's releases reach the scheduler and the workers asynchronously
+        left = _left(client)
+    assert left == {"tasks": 0, "results": 0, "in worker memory": 0}

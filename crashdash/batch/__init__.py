@@ -7,7 +7,10 @@ each file's metadata or from a manifest CSV (``file, mass_kg, v0_mps`` or ``v0_k
 A test that fails gets a row whose ``error`` column holds the one-line reason; the batch goes on. Tests run in
 parallel on local processes (:class:`concurrent.futures.ProcessPoolExecutor`) or, given a scheduler address, on an
 existing Dask distributed cluster (Dask is imported only then). Rows come back in input order whatever the schedule, so
-``jobs=1`` and ``jobs=2`` give identical results.
+``jobs=1`` and ``jobs=2`` give identical results. Each Dask task (a test's files' bytes) and its result are released as
+the result comes back; what a Dask worker's memory gains over a long batch is Dask's statistical profiler (one call tree
+kept per second of work, up to 1,000 s), which the cluster's workers turn off with
+``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False`` (``benchmarks/bench_batch.py`` measures both).
 
 Given a journal file (the CLI keeps ``OUTPUT.rows.jsonl`` beside the results CSV), every finished row is appended to
 it as its test finishes, one JSON line written in one call (a kill leaves at most one torn last line, which is
