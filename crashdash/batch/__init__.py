@@ -218,9 +218,3 @@ def run_batch(
     rows = tuple({c: o.row.get(c) for c in columns} for o in outcomes)
     return BatchResult(columns=tuple(columns), rows=rows, reports=tuple(report_paths), warnings=tuple(warnings),
                        n_kept=len(kept), journal=None if journal is None else os.fspath(journal))
-
-
-__all__ = ["BatchResult", "BatchTest", "ManifestEntry", "DATA_SUFFIXES", "JOURNAL_SUFFIX", "LEADING_COLUMNS",
-           "discover_tests", "journal_path", "plan_batch", "read_manifest", "read_test_files", "report_filename",
-           "run_batch", "sha256_of"]
-
