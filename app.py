@@ -20,9 +20,11 @@ Session-state keys (defaults in ``pages/_state.py: STATE_DEFAULTS``). Widgets bi
 
 =================  ============================================================================================
 ``test``           the active test: ``{"kind": "sample"|"upload"|"folder", "id", "label", "files", "path"}``;
-                   ``files`` holds the uploaded bytes (name → bytes), ``id`` is their SHA-256 (the cache key and the
-                   shelf key); a ``"folder"`` test (server data folder) also has ``entry``, its name in the folder,
-                   resolved inside the folder on every read; ``label`` is a file name, never a server path
+                   ``files`` holds the uploaded bytes (name → bytes; ``None`` after the session disconnected: the
+                   bytes are then in the bounded cache and the next read takes them back), ``id`` is their SHA-256
+                   (the cache key and the shelf key); a ``"folder"`` test (server data folder) also has ``entry``,
+                   its name in the folder, resolved inside the folder on every read; ``label`` is a file name,
+                   never a server path
 ``shelf``          the loaded tests, id → ``{"test", "state"}`` (at most ``_shelf.SHELF_LIMIT``); ``state`` holds a
                    test's own settings (``_state.PER_TEST_KEYS``: the keys below from ``channel`` to
                    ``severity_protocol``) while another test is active
@@ -88,6 +90,7 @@ PAGES = [
 ]
 
 _state.init_state()
+_shelf.hold_session_uploads()  # a disconnect moves this session's upload bytes into the bounded cache
 _shelf.load_first_sample()
 page = st.navigation(PAGES)
 _widgets.sidebar()

@@ -6,6 +6,7 @@ Not a page. Knows nothing about tests or sessions: :mod:`pages._shelf` keys what
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import functools
 import math
@@ -178,6 +179,35 @@ class ByteBudgetCache:
         with self._lock:
             self._items.clear()
             self._total = 0
+
+
+@functools.cache
+def _libc_malloc_trim() -> Callable[[int], int] | None:
+    """glibc's ``malloc_trim``, or ``None`` on another C library (musl, macOS)."""
+    try:  # the symbols the process has loaded: glibc's when it is the C library
+        trim = ctypes.CDLL(None).malloc_trim
+    except (OSError, AttributeError):
+        return None
+    trim.argtypes, trim.restype = [ctypes.c_size_t], ctypes.c_int
+    return trim
+
+
+def trim_allocator() -> bool:
+    """Give the C allocator's free memory back to the system (glibc ``malloc_trim(0)``).
+
+    Freed NumPy buffers and bytes of a parsed upload are free memory of the process, not of the system, until the
+    allocator returns them; glibc keeps much of it in its arenas and returns it only when asked. A few milliseconds;
+    called after an upload is parsed and when a session disconnects.
+
+    Returns
+    -------
+    ``True`` when the allocator was asked (glibc), ``False`` when this C library has no ``malloc_trim``.
+    """
+    trim = _libc_malloc_trim()
+    if trim is None:
+        return False
+    trim(0)
+    return True
 
 
 @st.cache_resource

@@ -23,7 +23,10 @@ The shelf's API (for pages that work with several loaded tests, e.g. the Model l
 
 Memory is bounded: the shelf holds at most :data:`SHELF_LIMIT` tests (the oldest one that is not active leaves
 first), an upload's bytes are held once (by its shelf entry: the uploader is emptied and Streamlit's copy released
-as soon as the files are read, :func:`on_upload`), and parsed records live only in the bounded cache.
+as soon as the files are read, :func:`on_upload`), parsed records live only in the bounded cache, and when a session
+disconnects its uploads' bytes move from its shelf into that cache (:func:`release_uploads`): a closed session keeps
+no bytes outside ``CRASHDASH_APP_CACHE_MB``. After an upload is parsed and when a session's uploads are released the
+C allocator is asked to return freed memory (:func:`pages._memcache.trim_allocator`).
 """
 
 from __future__ import annotations
@@ -47,7 +50,7 @@ from crashdash.readers import read_crash_bytes, read_crash_file
 from crashdash.record import CrashRecord, Signal
 from crashdash.units import KMH_PER_MPS
 from pages import _state
-from pages._memcache import app_cache
+from pages._memcache import ByteBudgetCache, app_cache, trim_allocator
 from pages._text import SAMPLES_DIR, app_message, md_text, shown_name
 
 DATA_DIR_ENV = datadir.DATA_DIR_ENV
@@ -102,7 +105,7 @@ def _mtime(path: Path, *, max_entries: int = 20_000) -> float:
 
 def _read_test(test: Mapping[str, Any], time_unit: str | None, accel_unit: str | None) -> CrashRecord:
     if test["kind"] == "upload":
-        files = test["files"]
+        files = _upload_files(test)
         return app_cache().get(("record", test["id"], time_unit, accel_unit),
                                lambda: read_crash_bytes(dict(files), time_unit=time_unit, accel_unit=accel_unit),
                                spinner=_READING)
@@ -118,6 +121,22 @@ def _read_test(test: Mapping[str, Any], time_unit: str | None, accel_unit: str |
     path = Path(test["path"])
     return app_cache().get(("record", str(path), _mtime(path), time_unit, accel_unit),
                            lambda: read_crash_file(path, time_unit=time_unit, accel_unit=accel_unit), spinner=_READING)
+
+
+def _upload_files(test: Mapping[str, Any]) -> Mapping[str, bytes]:
+    """An upload's bytes: its shelf entry holds them while the session is connected; a session that was away finds
+    them in the bounded cache (:func:`release_uploads`) and its entry takes them back (raises CrashDataError when the
+    cache needed the room meanwhile)."""
+    files = test.get("files")
+    if files is None:
+        def gone() -> Mapping[str, bytes]:
+            raise CrashDataError(f"{test['label']} is no longer in the server's memory (the session was away and "
+                                 "other tests needed the room); upload it again.")
+
+        files = app_cache().get(("upload", test["id"]), gone)
+        if isinstance(test, dict):
+            test["files"] = files
+    return files
 
 
 def read_active(test: Mapping[str, Any]) -> CrashRecord:
@@ -289,6 +308,8 @@ def _make_active(test: dict[str, Any], record: CrashRecord) -> None:
     _stash()
     if key not in _shelf():
         _shelf()[key] = {"test": test, "state": _new_test_state(record)}
+    elif _shelf()[key]["test"].get("files") is None and test.get("files") is not None:
+        _shelf()[key]["test"]["files"] = test["files"]  # uploaded again after its bytes left (release_uploads)
     _restore(key)
     _trim()
 
@@ -416,12 +437,65 @@ def _release(uploaded: Iterable[UploadedLike] | UploadedLike | None) -> None:
 
 def on_upload(key: str) -> None:
     """``on_change`` callback of the uploader ``key`` (runs before the script, so the sidebar sees the new test): read
-    the files, release what the uploader holds and give the next run a fresh, empty uploader."""
+    the files, release what the uploader holds, give the next run a fresh, empty uploader and hand the memory freed
+    (the upload's parsing, the values the cache evicted) back to the system."""
     uploaded = st.session_state.get(key)
     handle_upload(uploaded)
     _release(uploaded)
     st.session_state.pop(key, None)
     st.session_state["uploader_n"] = int(st.session_state["uploader_n"]) + 1
+    del uploaded
+    trim_allocator()
+
+
+# ---------------------------------------------------------------------------------------------------- a session's end
+
+
+class SessionUploads:
+    """What a session's disconnect releases: its shelf (the dict in its state) and the cache its uploads go to.
+
+    Parameters
+    ----------
+    shelf : the session's ``st.session_state["shelf"]``
+    cache : the app's cache (:func:`pages._memcache.app_cache`)
+    """
+
+    __slots__ = ("cache", "shelf")
+
+    def __init__(self, shelf: dict[str, dict[str, Any]], cache: ByteBudgetCache) -> None:
+        self.shelf = shelf
+        self.cache = cache
+
+
+def release_uploads(held: SessionUploads) -> None:
+    """A session disconnected: move its uploads' bytes from its shelf into the bounded cache.
+
+    Streamlit keeps a disconnected session's state for a reconnect (``server.disconnectedSessionTTL``, and in
+    practice until a later disconnect reaps it), so bytes left on its shelf would be held outside every budget. In
+    the cache they count in ``CRASHDASH_APP_CACHE_MB`` beside the parsed records; a session that comes back takes
+    them back on its next read (:func:`_upload_files`), unless the cache needed the room meanwhile. Runs on
+    Streamlit's server thread (the ``on_release`` of a session-scoped resource): it touches only the shelf it was
+    given, never ``st.session_state``.
+    """
+    for entry in list(held.shelf.values()):
+        test = entry.get("test")
+        if isinstance(test, dict) and test.get("kind") == "upload" and test.get("files") is not None:
+            held.cache.put(("upload", test["id"]), test["files"])
+            test["files"] = None
+    trim_allocator()
+
+
+@st.cache_resource(scope="session", on_release=release_uploads, show_spinner=False)
+def _session_uploads(shelf_id: int, _shelf: dict[str, dict[str, Any]]) -> SessionUploads:
+    """This session's :class:`SessionUploads` (one per shelf dict, ``shelf_id`` its ``id``): Streamlit drops a session's
+    resources when it disconnects and calls :func:`release_uploads` with it."""
+    return SessionUploads(_shelf, app_cache())
+
+
+def hold_session_uploads() -> None:
+    """Have this session's disconnect release its uploads (:func:`release_uploads`); app.py calls it on every run."""
+    shelf = _shelf()
+    _session_uploads(id(shelf), shelf)
 
 
 # ---------------------------------------------------------------------------------------------------- the active test
