@@ -41,6 +41,8 @@ RUN chmod -R a+rX,go-w /app
 # Test data page; paths are resolved inside it, links out of it and non-regular files are refused.
 RUN useradd --create-home --uid 10001 --user-group crashdash && mkdir -p /data && chown crashdash:crashdash /data
 USER 10001:10001
+# MALLOC_ARENA_MAX=2: glibc keeps fewer per-thread arenas of freed memory (Streamlit runs each session's script in its
+# own thread); 30 sessions in a row, each uploading 20 MB, settled 50-70 MiB lower (benchmarks/bench_app_memory.py).
 ENV CRASHDASH_DATA_DIR=/data \
     CRASHDASH_APP_CACHE_MB=512 \
     CRASHDASH_MAX_FILE_MB=200 \
