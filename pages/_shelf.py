@@ -494,6 +494,10 @@ def _session_uploads(shelf_id: int, _shelf: dict[str, dict[str, Any]]) -> Sessio
 
 def hold_session_uploads() -> None:
     """Have this session's disconnect release its uploads (:func:`release_uploads`); app.py calls it on every run."""
+    from streamlit.runtime.scriptrunner import get_script_run_ctx
+
+    if get_script_run_ctx(suppress_warning=True) is None:
+        return  # no session: app.py run bare, e.g. as the __main__ a spawned worker process re-runs
     shelf = _shelf()
     _session_uploads(id(shelf), shelf)
 

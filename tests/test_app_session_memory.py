@@ -126,3 +126,15 @@ def test_the_allocator_is_trimmed_after_an_upload_is_parsed_and_when_a_session_r
 @pytest.mark.skipif(platform.system() != "Linux" or platform.libc_ver()[0] != "glibc", reason="glibc only")
 def test_the_allocator_is_asked_to_return_free_memory_on_glibc() -> None:
     assert trim_allocator() is True
+
+
+def test_app_py_run_bare_does_not_fail() -> None:
+    """A process pool's spawned worker re-runs its parent's ``__main__`` (after an AppTest in the same process, app.py)
+    without a Streamlit session: the hold on this session's uploads must not raise there (it did: the batch tests'
+    workers died after the app tests)."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, str(APP)], capture_output=True, text=True, timeout=120, cwd=APP.parent)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "session-scoped cache" not in done.stderr
