@@ -229,6 +229,19 @@ def start_nginx(nginx: str, conf: Path, prefix: Path) -> subprocess.Popen:
     return subprocess.Popen(base + ["-g", "daemon off;"], stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
 
 
+def serve_through_proxy(args: argparse.Namespace, app_port: int, http_port: int, stream_port: int,
+                        case_dir: Path) -> tuple[subprocess.Popen, str]:
+    """nginx in front of the app on ``app_port``, on a configuration generated from ``args.nginx_conf``, once its
+    health answers: (the nginx process, the proxy's base URL)."""
+    conf = case_dir / "nginx.conf"
+    conf.write_text(proxy_config(args.nginx_conf.read_text(), app_port=app_port, http_port=http_port,
+                                 stream_port=stream_port, prefix=case_dir, modules_dir=nginx_modules_dir(args.nginx)))
+    proxy = start_nginx(args.nginx, conf, case_dir)
+    front = f"http://127.0.0.1:{http_port}"
+    wait_url(front + "/_stcore/health", 30.0)
+    return proxy, front
+
+
 def stop_process(proc: subprocess.Popen, sig: int = signal.SIGTERM) -> None:
     """Stop ``proc`` (only that process; nginx's master stops its own workers)."""
     if proc.poll() is None:
@@ -352,14 +365,7 @@ def run_case(name: str, *, flood: bool, proxied: bool, args: argparse.Namespace,
         wait_healthy(app_url, app, 120.0, case_dir / "server.log")
         front = app_url
         if proxied:
-            http_port, stream_port = free_port(), free_port()
-            conf = case_dir / "nginx.conf"
-            conf.write_text(proxy_config(args.nginx_conf.read_text(), app_port=app_port, http_port=http_port,
-                                         stream_port=stream_port, prefix=case_dir,
-                                         modules_dir=nginx_modules_dir(args.nginx)))
-            proxy = start_nginx(args.nginx, conf, case_dir)
-            front = f"http://127.0.0.1:{http_port}"
-            wait_url(front + "/_stcore/health", 30.0)
+            proxy, front = serve_through_proxy(args, app_port, free_port(), free_port(), case_dir)
         context = browser.new_context(viewport={"width": 1400, "height": 1000})
         page = context.new_page()
         page.set_default_timeout(120_000)
@@ -420,13 +426,7 @@ def check_normal_use(args: argparse.Namespace, work: Path, browser) -> list[str]
     lines = []
     try:
         wait_healthy(f"http://127.0.0.1:{app_port}", app, 120.0, case_dir / "server.log")
-        conf = case_dir / "nginx.conf"
-        conf.write_text(proxy_config(args.nginx_conf.read_text(), app_port=app_port, http_port=http_port,
-                                     stream_port=stream_port, prefix=case_dir,
-                                     modules_dir=nginx_modules_dir(args.nginx)))
-        proxy = start_nginx(args.nginx, conf, case_dir)
-        front = f"http://127.0.0.1:{http_port}"
-        wait_url(front + "/_stcore/health", 30.0)
+        proxy, front = serve_through_proxy(args, app_port, http_port, stream_port, case_dir)
         context = browser.new_context(viewport={"width": 1400, "height": 1000})
         page = context.new_page()
         page.set_default_timeout(180_000)

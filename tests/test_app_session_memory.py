@@ -19,13 +19,7 @@ from streamlit.testing.v1 import AppTest  # noqa: E402
 
 from pages._memcache import ByteBudgetCache, app_cache, trim_allocator  # noqa: E402
 from tests.test_app import APP, _go, _upload  # noqa: E402
-
-
-def _fresh() -> AppTest:
-    at = AppTest.from_file(str(APP), default_timeout=180)
-    at.run()
-    assert not at.exception, [e.value for e in at.exception]
-    return at
+from tests.test_app_shelf import _fresh  # noqa: E402
 
 
 def _disconnect(at: AppTest) -> None:
