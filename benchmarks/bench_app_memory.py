@@ -23,7 +23,6 @@ total and the top allocation sites. Extra server environment: ``--env NAME=VALUE
 from __future__ import annotations
 
 import argparse
-import ctypes
 import gc
 import json
 import os
@@ -98,7 +97,9 @@ def server_report(*, trim: bool, trace: bool) -> dict[str, Any]:
     report["app_sessions_alive"] = sum(type(o).__name__ == "AppSession" for o in gc.get_objects())
     report["rss_after_gc_mib"] = rss_mb()
     if trim:
-        ctypes.CDLL("libc.so.6").malloc_trim(0)
+        from pages._memcache import trim_allocator  # the app's own (glibc malloc_trim(0))
+
+        trim_allocator()
         report["rss_after_trim_mib"] = rss_mb()
     if trace and tracemalloc.is_tracing():
         snap = tracemalloc.take_snapshot()

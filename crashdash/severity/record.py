@@ -69,16 +69,24 @@ class ChannelLoader:
         self._cache: dict[tuple[str, int | None], Channel | None] = {}
         self._cut_noted = False
 
-    def span(self, time_s: NDArray[np.float64]) -> slice:
-        """The samples of ``time_s`` (file time base [s], increasing) the criteria read: from
-        :data:`CRITERIA_LEAD_S` before contact to :data:`CRITERIA_SPAN_S` after it (a view, no copy). A record that
-        runs longer is noted once."""
-        lo = int(np.searchsorted(time_s, self.time_zero_s - CRITERIA_LEAD_S, side="left"))
-        hi = int(np.searchsorted(time_s, self.time_zero_s + CRITERIA_SPAN_S, side="right"))
+    def span(self, time_s: NDArray[np.float64], origin_s: float = 0.0) -> slice:
+        """The samples of ``time_s`` (increasing, ``origin_s`` + ``time_s`` on the file's time base [s]) the criteria
+        read: from :data:`CRITERIA_LEAD_S` before contact to :data:`CRITERIA_SPAN_S` after it (a slice, so a view, no
+        copy). A record that runs longer is noted once.
+
+        Parameters
+        ----------
+        time_s : sample times [s]
+        origin_s : where ``time_s = 0`` lies on the file's time base [s] (a pulse's times are relative to its
+            contact instant: pass ``pulse.contact_time_s``)
+        """
+        zero = self.time_zero_s - origin_s  # contact on the axis of time_s
+        lo = int(np.searchsorted(time_s, zero - CRITERIA_LEAD_S, side="left"))
+        hi = int(np.searchsorted(time_s, zero + CRITERIA_SPAN_S, side="right"))
         if (lo > 0 or hi < time_s.size) and not self._cut_noted:
             self._cut_noted = True
-            self.notes.append(f"The record runs from {time_s[0] - self.time_zero_s:.3g} s to "
-                              f"{time_s[-1] - self.time_zero_s:.3g} s around contact: the criteria read "
+            self.notes.append(f"The record runs from {time_s[0] - zero:.3g} s to "
+                              f"{time_s[-1] - zero:.3g} s around contact: the criteria read "
                               f"{-CRITERIA_LEAD_S:g} s to {CRITERIA_SPAN_S:g} s of it, where a crash test's impact "
                               "lies (the pulse and the models use the whole record).")
         return slice(lo, hi)

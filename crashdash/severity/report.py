@@ -65,9 +65,8 @@ def _fallback_vehicle(loader: ChannelLoader, record: CrashRecord, pulse: Process
     from crashdash.severity.record import VEHICLE_CFC
 
     if pulse is not None:
-        t = pulse.time_s + pulse.contact_time_s
-        span = loader.span(t)
-        t, raw = t[span], pulse.raw_accel_mps2[span]
+        span = loader.span(pulse.time_s, pulse.contact_time_s)
+        t, raw = pulse.time_s[span] + pulse.contact_time_s, pulse.raw_accel_mps2[span]
         values = cfc_filter(raw, fs_hz=pulse.sample_rate_hz, cfc=VEHICLE_CFC) \
             if pulse.sample_rate_hz >= 9.9 * VEHICLE_CFC else raw
         name = "+".join(getattr(pulse, "channels_used", ()) or ()) or "analysed pulse"
@@ -94,14 +93,14 @@ def _later_impact(loader: ChannelLoader, pulse: ProcessedPulse | None, notes: li
     within the span (nothing without a pulse or when the record ends within the span)."""
     if pulse is None:
         return
-    t = pulse.time_s + pulse.contact_time_s
-    span = loader.span(t)
+    span = loader.span(pulse.time_s, pulse.contact_time_s)
     inside, after = np.abs(pulse.accel_mps2[span]), np.abs(pulse.accel_mps2[span.stop:])
     if not after.size or not inside.size:
         return
     i = int(np.argmax(after))
+    when_s = pulse.time_s[span.stop + i] + pulse.contact_time_s - loader.time_zero_s
     if after[i] >= LATER_IMPACT_FRACTION * float(inside.max()):
-        notes.append(f"The vehicle pulse reaches {after[i] / G_MPS2:.3g} g at {t[span.stop + i] - loader.time_zero_s:.3g} "
+        notes.append(f"The vehicle pulse reaches {after[i] / G_MPS2:.3g} g at {when_s:.3g} "
                      f"s after contact, after the span the criteria read ({inside.max() / G_MPS2:.3g} g peak within "
                      "it): a later impact is not in the criteria.")
 
@@ -124,9 +123,8 @@ def _drive(loader: ChannelLoader, record: CrashRecord, vehicle: str, pulse: Proc
 
     if pulse is not None and (pulse_vehicle is None or pulse_vehicle == vehicle):
         m = pulse_metrics(pulse)
-        t_file = pulse.time_s + pulse.contact_time_s
-        span = loader.span(t_file)
-        return (t_file[span], pulse.accel_mps2[span],
+        span = loader.span(pulse.time_s, pulse.contact_time_s)
+        return (pulse.time_s[span] + pulse.contact_time_s, pulse.accel_mps2[span],
                 "+".join(getattr(pulse, "channels_used", ()) or ()) or "analysed pulse", pulse.v0_mps,
                 m.max_crush_m, m.time_of_max_crush_s)
     drive = _tested_vehicle_pulse(loader, record, vehicle)
