@@ -242,17 +242,6 @@ def serve_through_proxy(args: argparse.Namespace, app_port: int, http_port: int,
     return proxy, front
 
 
-def stop_process(proc: subprocess.Popen, sig: int = signal.SIGTERM) -> None:
-    """Stop ``proc`` (only that process; nginx's master stops its own workers)."""
-    if proc.poll() is None:
-        proc.send_signal(sig)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
-
-
 def wait_url(url: str, timeout_s: float) -> None:
     """Wait until ``url`` answers 200 (e.g. the app's health through the proxy) [s]."""
     deadline = time.monotonic() + timeout_s
@@ -404,7 +393,7 @@ def run_case(name: str, *, flood: bool, proxied: bool, args: argparse.Namespace,
             flooder.kill()
             flooder.wait()
         if proxy is not None:
-            stop_process(proxy, signal.SIGQUIT)
+            stop_server(proxy, signal.SIGQUIT)
         stop_server(app)
     return result
 
@@ -464,7 +453,7 @@ def check_normal_use(args: argparse.Namespace, work: Path, browser) -> list[str]
         lines.append(f"nginx error.log: {sum('limiting' in ln for ln in log.splitlines())} limiting lines")
     finally:
         if proxy is not None:
-            stop_process(proxy, signal.SIGQUIT)
+            stop_server(proxy, signal.SIGQUIT)
         stop_server(app)
     return lines
 

@@ -9,6 +9,7 @@ where a missing browser is a failure: a CI run must never pass with its browser 
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -65,10 +66,11 @@ def start_server(port: int, log: Path, env: dict[str, str] | None = None) -> sub
     return subprocess.Popen(cmd, cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT, env=full_env)
 
 
-def stop_server(proc: subprocess.Popen) -> None:
-    """Terminate the server started by :func:`start_server` (only that process)."""
+def stop_server(proc: subprocess.Popen, sig: int = signal.SIGTERM) -> None:
+    """Stop a server process (only that process) with ``sig``, default SIGTERM (:func:`start_server`'s; nginx's
+    master stops its own workers on SIGQUIT); killed when it has not exited 10 s later."""
     if proc.poll() is None:
-        proc.terminate()
+        proc.send_signal(sig)
         try:
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
